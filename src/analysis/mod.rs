@@ -1,0 +1,5 @@
+//! Analyses of the model: stroboscopic orbits, period detection (and, in later modules,
+//! stability, Lyapunov exponents, harmonic balance).
+
+pub mod orbit;
+pub mod period;

@@ -1,0 +1,111 @@
+//! The library's one error type. Every variant carries the values that explain it and its
+//! message says what to change; the CLI maps user errors to exit code 2.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in maglev-bif.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A value outside its allowed range.
+    #[error("{field} = {value} is out of range ({allowed})")]
+    OutOfRange {
+        /// Dotted path of the field, e.g. `params.kp` or `plot.steps`.
+        field: String,
+        /// The rejected value as written.
+        value: String,
+        /// The allowed range or set.
+        allowed: String,
+    },
+    /// A parameter name that the model does not have.
+    #[error("unknown parameter '{name}'; known parameters: {known}")]
+    UnknownParam {
+        /// The name given.
+        name: String,
+        /// Comma-separated valid names.
+        known: String,
+    },
+    /// A field that is invalid for a reason other than its range.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// Dotted path of the field.
+        field: String,
+        /// What is wrong and how to fix it.
+        message: String,
+    },
+    /// A scene file that does not parse or has unknown fields.
+    #[error("{path}: {message}")]
+    Scene {
+        /// The scene file (or `<default scene>`).
+        path: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// No GPU adapter could be opened.
+    #[error("no GPU adapter found{detail}; install mesa-vulkan-drivers (software Vulkan) or pass --backend cpu")]
+    NoAdapter {
+        /// Extra detail (adapter filter, backend error), starting with "; " when present.
+        detail: String,
+    },
+    /// The adapter lacks a feature the run needs.
+    #[error("{0}")]
+    Unsupported(String),
+    /// A WGSL shader or pipeline failed validation.
+    #[error("shader {file}: {message}")]
+    Shader {
+        /// The shader file under `shaders/`.
+        file: String,
+        /// wgpu's validation message.
+        message: String,
+    },
+    /// A GPU operation failed at run time (device lost, out of memory, mapping failed).
+    #[error("GPU error: {0}")]
+    Gpu(String),
+    /// A trajectory that a figure needs diverged or hit the rail.
+    #[error("the trajectory {what} at t = {t:.6} s; {hint}")]
+    Trajectory {
+        /// "diverged" or "touched the rail".
+        what: String,
+        /// Time of the event, s.
+        t: f64,
+        /// What to change.
+        hint: String,
+    },
+    /// The run was interrupted (Ctrl-C); no output was written.
+    #[error("interrupted; no output written")]
+    Interrupted,
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file involved.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Error {
+        Error::Invalid {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// Whether the error is the user's to fix (exit code 2) rather than an environment or
+    /// internal failure (exit code 1).
+    pub fn is_user_error(&self) -> bool {
+        matches!(
+            self,
+            Error::OutOfRange { .. }
+                | Error::UnknownParam { .. }
+                | Error::Invalid { .. }
+                | Error::Scene { .. }
+                | Error::Unsupported(_)
+                | Error::Trajectory { .. }
+        )
+    }
+}
+
+/// Result with the library's error type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;

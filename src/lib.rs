@@ -1,0 +1,21 @@
+//! maglev-bif: nonlinear dynamics of a 2-DOF EMS maglev suspension, on the GPU and the CPU.
+//!
+//! # Data flow
+//! ```text
+//! scene file (TOML) --scene::load--> Scene (validated once: params, plot spec, image)
+//!   --plots::build--> analysis on the CPU (integrate, analysis) or a parameter sweep on
+//!                     the GPU (gpu) / CPU (sweep)
+//!   --> (Figure, Table) --render--> PNG bytes --output--> <name>.png, .csv, .scene.toml
+//!                                                         (each written atomically)
+//! ```
+//! - [`model`]: SI parameters with provenance, derived quantities, the normalised
+//!   right-hand side (linearised and full magnet) and the inputs.
+//! - [`integrate`]: RK4 and Dormand-Prince 5(4) on nalgebra vectors, typed stop outcomes.
+//! - [`analysis`]: stroboscopic orbits, periods, stability, Lyapunov, harmonic balance.
+
+pub mod analysis;
+pub mod error;
+pub mod integrate;
+pub mod model;
+
+pub use error::{Error, Result};

@@ -1,0 +1,61 @@
+//! The model against the independent double-precision reference values of MODEL.md §7.9.
+
+use maglev_bif::analysis::orbit::{strobe_samples, Strobe};
+use maglev_bif::analysis::period::detect_period;
+use maglev_bif::model::{Maglev, Params, State, Variant};
+
+fn strobe(kp: f64, f0: f64, kd: f64) -> Vec<State> {
+    let mut p = Params::default();
+    p.set("kp", kp, "kp").unwrap();
+    p.set("F0", f0, "F0").unwrap();
+    p.set("kd", kd, "kd").unwrap();
+    let m = Maglev::new(Variant::Linearized, &p);
+    let spec = Strobe {
+        steps_per_period: 400,
+        transient_periods: 1000,
+        samples: 64,
+    };
+    let (samples, outcome) = strobe_samples(&m, State::zeros(), &spec);
+    assert_eq!(outcome, maglev_bif::integrate::Outcome::Completed);
+    samples
+}
+
+fn assert_close(got: &State, want: [f64; 4], rel: f64) {
+    let scale = want.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    for i in 0..4 {
+        assert!(
+            (got[i] - want[i]).abs() <= rel * scale,
+            "component {i}: got {} want {} (state {got:?})",
+            got[i],
+            want[i]
+        );
+    }
+}
+
+/// Oracle: MODEL.md §7.9 (RK4 h = T/400 checked against adaptive 8th order there).
+#[test]
+fn stroboscopic_fixed_points_match_model_md() {
+    let s = strobe(9000.0, 1.1e7, -0.9);
+    assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
+    assert_close(&s[63], [16.8263, 2.9437, -18.5548, -0.4555], 1e-4);
+    let s = strobe(12000.0, 1.1e7, -0.9);
+    assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
+    assert_close(&s[63], [9.2533, 0.7634, -9.6425, 0.5834], 1e-4);
+    let s = strobe(7600.0, 2e6, -0.9);
+    assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
+    assert_close(&s[63], [6.23960, 1.90904, -6.44781, -1.06082], 1e-4);
+}
+
+/// Oracle: MODEL.md §7.9, the P2 alternation u_P = 27.0194 / 1.0384 at kp = 7640.
+#[test]
+fn period_two_alternation_at_kp_7640() {
+    let s = strobe(7640.0, 1.1e7, -0.9);
+    assert_eq!(detect_period(&s, 1e-5, 16), Some(2));
+    let (hi, lo) = if s[63][0] > s[62][0] {
+        (s[63][0], s[62][0])
+    } else {
+        (s[62][0], s[63][0])
+    };
+    assert!((hi - 27.0194).abs() < 27.0194 * 1e-4, "high branch {hi}");
+    assert!((lo - 1.0384).abs() < 27.0194 * 1e-4, "low branch {lo}");
+}

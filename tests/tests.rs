@@ -1,0 +1,3 @@
+//! The integration-test binary (one binary, so wgpu links once).
+
+mod reference;
