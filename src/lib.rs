@@ -16,7 +16,9 @@
 pub mod analysis;
 pub mod engine;
 pub mod error;
+pub mod gpu;
 pub mod integrate;
 pub mod model;
+pub mod sweep;
 
 pub use error::{Error, Result};

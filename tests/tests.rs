@@ -1,3 +1,6 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
+mod common;
+mod gpu_parity;
 mod reference;
+mod shaders;

@@ -1,0 +1,82 @@
+//! Records shared with the shaders, mirrored in `shaders/common.wgsl` (a test checks sizes,
+//! offsets and the named constants against naga's view of the WGSL).
+
+use crate::model::NP;
+
+/// Per-batch uniform record of the orbit kernel (`struct Header` in `shaders/common.wgsl`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Header {
+    /// Columns of the sweep axis.
+    pub columns: u32,
+    /// Initial states per column.
+    pub ics: u32,
+    /// Instances in this batch.
+    pub instances: u32,
+    /// Global index of the batch's first instance.
+    pub first: u32,
+    /// Index of the swept parameter (order of `PARAMS`).
+    pub param: u32,
+    /// RK4 steps per forcing period N.
+    pub steps_per_period: u32,
+    /// Periods discarded before sampling.
+    pub transient_periods: u32,
+    /// Samples per instance.
+    pub samples: u32,
+    /// Leading samples kept for the automatic y range and binned afterwards (0 = none).
+    pub pilot: u32,
+    /// Trailing samples kept per instance.
+    pub tail: u32,
+    /// Histogram rows.
+    pub bins: u32,
+    /// Observable code (`Observable::code`).
+    pub observable: u32,
+    /// 1 when the equilibrium current is given explicitly (`Params::i0`).
+    pub i0_given: u32,
+    /// First global step of this dispatch.
+    pub step_begin: u32,
+    /// One past the last global step of this dispatch.
+    pub step_end: u32,
+    /// Padding to a 16-byte multiple.
+    pub pad: u32,
+}
+
+/// Per-instance progress (`struct Track` in `shaders/common.wgsl`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Track {
+    /// `STATUS_RUNNING`, `STATUS_DIVERGED` or `STATUS_CONTACT`.
+    pub status: u32,
+    /// Period in which the instance stopped.
+    pub period: u32,
+    /// Samples recorded.
+    pub taken: u32,
+    /// Samples outside the y range (not binned).
+    pub out_of_range: u32,
+}
+
+/// Offset of the explicit equilibrium current in the consts array (after the NP parameters).
+pub const R_I0: usize = NP;
+/// Offset of the vacuum permeability.
+pub const R_MU0: usize = NP + 1;
+/// Offset of 2 pi.
+pub const R_TWO_PI: usize = NP + 2;
+/// Offset of the axis's first value.
+pub const R_X_LO: usize = NP + 3;
+/// Offset of the axis's last value.
+pub const R_X_HI: usize = NP + 4;
+/// Offset of the histogram's lower edge.
+pub const R_Y_LO: usize = NP + 5;
+/// Offset of the histogram's upper edge.
+pub const R_Y_HI: usize = NP + 6;
+/// Offset of bins / (hi - lo).
+pub const R_Y_SCALE: usize = NP + 7;
+/// Offset of the forcing table: the 2N half-step cosines, then the first again.
+pub const R_TABLE: usize = NP + 8;
+
+/// Instance running (or finished without a stop).
+pub const STATUS_RUNNING: u32 = 0;
+/// Instance diverged.
+pub const STATUS_DIVERGED: u32 = 1;
+/// Instance touched the rail (full model).
+pub const STATUS_CONTACT: u32 = 2;

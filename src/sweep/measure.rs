@@ -1,0 +1,241 @@
+//! What an orbit sweep records: the stroboscopic protocol, the observable and the histogram.
+
+use crate::analysis::orbit::Strobe;
+use crate::error::{Error, Result};
+use crate::model::{check_range, State};
+
+/// Most leading samples used to find an automatic y range.
+pub const PILOT_MAX: u32 = 64;
+
+/// The quantity drawn on the y axis of an orbit diagram.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Observable {
+    /// u = x / c0 (normalised frame displacement).
+    #[default]
+    U,
+    /// u' = du/dtau.
+    Du,
+    /// v = y / c0 (normalised relative spring displacement).
+    V,
+    /// v' = dv/dtau.
+    Dv,
+    /// Frame displacement x = c0 u, m (up = toward the rail).
+    X,
+    /// Air gap c0 - x = c0 (1 - u), m (perfect track).
+    Gap,
+    /// Body displacement z2 = x + y = c0 (u + v), m (taking the frame displacement as z1;
+    /// MODEL.md defines y = z2 - z1).
+    Z2,
+}
+
+impl Observable {
+    /// All observables, in code order.
+    pub const ALL: [Observable; 7] = [
+        Observable::U,
+        Observable::Du,
+        Observable::V,
+        Observable::Dv,
+        Observable::X,
+        Observable::Gap,
+        Observable::Z2,
+    ];
+
+    /// The code shared with `shaders/common.wgsl` (`OBS_*`).
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// Name as written in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Observable::U => "u",
+            Observable::Du => "du",
+            Observable::V => "v",
+            Observable::Dv => "dv",
+            Observable::X => "x",
+            Observable::Gap => "gap",
+            Observable::Z2 => "z2",
+        }
+    }
+
+    /// Axis label (without unit).
+    pub fn label(self) -> &'static str {
+        match self {
+            Observable::U => "u = x/c0",
+            Observable::Du => "u' = du/dtau",
+            Observable::V => "v = y/c0",
+            Observable::Dv => "v' = dv/dtau",
+            Observable::X => "frame displacement x",
+            Observable::Gap => "air gap c0 - x",
+            Observable::Z2 => "body displacement z2",
+        }
+    }
+
+    /// Unit ("-" for normalised quantities).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Observable::U | Observable::Du | Observable::V | Observable::Dv => "-",
+            _ => "m",
+        }
+    }
+
+    /// Value for state `s` with nominal gap `c0` (`observe` in `shaders/orbit.wgsl`).
+    pub fn value(self, c0: f64, s: &State) -> f64 {
+        match self {
+            Observable::U => s[0],
+            Observable::Du => s[1],
+            Observable::V => s[2],
+            Observable::Dv => s[3],
+            Observable::X => c0 * s[0],
+            Observable::Gap => c0 * (1.0 - s[0]),
+            Observable::Z2 => c0 * (s[0] + s[2]),
+        }
+    }
+}
+
+/// A stroboscopic orbit diagram: per instance, `strobe.transient_periods` discarded periods,
+/// then `strobe.samples` samples of `observable` binned into `bins` rows over `y_range`.
+///
+/// With `y_range = None` the range is found from the first `pilot()` samples of every
+/// instance (see [`auto_range`]); those samples are kept and binned once the range is known,
+/// so no extra integration is needed. Later samples outside the range are counted per
+/// instance (`OrbitResult::out_of_range`), never clamped into the edge bins.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitMeasure {
+    /// Steps per period, transient and samples.
+    pub strobe: Strobe,
+    /// What is sampled.
+    pub observable: Observable,
+    /// Histogram rows.
+    pub bins: u32,
+    /// Histogram range (lo < hi), or `None` for the automatic range.
+    pub y_range: Option<(f64, f64)>,
+    /// Trailing samples kept per instance (for the apparent period).
+    pub tail: u32,
+}
+
+impl OrbitMeasure {
+    /// Leading samples used for the automatic range: min(samples, PILOT_MAX), or 0 when the
+    /// range is given.
+    pub fn pilot(&self) -> u32 {
+        match self.y_range {
+            Some(_) => 0,
+            None => self.strobe.samples.min(PILOT_MAX),
+        }
+    }
+
+    /// Checks every field; errors name `<path>.steps_per_period`, `<path>.bins`, ...
+    pub fn validate(&self, path: &str, columns: u32) -> Result<()> {
+        let s = &self.strobe;
+        let f = |name: &str| format!("{path}.{name}");
+        check_range(
+            &f("steps_per_period"),
+            s.steps_per_period as f64,
+            4.0,
+            65536.0,
+        )?;
+        check_range(
+            &f("transient_periods"),
+            s.transient_periods as f64,
+            0.0,
+            1e6,
+        )?;
+        check_range(&f("samples"), s.samples as f64, 1.0, 1e6)?;
+        let total = s.steps_per_period as u64 * (s.transient_periods as u64 + s.samples as u64);
+        if total > u32::MAX as u64 {
+            return Err(Error::OutOfRange {
+                field: f("transient_periods"),
+                value: format!("{} steps per instance", total),
+                allowed: format!(
+                    "(transient_periods + samples) * steps_per_period <= {}",
+                    u32::MAX
+                ),
+            });
+        }
+        check_range(&f("bins"), self.bins as f64, 1.0, 16384.0)?;
+        if self.bins as u64 * columns as u64 > 1 << 26 {
+            return Err(Error::OutOfRange {
+                field: f("bins"),
+                value: format!("{} bins x {columns} columns", self.bins),
+                allowed: format!("at most {} histogram cells", 1u64 << 26),
+            });
+        }
+        check_range(
+            &f("tail"),
+            self.tail as f64,
+            0.0,
+            (s.samples.min(1024)) as f64,
+        )?;
+        if let Some((lo, hi)) = self.y_range {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::invalid(
+                    f("y_range"),
+                    format!("[{lo}, {hi}] must be finite with lo < hi"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Histogram row of `y` for rows of height 1/`scale` from `lo` to `hi`
+/// (`scale = bins / (hi - lo)`): floor((y - lo) scale), with y = hi in the top row; `None`
+/// outside [lo, hi] or for NaN (`bin_sample` in `shaders/orbit.wgsl`).
+#[inline]
+pub fn bin_index(y: f64, lo: f64, hi: f64, scale: f64, bins: u32) -> Option<u32> {
+    if !(y >= lo && y <= hi) {
+        return None;
+    }
+    Some((((y - lo) * scale) as u32).min(bins - 1))
+}
+
+/// The automatic y range from the pilot extremes `(min, max)` of every instance that took a
+/// sample: the overall [min, max] widened by 5 % of its span on each side (by 5 % of |min|
+/// when the span is 0, by 1 when that is 0 too). `(-1, 1)` when no instance took a sample.
+pub fn auto_range(extents: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64) {
+    let (lo, hi) = extents
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (lo, hi)| {
+            (a.min(lo), b.max(hi))
+        });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    let pad = if span > 0.0 {
+        0.05 * span
+    } else if lo != 0.0 {
+        0.05 * lo.abs()
+    } else {
+        1.0
+    };
+    (lo - pad, hi + pad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the edges by hand (4 rows over [0, 1]).
+    #[test]
+    fn bin_index_edges() {
+        let b = |y| bin_index(y, 0.0, 1.0, 4.0, 4);
+        assert_eq!(b(0.0), Some(0));
+        assert_eq!(b(0.2499), Some(0));
+        assert_eq!(b(0.25), Some(1));
+        assert_eq!(b(1.0), Some(3));
+        assert_eq!(b(-1e-12), None);
+        assert_eq!(b(1.0 + 1e-12), None);
+        assert_eq!(b(f64::NAN), None);
+    }
+
+    /// Oracle: the padding rule by hand.
+    #[test]
+    fn auto_range_pads_the_span() {
+        assert_eq!(auto_range([(0.0, 1.0), (-1.0, 0.5)]), (-1.1, 1.1));
+        assert_eq!(auto_range([(2.0, 2.0)]), (1.9, 2.1));
+        assert_eq!(auto_range([(0.0, 0.0)]), (-1.0, 1.0));
+        assert_eq!(auto_range(std::iter::empty()), (-1.0, 1.0));
+    }
+}
