@@ -1,4 +1,4 @@
-// requires: real, REAL_MAX (precision prelude); provides: Header, Track, the consts-buffer
+// requires: real (precision prelude); provides: Header, Track, the consts-buffer
 // offsets R_*, status and observable codes, Coeffs, coeffs_from_params, axis_value;
 // twin of src/gpu/layout.rs (Header, Track, R_*, codes) and src/model/derived.rs
 // (coeffs_from_params = Derived::new + Coeffs::from_derived, same operation order).
@@ -35,8 +35,7 @@ struct Track {
     out_of_range: u32,
 }
 
-// Offsets into the `consts` storage array (SI parameters, constants, axis and y range,
-// then the 2N + 1 forcing cosines).
+// Offsets into the `consts` storage array (SI parameters, constants, axis and y range).
 const NP: u32 = 21u;
 const R_I0: u32 = 21u;
 const R_MU0: u32 = 22u;
@@ -46,7 +45,10 @@ const R_X_HI: u32 = 25u;
 const R_Y_LO: u32 = 26u;
 const R_Y_HI: u32 = 27u;
 const R_Y_SCALE: u32 = 28u;
-const R_TABLE: u32 = 29u;
+const R_LEN: u32 = 29u;
+
+// Entries of the uniform forcing table (one vec4 per step of a period).
+const TABLE_LEN: u32 = 2048u;
 
 const STATUS_RUNNING: u32 = 0u;
 const STATUS_DIVERGED: u32 = 1u;
@@ -77,8 +79,9 @@ const P_F0: u32 = 12u;
 const P_OMEGA: u32 = 13u;
 const P_CONTACT_MARGIN: u32 = 20u;
 
-// The normalised coefficients the sweep kernel uses (the subset of `Coeffs` in
-// src/model/derived.rs that the sinusoidal-force kernel needs, plus c0 for observables).
+// The normalised coefficients the sweep kernel uses: the subset of `Coeffs` in
+// src/model/derived.rs that the sinusoidal-force kernel needs, plus c0 (for observables) and
+// 1/gam, 1/mu (for the f32 build's `quotient`).
 struct Coeffs {
     gam: real,
     mu: real,
@@ -95,6 +98,8 @@ struct Coeffs {
     ga: real,
     margin: real,
     c0: real,
+    inv_gam: real,
+    inv_mu: real,
 }
 
 // Value of column `c` of an axis: lo + (hi - lo) * c / (steps - 1); one column -> lo.
@@ -144,5 +149,7 @@ fn coeffs_from_params(v: array<real, NP>, i0_given: bool, i0_value: real, mu0: r
     c.ga = v[P_KA] * c0 * w0 * w0 / i0;
     c.margin = v[P_CONTACT_MARGIN] / c0;
     c.c0 = c0;
+    c.inv_gam = 1.0 / c.gam;
+    c.inv_mu = 1.0 / c.mu;
     return c;
 }

@@ -1,4 +1,4 @@
-// requires: real, REAL_MAX, VARIANT (precision prelude), Coeffs, STATUS_* (common.wgsl);
+// requires: real, REAL_MAX, VARIANT, EXACT_DIV (precision prelude), Coeffs, STATUS_* (common.wgsl);
 // provides: Excitation, spring, accel, full_accel, deriv, stop_code, DIVERGENCE_BOUND;
 // twin of src/model/maglev.rs (both variants, same formulas in the same operation order).
 //
@@ -16,6 +16,16 @@ struct Excitation {
     rho: real,
     drho: real,
     ddrho: real,
+}
+
+// x / d, as in src/model/maglev.rs, when EXACT_DIV (the f64 build); x * inv with
+// inv = 1 / d precomputed per column otherwise (the f32 build: one more rounding, far below
+// f32's own error, and ~15 % faster on lavapipe).
+fn quotient(x: real, d: real, inv: real) -> real {
+    if (EXACT_DIV) {
+        return x / d;
+    }
+    return x * inv;
 }
 
 // Spring-plus-damper force ze v' + v + al v^3 (Maglev::spring).
@@ -51,14 +61,14 @@ fn accel(c: Coeffs, s: vec4<real>, e: Excitation) -> vec3<real> {
     var current: real;
     if (VARIANT == VARIANT_LINEARIZED) {
         let drive = e.force + c.kap * e.rho + c.dl * e.drho + (c.gam - 1.0) * e.ddrho;
-        ud = (drive - c.dl * s.y - c.kap * s.x + fs) / c.gam;
+        ud = quotient(drive - c.dl * s.y - c.kap * s.x + fs, c.gam, c.inv_gam);
         current = 1.0 + c.gp * (e.rho - s.x) + c.gd * (e.drho - s.y) + c.ga * (e.ddrho - ud);
     } else {
         let a = full_accel(c, s, e, fs);
         ud = a.x;
         current = a.y;
     }
-    return vec3<real>(ud, -ud - fs / c.mu, current);
+    return vec3<real>(ud, -ud - quotient(fs, c.mu, c.inv_mu), current);
 }
 
 // Time derivative of the state (Maglev::deriv).
@@ -69,10 +79,10 @@ fn deriv(c: Coeffs, s: vec4<real>, e: Excitation) -> vec4<real> {
 
 // STATUS_DIVERGED for a non-finite state or |u|, |v| above the bound, STATUS_CONTACT when the
 // full model's gap 1 + rho - u is at or below the margin, else STATUS_RUNNING (Maglev::stop).
-// Finiteness is tested as |x| <= REAL_MAX, which is false for NaN and infinities.
+// The comparisons are written so that NaN fails them: |x| <= REAL_MAX is the finiteness test.
 fn stop_code(c: Coeffs, s: vec4<real>, rho: real) -> u32 {
-    let finite = all(abs(s) <= vec4<real>(REAL_MAX));
-    if (!finite || !(abs(s.x) <= DIVERGENCE_BOUND) || !(abs(s.z) <= DIVERGENCE_BOUND)) {
+    let a = abs(s);
+    if (!(a.x <= DIVERGENCE_BOUND && a.z <= DIVERGENCE_BOUND && a.y <= REAL_MAX && a.w <= REAL_MAX)) {
         return STATUS_DIVERGED;
     }
     if (VARIANT == VARIANT_FULL && 1.0 + rho - s.x <= c.margin) {

@@ -1,14 +1,18 @@
-// requires: common.wgsl, maglev.wgsl, rk4.wgsl; provides: the entry points `advance` and
-// `bin_pilot`; twin of src/analysis/orbit.rs (stroboscopic sampling: dt = T / N, one sample
-// per period at forcing phase 0) and of the binning in src/sweep/mod.rs (`bin_index`).
+// requires: common.wgsl, maglev.wgsl, rk4.wgsl, LANES (prelude); provides: the entry points
+// `advance` and `bin_pilot`; twin of src/analysis/orbit.rs (`strobe_samples`: dt = T / N,
+// one sample per period at forcing phase 0) and of the binning in src/sweep/ (`bin_index`).
 //
-// One invocation per instance (column, initial state); instance i of the run is column
-// i / ics. Each dispatch advances global steps [step_begin, step_end) (at most
-// MAX_STEPS_PER_DISPATCH, so no invocation reaches lavapipe's silent 65 535-iteration loop
-// cap). Step g is step k = g % N of period p = g / N; after the last step of period p the
-// state is sample j = p - transient_periods when p >= transient_periods. Samples j < pilot go
-// to the pilot buffer (binned later by `bin_pilot` once the y range is known); the others are
-// binned at once. A stopped instance keeps its last good state and is skipped afterwards.
+// Instance i of the run is column i / ics, initial state i % ics. Each dispatch advances
+// global steps [step_begin, step_end): step g is step k = g % N of period p = g / N. After
+// the last step of period p the state is sample j = p - transient_periods when
+// p >= transient_periods. Samples j < pilot go to the pilot buffer (binned by `bin_pilot`
+// once the y range is known); the others are binned at once. A stopped instance keeps its
+// last good state and its status, and is skipped afterwards.
+//
+// Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
+// loops counted. Per dispatch an invocation runs at most MAX_STEPS_PER_DISPATCH (24 000)
+// inner iterations, one outer iteration per period touched (<= 24 000 / 4 + 1) and NP per
+// lane in `column_coeffs`: about 30 100 in all.
 
 @group(0) @binding(0) var<uniform> hd: Header;
 @group(0) @binding(1) var<storage, read> consts: array<real>;
@@ -18,6 +22,9 @@
 @group(0) @binding(5) var<storage, read_write> pilot: array<real>;
 @group(0) @binding(6) var<storage, read_write> tail: array<real>;
 @group(0) @binding(7) var<storage, read_write> hist: array<atomic<u32>>;
+// Entry k: cos(Omega tau) at the start, middle and end of step k of a period (uniform: all
+// invocations read the same entry; ~20 % faster than a storage array on lavapipe).
+@group(0) @binding(8) var<uniform> table: array<vec4<real>, TABLE_LEN>;
 
 const WORKGROUP: u32 = 64u;
 
@@ -49,76 +56,187 @@ fn observe(c: Coeffs, s: vec4<real>) -> real {
     }
 }
 
-// Adds y to the density histogram of column `col`, or counts it as outside the y range.
-fn bin_sample(col: u32, y: real, t: ptr<function, Track>) {
+// Adds y to the density histogram of column `col`; 1 when y lies outside the y range (not
+// binned), else 0.
+fn bin_sample(col: u32, y: real) -> u32 {
     let lo = consts[R_Y_LO];
     let hi = consts[R_Y_HI];
     if (!(y >= lo && y <= hi)) {
-        (*t).out_of_range += 1u;
-        return;
+        return 1u;
     }
     let b = min(u32((y - lo) * consts[R_Y_SCALE]), hd.bins - 1u);
     atomicAdd(&hist[b * hd.columns + col], 1u);
+    return 0u;
 }
 
+// The changing part of one instance that `advance` carries (its constants, Coeffs and dt,
+// stay in `let`s).
+struct Lane {
+    li: u32,
+    loaded: bool,
+    live: bool,
+    s: vec4<real>,
+    t: Track,
+    ext: vec2<real>,
+}
+
+// Column of instance li of the batch (clamped to the batch, for lanes past its end).
+fn lane_column(li: u32) -> u32 {
+    return (hd.first + min(li, hd.instances - 1u)) / hd.ics;
+}
+
+// Lane li of the batch; not `loaded` (never stored) past the batch's end or when stopped.
+fn load_lane(li: u32) -> Lane {
+    var l: Lane;
+    l.li = li;
+    if (li >= hd.instances) {
+        return l;
+    }
+    l.t = track[li];
+    l.live = l.t.status == STATUS_RUNNING;
+    l.loaded = l.live;
+    if (l.live) {
+        l.s = state[li];
+        l.ext = extent[li];
+    }
+    return l;
+}
+
+// The RK4 step T / N of a column (Coeffs::period() / N in src/analysis/orbit.rs).
+fn step_dt(c: Coeffs) -> real {
+    return consts[R_TWO_PI] / c.omega / real(hd.steps_per_period);
+}
+
+// One RK4 step of a lane with the step's cosines cs. Branch-free (a stopped lane is computed
+// but not updated) so that the lanes' dependency chains overlap in the inner loop; a stop
+// freezes the lane at its last good state and records the stop code.
+fn step_lane(c: Coeffs, dt: real, l: Lane, cs: vec4<real>) -> Lane {
+    var r = l;
+    let next = rk4_step_table(c, l.s, dt, cs.x, cs.y, cs.z);
+    let code = stop_code(c, next, 0.0);
+    r.t.status = select(l.t.status, code, l.live && code != STATUS_RUNNING);
+    r.live = l.live && code == STATUS_RUNNING;
+    r.s = select(l.s, next, r.live);
+    return r;
+}
+
+// After a period segment: a lane live before it (`was_live`) and stopped now stopped in p.
+fn mark_stop(l: Lane, was_live: bool, p: u32) -> Lane {
+    var r = l;
+    if (was_live && !l.live) {
+        r.t.period = p;
+    }
+    return r;
+}
+
+// Records sample j of a live lane: extremes, pilot or histogram, tail.
+fn sample_lane(c: Coeffs, l: Lane, j: u32) -> Lane {
+    if (!l.live) {
+        return l;
+    }
+    var r = l;
+    let y = observe(c, l.s);
+    r.ext = vec2<real>(min(l.ext.x, y), max(l.ext.y, y));
+    r.t.taken = j + 1u;
+    if (j < hd.pilot) {
+        pilot[l.li * max(hd.pilot, 1u) + j] = y;
+    } else {
+        r.t.out_of_range += bin_sample(lane_column(l.li), y);
+    }
+    let tail_from = hd.samples - hd.tail;
+    if (j >= tail_from) {
+        tail[l.li * max(hd.tail, 1u) + (j - tail_from)] = y;
+    }
+    return r;
+}
+
+fn store_lane(l: Lane) {
+    if (l.loaded) {
+        state[l.li] = l.s;
+        extent[l.li] = l.ext;
+        track[l.li] = l.t;
+    }
+}
+
+// Advances LANES (1, 2 or 4) consecutive instances per invocation side by side: the lanes
+// are independent dependency chains, which a latency-bound CPU adapter such as lavapipe
+// overlaps (GPUs hide latency with threads and use one lane). The inner loop holds the RK4
+// steps of one period segment and nothing else; sampling happens between segments (this
+// structure was ~2x faster on lavapipe than sampling inside the step loop).
 @compute @workgroup_size(64)
 fn advance(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let li = batch_index(wid, nwg, lid);
-    if (li >= hd.instances) {
+    let first = batch_index(wid, nwg, lid) * LANES;
+    if (first >= hd.instances) {
         return;
     }
-    var t = track[li];
-    if (t.status != STATUS_RUNNING) {
-        return;
+    var l0 = load_lane(first);
+    var l1: Lane;
+    var l2: Lane;
+    var l3: Lane;
+    let c0 = column_coeffs(lane_column(first));
+    var c1 = c0;
+    var c2 = c0;
+    var c3 = c0;
+    if (LANES > 1u) {
+        l1 = load_lane(first + 1u);
+        c1 = column_coeffs(lane_column(first + 1u));
     }
-    let col = (hd.first + li) / hd.ics;
-    let c = column_coeffs(col);
+    if (LANES > 2u) {
+        l2 = load_lane(first + 2u);
+        l3 = load_lane(first + 3u);
+        c2 = column_coeffs(lane_column(first + 2u));
+        c3 = column_coeffs(lane_column(first + 3u));
+    }
+    let dt0 = step_dt(c0);
+    let dt1 = step_dt(c1);
+    let dt2 = step_dt(c2);
+    let dt3 = step_dt(c3);
     let n = hd.steps_per_period;
-    let dt = consts[R_TWO_PI] / c.omega / real(n);
-    let pilot_stride = max(hd.pilot, 1u);
-    let tail_stride = max(hd.tail, 1u);
-    let tail_from = hd.samples - hd.tail;
-    var s = state[li];
-    var ext = extent[li];
-    var k = hd.step_begin % n;
-    var p = hd.step_begin / n;
-    for (var g = hd.step_begin; g < hd.step_end; g++) {
-        let m = R_TABLE + 2u * k;
-        let next = rk4_step_table(c, s, dt, consts[m], consts[m + 1u], consts[m + 2u]);
-        let code = stop_code(c, next, 0.0);
-        if (code != STATUS_RUNNING) {
-            t.status = code;
-            t.period = p;
-            break;
-        }
-        s = next;
-        k += 1u;
-        if (k == n) {
-            k = 0u;
-            if (p >= hd.transient_periods) {
-                let j = p - hd.transient_periods;
-                let y = observe(c, s);
-                ext = vec2<real>(min(ext.x, y), max(ext.y, y));
-                t.taken = j + 1u;
-                if (j < hd.pilot) {
-                    pilot[li * pilot_stride + j] = y;
-                } else {
-                    bin_sample(col, y, &t);
-                }
-                if (j >= tail_from) {
-                    tail[li * tail_stride + (j - tail_from)] = y;
-                }
+    var g = hd.step_begin;
+    while (g < hd.step_end && (l0.live || l1.live || l2.live || l3.live)) {
+        let p = g / n;
+        let k_end = min(hd.step_end, (p + 1u) * n) - p * n;
+        let was = vec4<bool>(l0.live, l1.live, l2.live, l3.live);
+        for (var k = g - p * n; k < k_end; k++) {
+            let cs = table[k];
+            l0 = step_lane(c0, dt0, l0, cs);
+            if (LANES > 1u) {
+                l1 = step_lane(c1, dt1, l1, cs);
             }
-            p += 1u;
+            if (LANES > 2u) {
+                l2 = step_lane(c2, dt2, l2, cs);
+                l3 = step_lane(c3, dt3, l3, cs);
+            }
+        }
+        g = p * n + k_end;
+        l0 = mark_stop(l0, was.x, p);
+        l1 = mark_stop(l1, was.y, p);
+        l2 = mark_stop(l2, was.z, p);
+        l3 = mark_stop(l3, was.w, p);
+        if (k_end == n && p >= hd.transient_periods) {
+            let j = p - hd.transient_periods;
+            l0 = sample_lane(c0, l0, j);
+            if (LANES > 1u) {
+                l1 = sample_lane(c1, l1, j);
+            }
+            if (LANES > 2u) {
+                l2 = sample_lane(c2, l2, j);
+                l3 = sample_lane(c3, l3, j);
+            }
         }
     }
-    state[li] = s;
-    extent[li] = ext;
-    track[li] = t;
+    store_lane(l0);
+    if (LANES > 1u) {
+        store_lane(l1);
+    }
+    if (LANES > 2u) {
+        store_lane(l2);
+        store_lane(l3);
+    }
 }
 
 // Bins the pilot samples of every instance once the y range is known.
@@ -137,7 +255,7 @@ fn bin_pilot(
     let stride = max(hd.pilot, 1u);
     let count = min(t.taken, hd.pilot);
     for (var j = 0u; j < count; j++) {
-        bin_sample(col, pilot[li * stride + j], &t);
+        t.out_of_range += bin_sample(col, pilot[li * stride + j]);
     }
     track[li] = t;
 }

@@ -14,6 +14,7 @@
 //! - [`analysis`]: stroboscopic orbits, periods, stability, Lyapunov, harmonic balance.
 
 pub mod analysis;
+pub mod bench;
 pub mod engine;
 pub mod error;
 pub mod gpu;

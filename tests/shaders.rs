@@ -60,8 +60,8 @@ fn float_widths(module: &naga::Module) -> Vec<u8> {
 #[test]
 fn each_precision_uses_only_its_own_float_type() {
     for variant in [Variant::Linearized, Variant::Full] {
-        let w32 = float_widths(&parse(&orbit_source(Precision::F32, variant)));
-        let w64 = float_widths(&parse(&orbit_source(Precision::F64, variant)));
+        let w32 = float_widths(&parse(&orbit_source(Precision::F32, variant, 4)));
+        let w64 = float_widths(&parse(&orbit_source(Precision::F64, variant, 4)));
         assert!(
             !w32.is_empty() && w32.iter().all(|&w| w == 4),
             "f32 build: {w32:?}"
@@ -95,7 +95,7 @@ fn struct_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>)
 /// Oracle: naga's layout of the WGSL structs against `#[repr(C)]` Rust (size, order, offsets).
 #[test]
 fn header_and_track_layouts_match_rust() {
-    let module = parse(&orbit_source(Precision::F32, Variant::Linearized));
+    let module = parse(&orbit_source(Precision::F32, Variant::Linearized, 1));
     let (span, members) = struct_layout(&module, "Header");
     assert_eq!(span as usize, std::mem::size_of::<Header>());
     let rust: Vec<(&str, usize)> = vec![
@@ -160,7 +160,7 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 /// Oracle: the Rust constants of `gpu::layout`, `model` and `sweep::Observable`.
 #[test]
 fn shared_constants_match_rust() {
-    let module = parse(&orbit_source(Precision::F64, Variant::Full));
+    let module = parse(&orbit_source(Precision::F64, Variant::Full, 2));
     let u = |name: &str| match constant(&module, name) {
         naga::Literal::U32(v) => v as usize,
         l => panic!("{name}: {l:?}"),
@@ -174,7 +174,8 @@ fn shared_constants_match_rust() {
     assert_eq!(u("R_Y_LO"), layout::R_Y_LO);
     assert_eq!(u("R_Y_HI"), layout::R_Y_HI);
     assert_eq!(u("R_Y_SCALE"), layout::R_Y_SCALE);
-    assert_eq!(u("R_TABLE"), layout::R_TABLE);
+    assert_eq!(u("R_LEN"), layout::R_LEN);
+    assert_eq!(u("TABLE_LEN"), layout::TABLE_LEN);
     assert_eq!(u("STATUS_RUNNING") as u32, layout::STATUS_RUNNING);
     assert_eq!(u("STATUS_DIVERGED") as u32, layout::STATUS_DIVERGED);
     assert_eq!(u("STATUS_CONTACT") as u32, layout::STATUS_CONTACT);

@@ -96,6 +96,9 @@ pub fn list_adapters() -> Vec<AdapterSummary> {
     adapters.iter().map(AdapterSummary::of).collect()
 }
 
+/// Compiled pipelines by configuration key.
+pub(crate) type PipelineCache = Vec<(String, Arc<super::orbit::OrbitPipelines>)>;
+
 /// An opened GPU: instance, adapter, device and queue, created once per process and shared
 /// (cheap to clone). Every wgpu call of the crate goes through `src/gpu/`.
 #[derive(Clone)]
@@ -107,7 +110,7 @@ pub struct Context {
     /// First uncaptured device error (device lost, validation outside a scope).
     lost: Arc<Mutex<Option<String>>>,
     /// Compiled pipelines, keyed by shader configuration.
-    pub(crate) pipelines: Arc<Mutex<Vec<(String, Arc<super::orbit::OrbitPipelines>)>>>,
+    pub(crate) pipelines: Arc<Mutex<PipelineCache>>,
 }
 
 impl fmt::Debug for Context {

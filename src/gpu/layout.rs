@@ -71,8 +71,13 @@ pub const R_Y_LO: usize = NP + 5;
 pub const R_Y_HI: usize = NP + 6;
 /// Offset of bins / (hi - lo).
 pub const R_Y_SCALE: usize = NP + 7;
-/// Offset of the forcing table: the 2N half-step cosines, then the first again.
-pub const R_TABLE: usize = NP + 8;
+/// Length of the consts array.
+pub const R_LEN: usize = NP + 8;
+
+/// Entries of the forcing table (uniform `table` in `shaders/orbit.wgsl`): entry k holds
+/// cos(Omega tau) at the start, middle and end of step k of a period (the values of
+/// `analysis::orbit::step_cosines`), so steps_per_period is at most this.
+pub const TABLE_LEN: usize = 2048;
 
 /// Instance running (or finished without a stop).
 pub const STATUS_RUNNING: u32 = 0;

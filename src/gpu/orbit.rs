@@ -6,12 +6,12 @@
 //! remaining samples binned as they come.
 
 use super::layout::{
-    Header, Track, R_I0, R_MU0, R_TABLE, R_TWO_PI, R_X_HI, R_X_LO, R_Y_HI, R_Y_LO, R_Y_SCALE,
-    STATUS_CONTACT, STATUS_DIVERGED,
+    Header, Track, R_I0, R_LEN, R_MU0, R_TWO_PI, R_X_HI, R_X_LO, R_Y_HI, R_Y_LO, R_Y_SCALE,
+    STATUS_CONTACT, STATUS_DIVERGED, TABLE_LEN,
 };
 use super::shader::orbit_source;
 use super::Context;
-use crate::analysis::orbit::cos_table;
+use crate::analysis::orbit::{cos_table, step_cosines};
 use crate::engine::Precision;
 use crate::error::{Error, Result};
 use crate::model::{Variant, MU0, NP};
@@ -20,9 +20,10 @@ use std::num::NonZeroU64;
 use std::sync::Arc;
 
 /// Most RK4 steps one invocation takes per dispatch. lavapipe silently ends every loop after
-/// 65 535 iterations per invocation (GPU_NOTES.md); the kernel adds NP + 1 iterations of
-/// set-up, and `bin_pilot` at most `PILOT_MAX`.
-pub const MAX_STEPS_PER_DISPATCH: u32 = 32_000;
+/// 65 535 iterations per invocation (GPU_NOTES.md); with the outer per-period loop and the
+/// set-up loops an invocation stays near 30 100 iterations (count in `shaders/orbit.wgsl`),
+/// and `bin_pilot` runs at most `PILOT_MAX`.
+pub const MAX_STEPS_PER_DISPATCH: u32 = 24_000;
 
 const WORKGROUP: u32 = 64;
 
@@ -35,6 +36,19 @@ pub struct Tuning {
     /// RK4 steps per dispatch (1..=MAX_STEPS_PER_DISPATCH; default: about 2^27 instance-steps
     /// per dispatch, so a dispatch lasts well under a second on lavapipe).
     pub steps_per_dispatch: Option<u32>,
+    /// Instances per invocation, 1, 2 or 4 (default: 4 on CPU adapters, 1 on GPUs).
+    pub lanes: Option<u32>,
+}
+
+impl Tuning {
+    /// Instances per invocation on `ctx`.
+    fn lanes(&self, ctx: &Context) -> u32 {
+        self.lanes.unwrap_or(if ctx.summary.device_type == "Cpu" {
+            4
+        } else {
+            1
+        })
+    }
 }
 
 /// The compiled orbit kernel of one precision and variant.
@@ -44,14 +58,19 @@ pub(crate) struct OrbitPipelines {
     bin_pilot: wgpu::ComputePipeline,
 }
 
-fn pipelines(ctx: &Context, precision: Precision, variant: Variant) -> Result<Arc<OrbitPipelines>> {
-    let key = format!("orbit {precision:?} {}", variant.name());
+fn pipelines(
+    ctx: &Context,
+    precision: Precision,
+    variant: Variant,
+    lanes: u32,
+) -> Result<Arc<OrbitPipelines>> {
+    let key = format!("orbit {precision:?} {} {lanes}", variant.name());
     let mut cache = ctx.pipelines.lock().unwrap_or_else(|p| p.into_inner());
     if let Some((_, p)) = cache.iter().find(|(k, _)| *k == key) {
         return Ok(p.clone());
     }
     let file = "orbit.wgsl (with common, maglev, rk4)";
-    let module = ctx.shader_module(file, &orbit_source(precision, variant))?;
+    let module = ctx.shader_module(file, &orbit_source(precision, variant, lanes))?;
     let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
@@ -68,6 +87,7 @@ fn pipelines(ctx: &Context, precision: Precision, variant: Variant) -> Result<Ar
         entry(1, storage(true)),
     ];
     entries.extend((2..8).map(|b| entry(b, storage(false))));
+    entries.push(entry(8, wgpu::BufferBindingType::Uniform));
     let layout = ctx
         .device
         .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -122,6 +142,7 @@ struct Buffers {
     consts: wgpu::Buffer,
     per_instance: [(wgpu::Buffer, u64); 5],
     hist: wgpu::Buffer,
+    table: wgpu::Buffer,
 }
 
 /// Runs an orbit sweep on the GPU in `precision`.
@@ -160,7 +181,15 @@ pub fn run_orbits(
             MAX_STEPS_PER_DISPATCH as f64,
         )?;
     }
-    let pipes = pipelines(ctx, precision, sweep.variant)?;
+    let lanes = tuning.lanes(ctx);
+    if !super::shader::LANES.contains(&lanes) {
+        return Err(Error::OutOfRange {
+            field: "tuning.lanes".into(),
+            value: lanes.to_string(),
+            allowed: "1, 2 or 4".into(),
+        });
+    }
+    let pipes = pipelines(ctx, precision, sweep.variant, lanes)?;
     Run::new(ctx, precision, tuning, sweep, measure, pipes)?.execute(progress)
 }
 
@@ -176,6 +205,7 @@ struct Run<'a> {
     batches: Vec<(u32, u32, wgpu::Buffer, wgpu::BindGroup)>,
     header: Header,
     chunk: u32,
+    lanes: u32,
     real: u64,
 }
 
@@ -231,6 +261,15 @@ impl<'a> Run<'a> {
                 return Err(too_big("a buffer", st * n_inst, limits.max_buffer));
             }
         }
+        let table_bytes = TABLE_LEN as u64 * 4 * real;
+        let uniform_limit = ctx.device.limits().max_uniform_buffer_binding_size;
+        if table_bytes > uniform_limit {
+            return Err(too_big(
+                "a uniform forcing table",
+                table_bytes,
+                uniform_limit,
+            ));
+        }
         let hist_bytes = measure.bins as u64 * sweep.x.steps as u64 * 4;
         if hist_bytes > limits.max_storage_binding {
             return Err(too_big(
@@ -252,11 +291,15 @@ impl<'a> Run<'a> {
             make("pilot", strides[3])?,
             make("tail", strides[4])?,
         ];
-        let consts_len = R_TABLE + 2 * s.steps_per_period as usize + 1;
         let bufs = Buffers {
-            consts: ctx.buffer("consts", consts_len as u64 * real, usage)?,
+            consts: ctx.buffer("consts", R_LEN as u64 * real, usage)?,
             per_instance,
             hist: ctx.buffer("histogram", hist_bytes, usage)?,
+            table: ctx.buffer(
+                "table",
+                table_bytes,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            )?,
         };
         let header = Header {
             columns: sweep.x.steps,
@@ -289,6 +332,7 @@ impl<'a> Run<'a> {
             batches: Vec::new(),
             header,
             chunk,
+            lanes: tuning.lanes(ctx),
             real,
         };
         let mut first = 0u64;
@@ -332,6 +376,10 @@ impl<'a> Run<'a> {
             binding: 7,
             resource: b.hist.as_entire_binding(),
         });
+        entries.push(wgpu::BindGroupEntry {
+            binding: 8,
+            resource: b.table.as_entire_binding(),
+        });
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("orbit batch"),
@@ -352,18 +400,23 @@ impl<'a> Run<'a> {
     /// per-instance records.
     fn upload(&self, y_range: (f64, f64)) {
         let sw = self.sweep;
-        let mut c = vec![0.0; R_TABLE];
+        let mut c = vec![0.0; R_LEN];
         c[..NP].copy_from_slice(&sw.base.values);
         c[R_I0] = sw.base.i0.unwrap_or(0.0);
         c[R_MU0] = MU0;
         c[R_TWO_PI] = 2.0 * std::f64::consts::PI;
         c[R_X_LO] = sw.x.lo;
         c[R_X_HI] = sw.x.hi;
-        let table = cos_table(self.measure.strobe.steps_per_period);
-        c.extend_from_slice(&table);
-        c.push(table[0]);
         let q = &self.ctx.queue;
         q.write_buffer(&self.bufs.consts, 0, &encode(self.precision, &c));
+        let table = cos_table(self.measure.strobe.steps_per_period);
+        let entries: Vec<f64> = (0..table.len() / 2)
+            .flat_map(|k| {
+                let [a, b, c] = step_cosines(&table, k);
+                [a, b, c, 0.0]
+            })
+            .collect();
+        q.write_buffer(&self.bufs.table, 0, &encode(self.precision, &entries));
         self.write_range(y_range);
         let ics = sw.x0.states();
         let n = sw.instances();
@@ -388,14 +441,21 @@ impl<'a> Run<'a> {
     fn write_range(&self, (lo, hi): (f64, f64)) {
         let scale = self.measure.bins as f64 / (hi - lo);
         let bytes = encode(self.precision, &[lo, hi, scale]);
-        debug_assert!(R_Y_HI == R_Y_LO + 1 && R_Y_SCALE == R_Y_LO + 2);
+        const { assert!(R_Y_HI == R_Y_LO + 1 && R_Y_SCALE == R_Y_LO + 2) };
         self.ctx
             .queue
             .write_buffer(&self.bufs.consts, R_Y_LO as u64 * self.real, &bytes);
     }
 
-    /// One dispatch of `pipeline` over every batch for global steps [begin, end).
-    fn dispatch(&self, pipeline: &wgpu::ComputePipeline, begin: u32, end: u32) -> Result<()> {
+    /// One dispatch of `pipeline` (`lanes` instances per invocation) over every batch for
+    /// global steps [begin, end).
+    fn dispatch(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        lanes: u32,
+        begin: u32,
+        end: u32,
+    ) -> Result<()> {
         let ctx = self.ctx;
         let max_dim = ctx.summary.max_workgroups_per_dim.max(1);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
@@ -408,7 +468,7 @@ impl<'a> Run<'a> {
                 ..self.header
             };
             ctx.queue.write_buffer(header, 0, bytemuck::bytes_of(&h));
-            let groups = count.div_ceil(WORKGROUP);
+            let groups = count.div_ceil(lanes).div_ceil(WORKGROUP);
             let y = groups.div_ceil(max_dim);
             let x = groups.div_ceil(y);
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -449,13 +509,13 @@ impl<'a> Run<'a> {
             if i == 1 {
                 range = self.pilot_range()?;
                 self.write_range(range);
-                self.dispatch(&self.pipes.bin_pilot, 0, 0)?;
+                self.dispatch(&self.pipes.bin_pilot, 1, 0, 0)?;
             }
             let mut g = a;
             while g < b {
                 progress.check()?;
                 let stop = b.min(g.saturating_add(self.chunk));
-                self.dispatch(&self.pipes.advance, g, stop)?;
+                self.dispatch(&self.pipes.advance, self.lanes, g, stop)?;
                 bar.inc(n_inst * (stop - g) as u64);
                 g = stop;
             }

@@ -1,0 +1,196 @@
+//! Throughput benchmark: the same orbit sweep on the GPU backend and on the CPU backend
+//! (all cores, and one thread), in one process.
+
+use crate::analysis::orbit::Strobe;
+use crate::engine::{Engine, Precision};
+use crate::error::{Error, Result};
+use crate::gpu::{Context, Tuning};
+use crate::model::{param_index, Params, Variant};
+use crate::sweep::{Axis, Observable, OrbitMeasure, Progress, Sweep, X0};
+use std::fmt;
+use std::time::Instant;
+
+/// Size of the benchmark sweep: `columns` values of kp in 7 700 - 13 000 (non-divergent, so
+/// every instance runs to the end), `periods` forcing periods of 200 RK4 steps each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BenchSize {
+    /// Instances (one per column, from rest).
+    pub columns: u32,
+    /// Forcing periods per instance (the last 16 are samples).
+    pub periods: u32,
+}
+
+impl Default for BenchSize {
+    fn default() -> Self {
+        BenchSize {
+            columns: 4096,
+            periods: 50,
+        }
+    }
+}
+
+impl BenchSize {
+    /// The benchmark sweep and measure of this size.
+    pub fn sweep(&self) -> Result<(Sweep, OrbitMeasure)> {
+        crate::model::check_range("size.columns", self.columns as f64, 1.0, 1e6)?;
+        crate::model::check_range("size.periods", self.periods as f64, 17.0, 1e5)?;
+        let sweep = Sweep {
+            variant: Variant::Linearized,
+            base: Params::default(),
+            x: Axis {
+                param: param_index("kp")?,
+                lo: 7700.0,
+                hi: 13000.0,
+                steps: self.columns,
+            },
+            x0: X0::Rest,
+        };
+        let measure = OrbitMeasure {
+            strobe: Strobe {
+                steps_per_period: 200,
+                transient_periods: self.periods - 16,
+                samples: 16,
+            },
+            observable: Observable::U,
+            bins: 256,
+            y_range: Some((-40.0, 60.0)),
+            tail: 16,
+        };
+        Ok((sweep, measure))
+    }
+}
+
+/// Wall time and work of one backend's run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timing {
+    /// Wall seconds, readback included.
+    pub seconds: f64,
+    /// Instance-steps integrated.
+    pub steps: u64,
+}
+
+impl Timing {
+    /// Instance-steps per second.
+    pub fn rate(&self) -> f64 {
+        self.steps as f64 / self.seconds
+    }
+}
+
+/// Throughputs of the same sweep on each backend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchReport {
+    /// The sweep size.
+    pub size: BenchSize,
+    /// Adapter of the GPU run.
+    pub adapter: String,
+    /// Precision of the GPU run.
+    pub precision: Precision,
+    /// GPU backend.
+    pub gpu: Timing,
+    /// CPU backend, all rayon threads.
+    pub cpu: Timing,
+    /// Rayon threads of the CPU run.
+    pub threads: usize,
+    /// CPU backend on one thread (the scalar reference), if measured.
+    pub cpu_single: Option<Timing>,
+}
+
+fn time(engine: &Engine, sweep: &Sweep, measure: &OrbitMeasure) -> Result<Timing> {
+    let t = Instant::now();
+    let r = engine.run_orbits(sweep, measure, &Progress::hidden())?;
+    Ok(Timing {
+        seconds: t.elapsed().as_secs_f64().max(1e-9),
+        steps: r.steps,
+    })
+}
+
+/// Runs the benchmark sweep of `size` on the GPU (`ctx`, `precision`; pipelines compiled
+/// before timing), on the CPU with all threads and, if `single_thread`, on one thread.
+///
+/// # Errors
+/// Invalid size; GPU errors; [`Error::Unsupported`] for f64 without `SHADER_F64`.
+pub fn run_bench(
+    ctx: &Context,
+    precision: Precision,
+    size: BenchSize,
+    single_thread: bool,
+) -> Result<BenchReport> {
+    let (sweep, measure) = size.sweep()?;
+    let gpu = Engine::Gpu {
+        ctx: ctx.clone(),
+        precision,
+        tuning: Tuning::default(),
+    };
+    // Warm-up: compiles the pipelines outside the timed run.
+    let (small, _) = BenchSize {
+        columns: 1,
+        periods: 17,
+    }
+    .sweep()?;
+    gpu.run_orbits(&small, &measure, &Progress::hidden())?;
+    let gpu_t = time(&gpu, &sweep, &measure)?;
+    let cpu_t = time(&Engine::Cpu, &sweep, &measure)?;
+    let cpu_single = if single_thread {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .map_err(|e| Error::Unsupported(format!("cannot start a one-thread pool: {e}")))?;
+        Some(pool.install(|| time(&Engine::Cpu, &sweep, &measure))?)
+    } else {
+        None
+    };
+    Ok(BenchReport {
+        size,
+        adapter: ctx.describe(),
+        precision,
+        gpu: gpu_t,
+        cpu: cpu_t,
+        threads: rayon::current_num_threads(),
+        cpu_single,
+    })
+}
+
+impl fmt::Display for BenchReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = match self.precision {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        };
+        writeln!(
+            f,
+            "sweep: {} instances x {} periods x 200 RK4 steps (kp 7700-13000, linearized)",
+            self.size.columns, self.size.periods
+        )?;
+        writeln!(
+            f,
+            "gpu  {p} on {}: {:.3e} instance-steps/s ({:.2} s)",
+            self.adapter,
+            self.gpu.rate(),
+            self.gpu.seconds
+        )?;
+        writeln!(
+            f,
+            "cpu  f64, {} threads: {:.3e} instance-steps/s ({:.2} s)",
+            self.threads,
+            self.cpu.rate(),
+            self.cpu.seconds
+        )?;
+        if let Some(c1) = self.cpu_single {
+            writeln!(
+                f,
+                "cpu  f64, 1 thread: {:.3e} instance-steps/s ({:.2} s)",
+                c1.rate(),
+                c1.seconds
+            )?;
+        }
+        write!(
+            f,
+            "ratio gpu/cpu: {:.2}x",
+            self.gpu.rate() / self.cpu.rate()
+        )?;
+        if let Some(c1) = self.cpu_single {
+            write!(f, ", gpu/cpu 1 thread: {:.2}x", self.gpu.rate() / c1.rate())?;
+        }
+        Ok(())
+    }
+}
