@@ -6,12 +6,19 @@ use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::Tuning;
 use maglev_bif::model::{param_index, Params, State, Variant};
 use maglev_bif::sweep::{Axis, Observable, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
+use maglev_bif::Error;
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, OnceLock};
 
 fn engine(precision: Precision) -> Engine {
+    tuned(precision, Tuning::default())
+}
+
+fn tuned(precision: Precision, tuning: Tuning) -> Engine {
     Engine::Gpu {
         ctx: gpu().clone(),
         precision,
-        tuning: Tuning::default(),
+        tuning,
     }
 }
 
@@ -53,45 +60,379 @@ fn run(e: &Engine, s: &Sweep, m: &OrbitMeasure) -> OrbitResult {
     e.run_orbits(s, m, &Progress::hidden()).unwrap()
 }
 
-fn rel(a: f64, b: f64, scale: f64) -> f64 {
-    (a - b).abs() / scale
+/// Largest |a - b| over the tails of instance i, relative to the largest |value|.
+fn tail_rel_diff(a: &OrbitResult, b: &OrbitResult, i: usize) -> f64 {
+    let scale = b.tail[i]
+        .iter()
+        .fold(0.0f64, |m, y| m.max(y.abs()))
+        .max(1e-300);
+    let d = a.tail[i]
+        .iter()
+        .zip(&b.tail[i])
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    d / scale
 }
 
 /// Oracle: MODEL.md §7.9 (kp = 9000 and 12000 are P1 with the given stroboscopic points)
-/// and the f64 CPU backend; f32 on the GPU must agree to 1e-3 relative.
+/// and the f64 CPU backend; f32 on the GPU must agree with both to 1e-3 relative.
 #[test]
 fn gpu_f32_matches_cpu_and_model_md_at_p1_points() {
     let want: [[f64; 4]; 2] = [
         [16.8263, 2.9437, -18.5548, -0.4555],
         [9.2533, 0.7634, -9.6425, 0.5834],
     ];
-    // Columns kp = 9000 and 12000 (two steps), 1000 transient periods, h = T/400 as in §7.9.
+    // Columns kp = 9000 and 12000, 1000 transient periods, h = T/400 as in §7.9.
     let s = kp_sweep(9000.0, 12000.0, 2, X0::Rest);
-    for (k, obs) in [Observable::U, Observable::Du, Observable::V, Observable::Dv]
-        .into_iter()
-        .enumerate()
-    {
+    let obs = [Observable::U, Observable::Du, Observable::V, Observable::Dv];
+    for (k, obs) in obs.into_iter().enumerate() {
         let m = measure(obs, 400, 1000, 8, 8);
         let g = run(&engine(Precision::F32), &s, &m);
         let c = run(&Engine::Cpu, &s, &m);
-        for col in 0..2 {
-            let scale = want[col].iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        for (col, w) in want.iter().enumerate() {
+            let scale = w.iter().fold(0.0f64, |a, b| a.max(b.abs()));
             assert_eq!(g.status[col], Status::Ok);
-            assert_eq!(
-                g.apparent_period(col),
-                Some(1),
-                "{obs:?} col {col}: {:?}",
-                g.tail[col]
-            );
+            assert_eq!(g.apparent_period(col), Some(1), "{obs:?} {:?}", g.tail[col]);
             let (gv, cv) = (*g.tail[col].last().unwrap(), *c.tail[col].last().unwrap());
             assert!(
-                rel(gv, cv, scale) < 1e-3,
+                (gv - cv).abs() < 1e-3 * scale,
                 "{obs:?} col {col}: gpu {gv} cpu {cv}"
             );
             assert!(
-                rel(gv, want[col][k], scale) < 1e-3,
+                (gv - w[k]).abs() < 1e-3 * scale,
                 "{obs:?} col {col}: gpu {gv}"
             );
         }
+    }
+}
+
+/// Oracle: MODEL.md §7.9, the P2 alternation u_P = 27.0194 / 1.0384 at kp = 7640.
+#[test]
+fn period_two_alternation_at_kp_7640_on_gpu_and_cpu() {
+    let s = kp_sweep(7640.0, 7640.0, 1, X0::Rest);
+    let m = measure(Observable::U, 400, 1000, 8, 8);
+    for (e, tol) in [(engine(Precision::F32), 1e-3), (Engine::Cpu, 1e-4)] {
+        let r = run(&e, &s, &m);
+        assert_eq!(
+            r.apparent_period(0),
+            Some(2),
+            "{}: {:?}",
+            e.describe(),
+            r.tail[0]
+        );
+        let t = &r.tail[0];
+        let (hi, lo) = (t[7].max(t[6]), t[7].min(t[6]));
+        assert!(
+            (hi - 27.0194).abs() < tol * 27.0194,
+            "{}: high {hi}",
+            e.describe()
+        );
+        assert!(
+            (lo - 1.0384).abs() < tol * 27.0194,
+            "{}: low {lo}",
+            e.describe()
+        );
+        assert!((t[5] - t[7]).abs() < tol * 27.0194, "alternation: {t:?}");
+    }
+}
+
+/// 256 columns across kp 7700-13000 from rest (P1, P2, P3 and quasi-periodic bands,
+/// MODEL.md §7.3), h = T/200, on the CPU backend (computed once for two tests).
+fn wide_sweep() -> (Sweep, OrbitMeasure) {
+    (
+        kp_sweep(7700.0, 13000.0, 256, X0::Rest),
+        measure(Observable::U, 200, 600, 64, 64),
+    )
+}
+
+fn wide_cpu() -> &'static OrbitResult {
+    static R: OnceLock<OrbitResult> = OnceLock::new();
+    R.get_or_init(|| {
+        let (s, m) = wide_sweep();
+        run(&Engine::Cpu, &s, &m)
+    })
+}
+
+/// Oracle: the f64 CPU backend; f32 is not bitwise comparable, so the claim is statistical:
+/// the apparent period (distinct stroboscopic points) agrees in at least 95 % of columns.
+#[test]
+fn apparent_period_agrees_with_cpu_in_95_percent_of_256_columns() {
+    let (s, m) = wide_sweep();
+    let g = run(&engine(Precision::F32), &s, &m);
+    let c = wide_cpu();
+    let agree = (0..256)
+        .filter(|&i| g.apparent_period(i) == c.apparent_period(i))
+        .count();
+    let periodic = (0..256).filter(|&i| c.apparent_period(i).is_some()).count();
+    assert!(agree >= 244, "agree in {agree} of 256 columns");
+    // Not vacuous: most of this range is periodic, with more than one period class.
+    assert!(periodic > 128, "{periodic} periodic columns");
+    let p2 = (0..256)
+        .filter(|&i| c.apparent_period(i) == Some(2))
+        .count();
+    assert!(p2 > 10 && p2 < periodic, "{p2} P2 columns of {periodic}");
+}
+
+/// Oracle: the f64 CPU backend. f64 on the GPU runs the same operations in the same order
+/// (forcing from the same table), so periodic columns must agree to 1e-10 relative.
+#[test]
+fn gpu_f64_matches_cpu_to_1e10_on_periodic_columns() {
+    let (s, m) = wide_sweep();
+    let g = run(&engine(Precision::F64), &s, &m);
+    let c = wide_cpu();
+    assert_eq!(g.status, c.status);
+    let mut checked = 0;
+    for i in (0..256).filter(|&i| c.apparent_period(i).is_some()) {
+        assert!(
+            tail_rel_diff(&g, c, i) < 1e-10,
+            "column {i}: {:?} vs {:?}",
+            g.tail[i],
+            c.tail[i]
+        );
+        checked += 1;
+    }
+    assert!(checked > 128);
+}
+
+/// kp 3000-4500 crosses the divergence boundary near 3750 (MODEL.md §7.3): a mix of
+/// diverging and bounded instances, four initial states per column.
+fn boundary_sweep(columns: u32) -> Sweep {
+    let x0 = X0::Grid {
+        lo: State::new(-2.0, 0.0, -2.0, 0.0),
+        hi: State::new(2.0, 0.0, 2.0, 0.0),
+        counts: [2, 1, 2, 1],
+    };
+    kp_sweep(3000.0, 4500.0, columns, x0)
+}
+
+/// Oracle: counting. The histogram plus the samples outside the y range hold columns x ICs
+/// x samples minus the samples that stopped instances never took; the range is wide enough
+/// for every bounded orbit (MODEL.md §7.9: |u| < 145), so only diverging instances (which
+/// pass 400 on their way to the bound 1e4) have samples outside it. On f64 the GPU's
+/// statuses and histogram equal the CPU's.
+#[test]
+fn histogram_total_is_all_samples_minus_those_of_stopped_instances() {
+    let s = boundary_sweep(16);
+    let mut m = measure(Observable::U, 100, 0, 48, 4);
+    m.y_range = Some((-400.0, 400.0));
+    let cpu = run(&Engine::Cpu, &s, &m);
+    for e in [engine(Precision::F32), engine(Precision::F64), Engine::Cpu] {
+        let r = run(&e, &s, &m);
+        let stopped: Vec<usize> = (0..r.status.len())
+            .filter(|&i| r.status[i] != Status::Ok)
+            .collect();
+        assert!(
+            !stopped.is_empty() && stopped.len() < r.status.len(),
+            "{}",
+            e.describe()
+        );
+        let missing: u64 = stopped
+            .iter()
+            .map(|&i| 48 - r.samples_taken[i] as u64)
+            .sum();
+        let outside: u64 = r.out_of_range.iter().map(|&o| o as u64).sum();
+        assert_eq!(
+            r.histogram_total() + outside,
+            16 * 4 * 48 - missing,
+            "{}",
+            e.describe()
+        );
+        for i in (0..r.status.len()).filter(|&i| r.status[i] == Status::Ok) {
+            assert_eq!(r.out_of_range[i], 0, "{}", e.describe());
+        }
+        for &i in &stopped {
+            // From rest with no transient, sample j is taken after period j: a stop in
+            // period p leaves exactly p samples.
+            match r.status[i] {
+                Status::Diverged { period } | Status::Contact { period } => {
+                    assert_eq!(r.samples_taken[i], period, "{}", e.describe())
+                }
+                Status::Ok => unreachable!(),
+            }
+        }
+        if !matches!(
+            e,
+            Engine::Gpu {
+                precision: Precision::F32,
+                ..
+            }
+        ) {
+            assert_eq!(r.status, cpu.status, "{}", e.describe());
+            assert_eq!(r.histogram, cpu.histogram, "{}", e.describe());
+        }
+    }
+}
+
+/// Oracle: the same run split differently. Batches of 64 instances, odd dispatch lengths
+/// (97 steps, not aligned to periods), 1 or 2 lanes per invocation and workgroups folded
+/// into a second dispatch dimension must reproduce the default run bit for bit, including
+/// divergence, the automatic range and the pilot binning.
+#[test]
+fn one_batch_equals_many_batches_chunks_and_lanes() {
+    let s = boundary_sweep(75);
+    let m = measure(Observable::V, 64, 20, 40, 8);
+    let whole = run(&engine(Precision::F32), &s, &m);
+    assert!(whole.status.iter().any(|st| *st != Status::Ok));
+    for tuning in [
+        Tuning {
+            batch: Some(64),
+            ..Tuning::default()
+        },
+        Tuning {
+            steps_per_dispatch: Some(97),
+            ..Tuning::default()
+        },
+        Tuning {
+            lanes: Some(1),
+            batch: Some(128),
+            steps_per_dispatch: Some(1000),
+            ..Tuning::default()
+        },
+        Tuning {
+            lanes: Some(2),
+            ..Tuning::default()
+        },
+        // 300 instances in 5 workgroups of 64, dispatched as 2 x 3.
+        Tuning {
+            lanes: Some(1),
+            workgroups_per_dim: Some(2),
+            ..Tuning::default()
+        },
+    ] {
+        assert_eq!(
+            run(&tuned(Precision::F32, tuning), &s, &m),
+            whole,
+            "{tuning:?}"
+        );
+    }
+}
+
+/// Oracle: MODEL.md §7.3 (kp <= 3750 diverges from rest). Every instance is reported as
+/// diverged, with the samples it took before; nothing non-finite is binned or kept.
+#[test]
+fn divergent_columns_are_reported_and_never_binned() {
+    let s = kp_sweep(3000.0, 3600.0, 8, X0::Rest);
+    let m = measure(Observable::U, 100, 0, 400, 16);
+    for e in [engine(Precision::F32), Engine::Cpu] {
+        let r = run(&e, &s, &m);
+        for i in 0..8 {
+            assert!(
+                matches!(r.status[i], Status::Diverged { .. }),
+                "{}: {:?}",
+                e.describe(),
+                r.status[i]
+            );
+        }
+        let taken: u64 = r.samples_taken.iter().map(|&t| t as u64).sum();
+        let outside: u64 = r.out_of_range.iter().map(|&t| t as u64).sum();
+        assert_eq!(r.histogram_total() + outside, taken);
+        assert!(r.y_range.0.is_finite() && r.y_range.1.is_finite());
+        assert!(r
+            .extent
+            .iter()
+            .flatten()
+            .all(|(a, b)| a.is_finite() && b.is_finite()));
+        assert!(r.tail.iter().flatten().all(|y| y.is_finite()));
+        let c = r.column_summary(&s.x, 0);
+        assert_eq!((c.ok, c.diverged), (0, 1));
+    }
+}
+
+fn full_sweep(f0: f64) -> Sweep {
+    let mut s = kp_sweep(7600.0, 9000.0, 2, X0::Rest);
+    s.variant = Variant::Full;
+    s.base.set("F0", f0, "F0").unwrap();
+    s
+}
+
+/// Oracle: the f64 CPU backend at a small amplitude (F0 = 30 kN, MODEL.md §7.6: steady, far
+/// from the rail): f32 to 1e-3, f64 to 1e-10 relative, for the frame displacement in metres.
+#[test]
+fn full_model_on_gpu_matches_cpu_at_30_kn() {
+    let s = full_sweep(3e4);
+    let m = measure(Observable::X, 400, 300, 8, 8);
+    let c = run(&Engine::Cpu, &s, &m);
+    for (p, tol) in [(Precision::F32, 1e-3), (Precision::F64, 1e-10)] {
+        let g = run(&engine(p), &s, &m);
+        for i in 0..2 {
+            assert_eq!(c.apparent_period(i), Some(1));
+            assert_eq!(g.status[i], Status::Ok);
+            assert!(
+                tail_rel_diff(&g, &c, i) < tol,
+                "{p:?} col {i}: {:?} vs {:?}",
+                g.tail[i],
+                c.tail[i]
+            );
+        }
+    }
+}
+
+/// Oracle: MODEL.md §7.6 (at 200 kN the full model reaches the rail): contact on both.
+#[test]
+fn full_model_reports_rail_contact_at_200_kn_on_gpu_and_cpu() {
+    let s = full_sweep(2e5);
+    let m = measure(Observable::Gap, 400, 50, 8, 8);
+    for e in [engine(Precision::F32), Engine::Cpu] {
+        let r = run(&e, &s, &m);
+        assert!(
+            r.status
+                .iter()
+                .all(|st| matches!(st, Status::Contact { .. })),
+            "{}: {:?}",
+            e.describe(),
+            r.status
+        );
+    }
+}
+
+/// Oracle: the f64 CPU backend; exercises every observable of the kernel (f64, same ops).
+#[test]
+fn every_observable_matches_cpu_in_f64() {
+    let s = kp_sweep(9000.0, 12000.0, 3, X0::Rest);
+    for obs in Observable::ALL {
+        let m = measure(obs, 100, 20, 6, 6);
+        let (g, c) = (
+            run(&engine(Precision::F64), &s, &m),
+            run(&Engine::Cpu, &s, &m),
+        );
+        for i in 0..3 {
+            assert!(
+                tail_rel_diff(&g, &c, i) < 1e-10,
+                "{obs:?}: {:?} vs {:?}",
+                g.tail[i],
+                c.tail[i]
+            );
+        }
+    }
+}
+
+/// Continuation is the CPU's: the GPU refuses it with an error that names the remedy.
+#[test]
+fn continuation_is_refused_on_the_gpu() {
+    let s = kp_sweep(9000.0, 12000.0, 3, X0::Continue);
+    let m = measure(Observable::U, 100, 20, 6, 6);
+    let e = engine(Precision::F32)
+        .run_orbits(&s, &m, &Progress::hidden())
+        .unwrap_err();
+    assert!(
+        matches!(&e, Error::Unsupported(msg) if msg.contains("--backend cpu")),
+        "{e}"
+    );
+}
+
+/// A run whose cancel flag is set stops with `Interrupted` on both backends.
+#[test]
+fn cancelled_runs_are_interrupted() {
+    let s = kp_sweep(9000.0, 12000.0, 3, X0::Rest);
+    let m = measure(Observable::U, 100, 20, 6, 6);
+    let p = Progress {
+        visible: false,
+        cancel: Some(Arc::new(AtomicBool::new(true))),
+    };
+    for e in [engine(Precision::F32), Engine::Cpu] {
+        assert!(
+            matches!(e.run_orbits(&s, &m, &p), Err(Error::Interrupted)),
+            "{}",
+            e.describe()
+        );
     }
 }

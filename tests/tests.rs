@@ -4,3 +4,4 @@ mod common;
 mod gpu_parity;
 mod reference;
 mod shaders;
+mod sweep;

@@ -38,6 +38,9 @@ pub struct Tuning {
     pub steps_per_dispatch: Option<u32>,
     /// Instances per invocation, 1, 2 or 4 (default: 4 on CPU adapters, 1 on GPUs).
     pub lanes: Option<u32>,
+    /// Workgroups per dispatch dimension before folding into the second (default and
+    /// maximum: the adapter's limit, 65 535 on lavapipe).
+    pub workgroups_per_dim: Option<u32>,
 }
 
 impl Tuning {
@@ -206,6 +209,7 @@ struct Run<'a> {
     header: Header,
     chunk: u32,
     lanes: u32,
+    max_dim: u32,
     real: u64,
 }
 
@@ -333,6 +337,10 @@ impl<'a> Run<'a> {
             header,
             chunk,
             lanes: tuning.lanes(ctx),
+            max_dim: tuning
+                .workgroups_per_dim
+                .unwrap_or(u32::MAX)
+                .clamp(1, ctx.summary.max_workgroups_per_dim.max(1)),
             real,
         };
         let mut first = 0u64;
@@ -457,7 +465,7 @@ impl<'a> Run<'a> {
         end: u32,
     ) -> Result<()> {
         let ctx = self.ctx;
-        let max_dim = ctx.summary.max_workgroups_per_dim.max(1);
+        let max_dim = self.max_dim.max(1);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for (first, count, header, group) in &self.batches {
             let h = Header {

@@ -191,8 +191,9 @@ pub fn bin_index(y: f64, lo: f64, hi: f64, scale: f64, bins: u32) -> Option<u32>
 }
 
 /// The automatic y range from the pilot extremes `(min, max)` of every instance that took a
-/// sample: the overall [min, max] widened by 5 % of its span on each side (by 5 % of |min|
-/// when the span is 0, by 1 when that is 0 too). `(-1, 1)` when no instance took a sample.
+/// sample: the overall [min, max] widened on each side by 5 % of its span or 1 % of its
+/// largest magnitude, whichever is more (by 1 when both are 0). `(-1, 1)` when no instance
+/// took a sample.
 pub fn auto_range(extents: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64) {
     let (lo, hi) = extents
         .into_iter()
@@ -202,14 +203,8 @@ pub fn auto_range(extents: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (-1.0, 1.0);
     }
-    let span = hi - lo;
-    let pad = if span > 0.0 {
-        0.05 * span
-    } else if lo != 0.0 {
-        0.05 * lo.abs()
-    } else {
-        1.0
-    };
+    let pad = (0.05 * (hi - lo)).max(0.01 * lo.abs().max(hi.abs()));
+    let pad = if pad > 0.0 { pad } else { 1.0 };
     (lo - pad, hi + pad)
 }
 
@@ -234,7 +229,8 @@ mod tests {
     #[test]
     fn auto_range_pads_the_span() {
         assert_eq!(auto_range([(0.0, 1.0), (-1.0, 0.5)]), (-1.1, 1.1));
-        assert_eq!(auto_range([(2.0, 2.0)]), (1.9, 2.1));
+        assert_eq!(auto_range([(200.0, 200.0)]), (198.0, 202.0));
+        assert_eq!(auto_range([(100.0, 101.0)]), (98.99, 102.01));
         assert_eq!(auto_range([(0.0, 0.0)]), (-1.0, 1.0));
         assert_eq!(auto_range(std::iter::empty()), (-1.0, 1.0));
     }

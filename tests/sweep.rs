@@ -1,0 +1,162 @@
+//! Sweep definitions and the CPU backend: axis and grid formulas, validation, the y range
+//! protocol and continuation.
+
+use maglev_bif::analysis::orbit::Strobe;
+use maglev_bif::engine::Engine;
+use maglev_bif::model::{param_index, Params, State, Variant};
+use maglev_bif::sweep::{Axis, Observable, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
+use maglev_bif::Error;
+
+fn kp_axis(lo: f64, hi: f64, steps: u32) -> Axis {
+    Axis {
+        param: param_index("kp").unwrap(),
+        lo,
+        hi,
+        steps,
+    }
+}
+
+fn sweep(x: Axis, x0: X0) -> Sweep {
+    Sweep {
+        variant: Variant::Linearized,
+        base: Params::default(),
+        x,
+        x0,
+    }
+}
+
+fn measure(transient: u32, samples: u32, y_range: Option<(f64, f64)>) -> OrbitMeasure {
+    OrbitMeasure {
+        strobe: Strobe {
+            steps_per_period: 200,
+            transient_periods: transient,
+            samples,
+        },
+        observable: Observable::U,
+        bins: 32,
+        y_range,
+        tail: samples.min(8),
+    }
+}
+
+fn cpu(s: &Sweep, m: &OrbitMeasure) -> OrbitResult {
+    Engine::Cpu.run_orbits(s, m, &Progress::hidden()).unwrap()
+}
+
+/// Oracle: the formula lo + (hi - lo) c / (steps - 1) by hand.
+#[test]
+fn axis_values_and_grid_states_follow_their_formulas() {
+    let a = kp_axis(1000.0, 3000.0, 5);
+    let v: Vec<f64> = (0..5).map(|c| a.value(c)).collect();
+    assert_eq!(v, [1000.0, 1500.0, 2000.0, 2500.0, 3000.0]);
+    assert_eq!(kp_axis(1000.0, 3000.0, 1).value(0), 1000.0);
+    let g = X0::Grid {
+        lo: State::new(0.0, 1.0, 2.0, 3.0),
+        hi: State::new(1.0, 1.0, 4.0, 3.0),
+        counts: [2, 1, 3, 1],
+    };
+    let s = g.states();
+    assert_eq!(g.per_column(), 6);
+    assert_eq!(s[0], State::new(0.0, 1.0, 2.0, 3.0));
+    assert_eq!(s[1], State::new(0.0, 1.0, 3.0, 3.0));
+    assert_eq!(s[5], State::new(1.0, 1.0, 4.0, 3.0));
+}
+
+fn field_of(e: Error) -> String {
+    match e {
+        Error::OutOfRange { field, .. } | Error::Invalid { field, .. } => field,
+        e => panic!("not a field error: {e}"),
+    }
+}
+
+/// Bad sweeps and measures give an error naming the field, never a panic.
+#[test]
+fn invalid_sweeps_name_the_field() {
+    let ok = sweep(kp_axis(8000.0, 9000.0, 4), X0::Rest);
+    let m = measure(10, 8, None);
+    let run = |s: &Sweep, m: &OrbitMeasure| {
+        field_of(
+            Engine::Cpu
+                .run_orbits(s, m, &Progress::hidden())
+                .unwrap_err(),
+        )
+    };
+    let mut s = ok.clone();
+    s.x.steps = 0;
+    assert_eq!(run(&s, &m), "sweep.x.steps");
+    let mut s = ok.clone();
+    s.x.lo = -5.0;
+    assert_eq!(run(&s, &m), "sweep.x.range");
+    let mut s = ok.clone();
+    s.x.param = 99;
+    assert_eq!(run(&s, &m), "sweep.x.param");
+    let mut s = ok.clone();
+    s.x0 = X0::Grid {
+        lo: State::zeros(),
+        hi: State::zeros(),
+        counts: [1, 0, 1, 1],
+    };
+    assert_eq!(run(&s, &m), "sweep.x0.counts");
+    s.x0 = X0::List(vec![State::new(f64::NAN, 0.0, 0.0, 0.0)]);
+    assert_eq!(run(&s, &m), "sweep.x0[0]");
+    let mut bad = m;
+    bad.bins = 0;
+    assert_eq!(run(&ok, &bad), "measure.bins");
+    let mut bad = m;
+    bad.tail = 9;
+    assert_eq!(run(&ok, &bad), "measure.tail");
+    let mut bad = m;
+    bad.y_range = Some((1.0, 1.0));
+    assert_eq!(run(&ok, &bad), "measure.y_range");
+    let mut bad = m;
+    bad.strobe.steps_per_period = 3;
+    assert_eq!(run(&ok, &bad), "measure.steps_per_period");
+}
+
+/// Oracle: MODEL.md §7.9 (kp = 9000 is P1 at u = 16.8263). A P1 column puts every sample
+/// into one bin of the automatic range; a given range that excludes it counts every sample
+/// as outside and bins none.
+#[test]
+fn y_range_automatic_or_given_and_outside_samples_counted() {
+    let s = sweep(kp_axis(9000.0, 9000.0, 1), X0::Rest);
+    let r = cpu(&s, &measure(1000, 40, None));
+    assert_eq!(r.status[0], Status::Ok);
+    assert!((r.tail[0][7] - 16.8263).abs() < 1e-3);
+    let (lo, hi) = r.extent[0].unwrap();
+    assert!(r.y_range.0 < lo && hi < r.y_range.1);
+    assert!(
+        r.y_range.1 - r.y_range.0 > 0.3,
+        "1 % of |u| on each side: {:?}",
+        r.y_range
+    );
+    assert_eq!(r.histogram_total(), 40);
+    // The point sits at the centre of its padded range, a row edge for an even row count:
+    // rounding noise may split it between the two middle rows, never further.
+    let rows: Vec<usize> = (0..32).filter(|&b| r.histogram[b] > 0).collect();
+    assert!(rows.iter().all(|&b| b == 15 || b == 16), "rows {rows:?}");
+    let r = cpu(&s, &measure(600, 40, Some((0.0, 10.0))));
+    assert_eq!(
+        (r.histogram_total(), r.out_of_range[0], r.samples_taken[0]),
+        (0, 40, 40)
+    );
+}
+
+/// Oracle: the independent run from rest (same function, same start). Continuation starts
+/// the upward sweep's first column and the downward sweep's last column from rest, keeps
+/// both directions, and every direction's histogram adds up to the total.
+#[test]
+fn continuation_keeps_both_directions_and_starts_from_rest() {
+    let axis = kp_axis(7600.0, 9000.0, 5);
+    let m = measure(200, 16, Some((-40.0, 60.0)));
+    let rest = cpu(&sweep(axis, X0::Rest), &m);
+    let cont = cpu(&sweep(axis, X0::Continue), &m);
+    assert_eq!(cont.ics, 2);
+    assert_eq!(cont.tail[cont.instance(0, 0)], rest.tail[0]);
+    assert_eq!(cont.tail[cont.instance(4, 1)], rest.tail[4]);
+    let [up, down] = cont.by_direction.clone().unwrap();
+    let sum: Vec<u32> = up.iter().zip(&down).map(|(a, b)| a + b).collect();
+    assert_eq!(sum, cont.histogram);
+    assert_eq!(up.iter().sum::<u32>(), 5 * 16);
+    // The columns in between start elsewhere, so they are genuinely continued runs.
+    assert_ne!(cont.tail[cont.instance(2, 0)], rest.tail[2]);
+}
