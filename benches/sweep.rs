@@ -1,1 +1,48 @@
-fn main() {}
+//! Criterion benchmark: the same small orbit sweep on the GPU backend (f32 and f64, when an
+//! adapter is present) and on the CPU backend, in instance-steps per second.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use maglev_bif::bench::BenchSize;
+use maglev_bif::engine::{Engine, Precision};
+use maglev_bif::gpu::{Context, Tuning};
+use maglev_bif::sweep::Progress;
+
+fn sweeps(c: &mut Criterion) {
+    let size = BenchSize {
+        columns: 1024,
+        periods: 20,
+    };
+    let (sweep, measure) = size.sweep().expect("valid benchmark size");
+    let steps = size.columns as u64 * size.periods as u64 * measure.strobe.steps_per_period as u64;
+    let mut engines = vec![Engine::Cpu];
+    match Context::open(None) {
+        Ok(ctx) => {
+            for precision in [Precision::F32, Precision::F64] {
+                if precision == Precision::F32 || ctx.summary.f64 {
+                    engines.push(Engine::Gpu {
+                        ctx: ctx.clone(),
+                        precision,
+                        tuning: Tuning::default(),
+                    });
+                }
+            }
+        }
+        Err(e) => eprintln!("GPU benchmarks skipped: {e}"),
+    }
+    let mut group = c.benchmark_group("orbit_sweep_1024x20x200");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(steps));
+    for engine in &engines {
+        group.bench_function(engine.describe(), |b| {
+            b.iter(|| {
+                engine
+                    .run_orbits(&sweep, &measure, &Progress::hidden())
+                    .expect("benchmark sweep runs")
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, sweeps);
+criterion_main!(benches);
