@@ -92,18 +92,14 @@ impl Error {
         }
     }
 
-    /// Whether the error is the user's to fix (exit code 2) rather than an environment or
-    /// internal failure (exit code 1).
-    pub fn is_user_error(&self) -> bool {
-        matches!(
-            self,
-            Error::OutOfRange { .. }
-                | Error::UnknownParam { .. }
-                | Error::Invalid { .. }
-                | Error::Scene { .. }
-                | Error::Unsupported(_)
-                | Error::Trajectory { .. }
-        )
+    /// Process exit code: 2 for input the user can fix (scene, flags, files), 130 for an
+    /// interruption, 1 for environment or GPU failures.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Interrupted => 130,
+            Error::NoAdapter { .. } | Error::Shader { .. } | Error::Gpu(_) => 1,
+            _ => 2,
+        }
     }
 }
 

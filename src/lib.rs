@@ -14,9 +14,14 @@
 //! - [`analysis`]: stroboscopic orbits, periods, stability, Lyapunov, harmonic balance.
 
 pub mod analysis;
+pub mod cli;
 pub mod engine;
 pub mod error;
 pub mod integrate;
 pub mod model;
+pub mod output;
+pub mod plots;
+pub mod render;
+pub mod scene;
 
 pub use error::{Error, Result};

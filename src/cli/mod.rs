@@ -1,0 +1,70 @@
+//! Command line: `render`, `stability`, `params` (clap derive). `run` dispatches; `main`
+//! prints the error chain and maps user errors to exit code 2.
+
+mod params;
+mod render;
+
+use crate::engine::{Backend, Precision};
+use crate::error::Result;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Nonlinear dynamics of a 2-DOF EMS maglev suspension: bifurcation diagrams, chaos maps,
+/// time responses and stability analysis, on the GPU (wgpu) and the CPU.
+#[derive(Debug, Parser)]
+#[command(name = "maglev-bif", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render scene files to PNG + CSV + resolved scene (no SCENE: the embedded default).
+    Render(RenderArgs),
+    /// Print every model parameter with its default, unit, allowed range and provenance.
+    Params,
+}
+
+/// Arguments of `render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Scene files (TOML). Without any, the embedded default scene is rendered.
+    pub scenes: Vec<PathBuf>,
+    /// Output folder for `<output>.png`, `.csv` and `.scene.toml` (created if missing).
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Override a scene field by dotted path, e.g. `--set params.kp=9000 --set plot.t_end=5`.
+    /// May be repeated; applies to every scene given.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Backend for parameter sweeps, overriding the scene's `backend` (default: the scene's,
+    /// which defaults to gpu).
+    #[arg(long, value_enum)]
+    pub backend: Option<Backend>,
+    /// GPU precision, overriding the scene's `precision` (f64 needs an adapter with SHADER_F64).
+    #[arg(long, value_enum)]
+    pub precision: Option<Precision>,
+    /// Pick the GPU adapter whose name contains this text (also: env MAGLEV_ADAPTER).
+    #[arg(long, value_name = "NAME")]
+    pub adapter: Option<String>,
+    /// Also write per-point raw data where the plot kind supports it (small sweeps).
+    #[arg(long)]
+    pub points: bool,
+    /// Hide progress bars and the summary lines.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(args) => render::run(&args),
+        Command::Params => {
+            print!("{}", params::table());
+            Ok(())
+        }
+    }
+}

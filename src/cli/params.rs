@@ -1,0 +1,34 @@
+//! `maglev-bif params`: the parameter table with defaults, units, ranges and provenance.
+
+use crate::model::{Derived, Params, PARAMS};
+
+/// The table as text, followed by the derived quantities of the default set.
+pub fn table() -> String {
+    let mut out = format!(
+        "{:<15} {:>12} {:<8} {:>25}  {:<4} {}\n",
+        "name", "default", "unit", "allowed range", "src", "meaning"
+    );
+    for p in PARAMS {
+        out.push_str(&format!(
+            "{:<15} {:>12} {:<8} {:>25}  {:<4} {}\n",
+            p.name,
+            format!("{}", p.default),
+            p.unit,
+            format!("{} ..= {}", p.min, p.max),
+            p.source.tag(),
+            p.doc
+        ));
+    }
+    out.push_str(
+        "also: omega [rad/s] instead of Omega; i0 [A] overrides the derived equilibrium current\n\
+         provenance: [P] seed paper, [D] derived, [A] assumption (MODEL.md §6)\n\n",
+    );
+    let d = Derived::new(&Params::default());
+    out.push_str(&format!(
+        "derived (defaults) [D]: W = {:.1} N, Km = {:.7} N m^2/A^2, i0 = {:.4} A, ki = {:.1} N/A, \
+         kc = {:.5e} N/m,\n  Me = {:.1} kg, De = {:.1} N s/m, Ke = {:.5e} N/m, w0 = {:.5} 1/s, \
+         omega = {:.4} rad/s\n",
+        d.w, d.km, d.i0, d.ki, d.kc, d.me, d.de, d.ke, d.w0, d.omega
+    ));
+    out
+}

@@ -1,0 +1,92 @@
+//! One builder per scene kind. Each kind's file holds its spec (the `[plot]` table, serde with
+//! unknown fields rejected), its validation and its `build`, which returns a [`Rendered`]:
+//! the figure, the raw-data table and any extra files.
+
+pub mod time_response;
+
+use crate::engine::{Backend, Precision};
+use crate::error::Result;
+use crate::model::{Params, Variant};
+use crate::output::Table;
+use crate::render::Figure;
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// What a scene draws; `kind` in the `[plot]` table selects the variant.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Plot {
+    /// Chosen quantities against time (MODEL.md §8 figures 2-4, 11-12).
+    TimeResponse(time_response::Spec),
+}
+
+impl Plot {
+    /// Whether the kind runs a parameter sweep (and so uses the backend).
+    pub fn uses_sweep(&self) -> bool {
+        match self {
+            Plot::TimeResponse(_) => false,
+        }
+    }
+
+    /// Checks every field of the spec; errors name `plot.<field>`.
+    pub fn validate(self, params: &Params, variant: Variant) -> Result<Plot> {
+        Ok(match self {
+            Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
+        })
+    }
+}
+
+/// A built figure with its raw data.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// What to draw.
+    pub figure: Figure,
+    /// Raw data written as `<stem>.csv`.
+    pub table: Table,
+    /// Extra files beside the PNG: (suffix appended to the stem, e.g. ".npy", bytes).
+    pub extra: Vec<(String, Vec<u8>)>,
+    /// Lines printed after rendering (divergence counts, detected periods ...).
+    pub summary: Vec<String>,
+    /// Provenance recorded in the resolved scene and the PNG (adapter, precision ...).
+    pub provenance: Vec<(String, String)>,
+}
+
+impl Rendered {
+    /// A rendered figure with no extra files, summary or provenance yet.
+    pub fn new(figure: Figure, table: Table) -> Rendered {
+        Rendered {
+            figure,
+            table,
+            extra: vec![],
+            summary: vec![],
+            provenance: vec![],
+        }
+    }
+}
+
+/// How to run: choices from the command line that are not part of the scene.
+#[derive(Debug, Clone, Default)]
+pub struct RunContext {
+    /// Backend override (`--backend`); `None` uses the scene's.
+    pub backend: Option<Backend>,
+    /// Precision override (`--precision`); `None` uses the scene's.
+    pub precision: Option<Precision>,
+    /// Adapter name filter (`--adapter`).
+    pub adapter: Option<String>,
+    /// Show progress bars.
+    pub progress: bool,
+    /// Also write per-point data where the kind supports it (`--points`).
+    pub points: bool,
+    /// Set by Ctrl-C; long runs stop between chunks with `Error::Interrupted`.
+    pub cancel: Arc<AtomicBool>,
+}
+
+/// Builds the figure and data of a validated scene.
+pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
+    let _ = ctx;
+    match &scene.plot {
+        Plot::TimeResponse(spec) => time_response::build(scene, spec),
+    }
+}

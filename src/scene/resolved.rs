@@ -1,0 +1,67 @@
+//! The resolved scene written beside every figure: every parameter including defaults and
+//! derived quantities, the plot spec with defaults filled in, tool version and backend. It is
+//! itself a valid scene file.
+
+use super::Scene;
+use crate::model::{Coeffs, Derived, PARAMS};
+
+/// TOML text of the resolved scene; `provenance` adds lines such as the adapter name.
+pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> String {
+    let mut root = toml::Table::new();
+    let s = |v: &str| toml::Value::String(v.to_string());
+    root.insert("title".into(), s(&scene.title));
+    root.insert("output".into(), s(&scene.output));
+    root.insert("model".into(), s(scene.model.name()));
+    root.insert(
+        "backend".into(),
+        toml::Value::try_from(scene.backend).expect("enum"),
+    );
+    root.insert(
+        "precision".into(),
+        toml::Value::try_from(scene.precision).expect("enum"),
+    );
+    let mut params = toml::Table::new();
+    for (spec, v) in PARAMS.iter().zip(scene.params.values) {
+        params.insert(spec.name.into(), toml::Value::Float(v));
+    }
+    if let Some(i0) = scene.params.i0 {
+        params.insert("i0".into(), toml::Value::Float(i0));
+    }
+    root.insert("params".into(), toml::Value::Table(params));
+    root.insert(
+        "image".into(),
+        toml::Value::try_from(scene.image).expect("image"),
+    );
+    root.insert(
+        "plot".into(),
+        toml::Value::try_from(&scene.plot).unwrap_or_else(|e| s(&format!("<{e}>"))),
+    );
+    let d = Derived::new(&scene.params);
+    let mut derived = table_of(&d);
+    derived.insert(
+        "normalised".into(),
+        toml::Value::Table(table_of(&Coeffs::from_derived(&scene.params.values, &d))),
+    );
+    root.insert("derived".into(), toml::Value::Table(derived));
+    let mut prov = toml::Table::new();
+    prov.insert(
+        "tool".into(),
+        s(concat!("maglev-bif ", env!("CARGO_PKG_VERSION"))),
+    );
+    for (k, v) in provenance {
+        prov.insert(k.clone(), s(v));
+    }
+    root.insert("provenance".into(), toml::Value::Table(prov));
+    let body = toml::to_string(&root).unwrap_or_default();
+    format!(
+        "# Resolved scene written by maglev-bif: every parameter, defaults included.\n\
+         # [derived] and [provenance] are informational and ignored when this file is loaded.\n{body}"
+    )
+}
+
+fn table_of<T: serde::Serialize>(v: &T) -> toml::Table {
+    toml::Value::try_from(v)
+        .ok()
+        .and_then(|v| v.as_table().cloned())
+        .unwrap_or_default()
+}

@@ -1,0 +1,102 @@
+//! `SceneFile` -> `Scene`: every error names the field path, the bad value and the allowed
+//! range.
+
+use super::{Scene, SceneFile};
+use crate::error::{Error, Result};
+use crate::model::{check_range, param_index, Derived, Params, Variant, PARAMS};
+
+/// Validates a parsed scene file.
+pub fn validate(f: SceneFile) -> Result<Scene> {
+    if f.title.trim().is_empty() {
+        return Err(Error::invalid("title", "must not be empty"));
+    }
+    let stem_ok = !f.output.is_empty()
+        && f.output
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+        && !f.output.starts_with('.');
+    if !stem_ok {
+        return Err(Error::OutOfRange {
+            field: "output".into(),
+            value: format!("{:?}", f.output),
+            allowed: "a file stem of letters, digits, '_', '-' and '.' (the folder is --out)"
+                .into(),
+        });
+    }
+    check_range("image.width", f.image.width as f64, 160.0, 8000.0)?;
+    check_range("image.height", f.image.height as f64, 120.0, 8000.0)?;
+    let params = resolve_params(&f)?;
+    check_model(&params, f.model)?;
+    let plot = f.plot.validate(&params, f.model)?;
+    Ok(Scene {
+        title: f.title,
+        output: f.output,
+        model: f.model,
+        backend: f.backend,
+        precision: f.precision,
+        params,
+        image: f.image,
+        plot,
+    })
+}
+
+/// Defaults plus the `[params]` overrides; `omega` (rad/s) and `i0` (A) are special.
+fn resolve_params(f: &SceneFile) -> Result<Params> {
+    let mut p = Params::default();
+    for (name, &value) in &f.params {
+        let field = format!("params.{name}");
+        match name.as_str() {
+            "omega" | "i0" => {}
+            _ => {
+                param_index(name).map_err(|_| Error::UnknownParam {
+                    name: field.clone(),
+                    known: format!(
+                        "{}, omega, i0",
+                        PARAMS.iter().map(|s| s.name).collect::<Vec<_>>().join(", ")
+                    ),
+                })?;
+                p.set(name, value, &field)?;
+            }
+        }
+    }
+    if let Some(&i0) = f.params.get("i0") {
+        check_range("params.i0", i0, 1e-6, 1e6)?;
+        p.i0 = Some(i0);
+    }
+    if let Some(&omega) = f.params.get("omega") {
+        if f.params.contains_key("Omega") {
+            return Err(Error::invalid(
+                "params.omega",
+                "give either omega (rad/s) or Omega (normalised), not both",
+            ));
+        }
+        let w0 = Derived::new(&p).w0;
+        check_range("params.omega", omega, 1e-4 * w0, 1e3 * w0)?;
+        p.set("Omega", omega / w0, "params.omega")?;
+    }
+    Ok(p)
+}
+
+/// Physical constraints that span several parameters.
+pub fn check_model(p: &Params, variant: Variant) -> Result<()> {
+    let d = Derived::new(p);
+    let ka = p.get("ka")?;
+    if d.me <= 0.0 {
+        return Err(Error::OutOfRange {
+            field: "params.ka".into(),
+            value: ka.to_string(),
+            allowed: format!(
+                "ka > -m1/ki = {:.6} A s^2/m (the apparent frame mass m1 + ki*ka must stay positive)",
+                -p.get("m1")? / d.ki
+            ),
+        });
+    }
+    if variant == Variant::Full && ka < 0.0 {
+        return Err(Error::OutOfRange {
+            field: "params.ka".into(),
+            value: ka.to_string(),
+            allowed: "ka >= 0 for model = \"full\" (MODEL.md §2.6)".into(),
+        });
+    }
+    Ok(())
+}
