@@ -2,6 +2,7 @@
 //! unknown fields rejected), its validation and its `build`, which returns a [`Rendered`]:
 //! the figure, the raw-data table and any extra files.
 
+pub mod phase_portrait;
 pub mod time_response;
 
 use crate::engine::{Backend, Precision};
@@ -20,13 +21,15 @@ use std::sync::Arc;
 pub enum Plot {
     /// Chosen quantities against time (MODEL.md §8 figures 2-4, 11-12).
     TimeResponse(time_response::Spec),
+    /// Trajectory in a state plane with the Poincaré section (figures 14-16).
+    PhasePortrait(phase_portrait::Spec),
 }
 
 impl Plot {
     /// Whether the kind runs a parameter sweep (and so uses the backend).
     pub fn uses_sweep(&self) -> bool {
         match self {
-            Plot::TimeResponse(_) => false,
+            Plot::TimeResponse(_) | Plot::PhasePortrait(_) => false,
         }
     }
 
@@ -34,6 +37,7 @@ impl Plot {
     pub fn validate(self, params: &Params, variant: Variant) -> Result<Plot> {
         Ok(match self {
             Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
+            Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
         })
     }
 }
@@ -88,5 +92,6 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
     let _ = ctx;
     match &scene.plot {
         Plot::TimeResponse(spec) => time_response::build(scene, spec),
+        Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
     }
 }

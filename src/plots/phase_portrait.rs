@@ -1,0 +1,201 @@
+//! `kind = "phase_portrait"`: after a transient, the trajectory in a pair of state variables
+//! as a thin line with the stroboscopic Poincaré points overlaid as dots; optionally a second
+//! panel with the Poincaré section alone over many more periods (paper figures 14-16).
+
+use super::Rendered;
+use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::analysis::period::detect_period;
+use crate::error::{Error, Result};
+use crate::integrate::rk4_step_table;
+use crate::model::{check_range, Derived, Maglev, Params, State, Stop, Variant};
+use crate::output::Table;
+use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+
+/// A normalised state variable (MODEL.md §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StateVar {
+    /// Frame displacement u = x/c0.
+    U,
+    /// Frame velocity du/dtau.
+    Du,
+    /// Relative displacement v = y/c0.
+    V,
+    /// Relative velocity dv/dtau.
+    Dv,
+}
+
+impl StateVar {
+    /// Index into the state vector.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Axis label.
+    pub fn label(self) -> &'static str {
+        match self {
+            StateVar::U => "u = x/c0 [-]",
+            StateVar::Du => "u' = du/dtau [-]",
+            StateVar::V => "v = y/c0 [-]",
+            StateVar::Dv => "v' = dv/dtau [-]",
+        }
+    }
+}
+
+/// The `[plot]` table of a phase portrait.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Spec {
+    /// Forcing periods integrated and discarded first (0..=1e6).
+    pub transient_periods: u32,
+    /// Periods of trajectory drawn (1..=10000).
+    pub periods: u32,
+    /// RK4 steps per forcing period (16..=10000).
+    pub steps_per_period: u32,
+    /// Horizontal variable.
+    pub x: StateVar,
+    /// Vertical variable.
+    pub y: StateVar,
+    /// Periods of the extra Poincaré-only panel (0 = no such panel; up to 1e6).
+    pub poincare_periods: u32,
+    /// Initial state (u, u', v, v'), normalised.
+    pub x0: [f64; 4],
+}
+
+impl Default for Spec {
+    fn default() -> Self {
+        Spec {
+            transient_periods: 1000,
+            periods: 60,
+            steps_per_period: 400,
+            x: StateVar::U,
+            y: StateVar::Du,
+            poincare_periods: 3000,
+            x0: [0.0; 4],
+        }
+    }
+}
+
+impl Spec {
+    /// Checks ranges; errors name `plot.<field>`.
+    pub fn validate(self, _params: &Params, _variant: Variant) -> Result<Spec> {
+        check_range("plot.transient_periods", self.transient_periods as f64, 0.0, 1e6)?;
+        check_range("plot.periods", self.periods as f64, 1.0, 1e4)?;
+        check_range("plot.steps_per_period", self.steps_per_period as f64, 16.0, 1e4)?;
+        check_range("plot.poincare_periods", self.poincare_periods as f64, 0.0, 1e6)?;
+        for (i, v) in self.x0.iter().enumerate() {
+            check_range(&format!("plot.x0[{i}]"), *v, -1e3, 1e3)?;
+        }
+        if self.x == self.y {
+            return Err(Error::invalid("plot.y", "choose a variable different from plot.x"));
+        }
+        Ok(self)
+    }
+}
+
+/// Integrates `periods` periods from `s`, calling `each_step` after every step and
+/// `each_period` after every period; a divergence or contact becomes an error with its time.
+fn run_periods(
+    m: &Maglev,
+    s: &mut State,
+    table: &[f64],
+    periods: u32,
+    w0: f64,
+    mut each_step: impl FnMut(&State),
+    mut each_period: impl FnMut(&State),
+) -> Result<()> {
+    let n = table.len() / 2;
+    let h = m.c.period() / n as f64;
+    for p in 0..periods {
+        for k in 0..n {
+            *s = rk4_step_table(m, s, h, step_cosines(table, k));
+            if let Some(stop) = m.stop(s, 0.0) {
+                let t = (p as f64 * m.c.period() + (k + 1) as f64 * h) / w0;
+                let what = match stop {
+                    Stop::Diverged => "diverged",
+                    Stop::Contact => "touched the rail",
+                };
+                return Err(Error::Trajectory {
+                    what: what.into(),
+                    t,
+                    hint: "choose parameters with a bounded response (see the bifurcation diagram)"
+                        .into(),
+                });
+            }
+            each_step(s);
+        }
+        each_period(s);
+    }
+    Ok(())
+}
+
+/// Integrates and builds the figure, the trajectory table and the Poincaré points file.
+pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
+    let m = Maglev::new(scene.model, &scene.params);
+    let w0 = Derived::new(&scene.params).w0;
+    let table = cos_table(spec.steps_per_period);
+    let mut s = State::from(spec.x0);
+    run_periods(&m, &mut s, &table, spec.transient_periods, w0, |_| {}, |_| {})?;
+    let (ix, iy) = (spec.x.index(), spec.y.index());
+    let mut traj: Vec<State> = vec![s];
+    let mut section: Vec<State> = vec![s];
+    run_periods(&m, &mut s, &table, spec.periods, w0, |x| traj.push(*x), |x| section.push(*x))?;
+    let mut long_section = section.clone();
+    if spec.poincare_periods > 0 {
+        let extra = spec.poincare_periods.saturating_sub(spec.periods);
+        run_periods(&m, &mut s, &table, extra, w0, |_| {}, |x| long_section.push(*x))?;
+    }
+    let period = detect_period(&long_section, 1e-5, 150);
+    let period_text = match period {
+        Some(p) => format!("period {p}"),
+        None => "aperiodic (no period <= 150)".to_string(),
+    };
+    let h = m.c.period() / spec.steps_per_period as f64;
+    let col = |v: &[State], i: usize| v.iter().map(|x| x[i]).collect::<Vec<_>>();
+    let dots = |v: &[State], label: &str, color: Rgb, size: f32| {
+        let mut sr = Series::new(Some(label.into()), col(v, ix), col(v, iy));
+        sr.color = Some(color);
+        sr.size = size;
+        Layer::Points(sr)
+    };
+    let mut line = Series::new(Some("trajectory".into()), col(&traj, ix), col(&traj, iy));
+    line.size = 0.8;
+    line.color = Some(Rgb(60, 90, 160));
+    let mut panels = vec![Panel {
+        title: Some(format!("trajectory, {} periods after {} transient", spec.periods, spec.transient_periods)),
+        x: Axis::auto(spec.x.label()),
+        y: Axis::auto(spec.y.label()),
+        layers: vec![Layer::Line(line), dots(&section, "Poincaré points", Rgb(220, 40, 30), 5.0)],
+        legend: true,
+    }];
+    if spec.poincare_periods > 0 {
+        panels.push(Panel {
+            title: Some(format!("Poincaré section, {} periods: {period_text}", long_section.len() - 1)),
+            x: Axis::auto(spec.x.label()),
+            y: Axis::auto(spec.y.label()),
+            layers: vec![dots(&long_section, "stroboscopic points", Rgb(20, 20, 20), 2.5)],
+            legend: false,
+        });
+    }
+    let tau0 = spec.transient_periods as f64 * m.c.period();
+    let data = Table::default()
+        .with("tau", "-", (0..traj.len()).map(|i| tau0 + i as f64 * h).collect())
+        .with("u", "-", col(&traj, 0))
+        .with("du", "-", col(&traj, 1))
+        .with("v", "-", col(&traj, 2))
+        .with("dv", "-", col(&traj, 3));
+    let mut points = Table::default()
+        .with("n", "period", (0..long_section.len()).map(|i| (spec.transient_periods as usize + i) as f64).collect())
+        .with("u", "-", col(&long_section, 0))
+        .with("du", "-", col(&long_section, 1))
+        .with("v", "-", col(&long_section, 2))
+        .with("dv", "-", col(&long_section, 3));
+    points.notes.push(format!("stroboscopic section at forcing phase 0; {period_text}"));
+    let figure = Figure { title: scene.title.clone(), panels, columns: 2 };
+    let mut out = Rendered::new(figure, data);
+    out.extra.push((".poincare.csv".into(), points.to_csv().into_bytes()));
+    out.summary.push(format!("Poincaré section: {period_text}"));
+    Ok(out)
+}
