@@ -70,6 +70,15 @@ pub enum Error {
         /// What to change.
         hint: String,
     },
+    /// The adaptive integrator could not go on: its step size underflowed or it spent its
+    /// step budget.
+    #[error("the integration failed at t = {t} (normalised time): {reason}")]
+    IntegrationFailed {
+        /// Time reached, normalised.
+        t: f64,
+        /// What happened and what to change.
+        reason: String,
+    },
     /// The run was interrupted (Ctrl-C); no output was written.
     #[error("interrupted; no output written")]
     Interrupted,
@@ -103,6 +112,7 @@ impl Error {
                 | Error::Scene { .. }
                 | Error::Unsupported(_)
                 | Error::Trajectory { .. }
+                | Error::IntegrationFailed { .. }
         )
     }
 }

@@ -4,8 +4,10 @@
 //! Integrations end early with a typed [`Outcome`] when the system reports a [`Stop`]
 //! (divergence, rail contact): a result is never silently NaN.
 
+pub mod dopri5;
 mod rk4;
 
+pub use dopri5::{Dopri5, Dopri5Stats, Tolerances};
 pub use rk4::{integrate_rk4, rk4_step, rk4_step_table};
 
 use crate::model::{excitation, Maglev, State, Stop};
