@@ -233,8 +233,8 @@ fn blow_up_is_reported_with_its_time() {
     }
 }
 
-/// Bad settings are errors naming the field, never panics; a spent step budget is an error
-/// with the time reached.
+/// Bad settings are errors naming the field, never panics; the step-size cap is honoured; a
+/// spent step budget is an error with the time reached.
 #[test]
 fn dopri5_rejects_bad_settings() {
     let sys = Blowup { bound: None };
@@ -260,6 +260,16 @@ fn dopri5_rejects_bad_settings() {
         matches!(run(d, 1.0, &[1.5]), Err(Error::Invalid { field, .. }) if field == "output_times")
     );
     assert!(matches!(run(d, -1.0, &[]), Err(Error::Invalid { field, .. }) if field == "t1"));
+    let zero_step = Dopri5 { max_step: 0.0, ..d };
+    assert!(
+        matches!(run(zero_step, 1.0, &[]), Err(Error::OutOfRange { field, .. }) if field == "dopri5.max_step")
+    );
+    let capped = Dopri5 {
+        max_step: 0.01,
+        ..d
+    };
+    let (_, _, stats) = run(capped, 1.0, &[]).unwrap();
+    assert!(stats.accepted >= 100, "max_step ignored: {stats}");
     let short = Dopri5 { max_steps: 2, ..d };
     match run(short, 9.0, &[]) {
         Err(Error::IntegrationFailed { t, .. }) => assert!(t > 0.0 && t < 9.0, "t = {t}"),

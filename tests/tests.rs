@@ -1,4 +1,5 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
 mod integrate;
+mod model;
 mod reference;

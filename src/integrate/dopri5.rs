@@ -239,7 +239,7 @@ impl Dopri5 {
         output_times: &[f64],
     ) -> Result<()> {
         self.tol.validate()?;
-        if !(self.max_step > 0.0) {
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err(Error::OutOfRange {
                 field: "dopri5.max_step".into(),
                 value: self.max_step.to_string(),
