@@ -2,6 +2,7 @@
 //! unknown fields rejected), its validation and its `build`, which returns a [`Rendered`]:
 //! the figure, the raw-data table and any extra files.
 
+pub mod axis;
 pub mod phase_portrait;
 pub mod time_response;
 

@@ -81,15 +81,33 @@ impl Default for Spec {
 impl Spec {
     /// Checks ranges; errors name `plot.<field>`.
     pub fn validate(self, _params: &Params, _variant: Variant) -> Result<Spec> {
-        check_range("plot.transient_periods", self.transient_periods as f64, 0.0, 1e6)?;
+        check_range(
+            "plot.transient_periods",
+            self.transient_periods as f64,
+            0.0,
+            1e6,
+        )?;
         check_range("plot.periods", self.periods as f64, 1.0, 1e4)?;
-        check_range("plot.steps_per_period", self.steps_per_period as f64, 16.0, 1e4)?;
-        check_range("plot.poincare_periods", self.poincare_periods as f64, 0.0, 1e6)?;
+        check_range(
+            "plot.steps_per_period",
+            self.steps_per_period as f64,
+            16.0,
+            1e4,
+        )?;
+        check_range(
+            "plot.poincare_periods",
+            self.poincare_periods as f64,
+            0.0,
+            1e6,
+        )?;
         for (i, v) in self.x0.iter().enumerate() {
             check_range(&format!("plot.x0[{i}]"), *v, -1e3, 1e3)?;
         }
         if self.x == self.y {
-            return Err(Error::invalid("plot.y", "choose a variable different from plot.x"));
+            return Err(Error::invalid(
+                "plot.y",
+                "choose a variable different from plot.x",
+            ));
         }
         Ok(self)
     }
@@ -137,15 +155,39 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let w0 = Derived::new(&scene.params).w0;
     let table = cos_table(spec.steps_per_period);
     let mut s = State::from(spec.x0);
-    run_periods(&m, &mut s, &table, spec.transient_periods, w0, |_| {}, |_| {})?;
+    run_periods(
+        &m,
+        &mut s,
+        &table,
+        spec.transient_periods,
+        w0,
+        |_| {},
+        |_| {},
+    )?;
     let (ix, iy) = (spec.x.index(), spec.y.index());
     let mut traj: Vec<State> = vec![s];
     let mut section: Vec<State> = vec![s];
-    run_periods(&m, &mut s, &table, spec.periods, w0, |x| traj.push(*x), |x| section.push(*x))?;
+    run_periods(
+        &m,
+        &mut s,
+        &table,
+        spec.periods,
+        w0,
+        |x| traj.push(*x),
+        |x| section.push(*x),
+    )?;
     let mut long_section = section.clone();
     if spec.poincare_periods > 0 {
         let extra = spec.poincare_periods.saturating_sub(spec.periods);
-        run_periods(&m, &mut s, &table, extra, w0, |_| {}, |x| long_section.push(*x))?;
+        run_periods(
+            &m,
+            &mut s,
+            &table,
+            extra,
+            w0,
+            |_| {},
+            |x| long_section.push(*x),
+        )?;
     }
     let period = detect_period(&long_section, 1e-5, 150);
     let period_text = match period {
@@ -164,38 +206,69 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     line.size = 0.8;
     line.color = Some(Rgb(60, 90, 160));
     let mut panels = vec![Panel {
-        title: Some(format!("trajectory, {} periods after {} transient", spec.periods, spec.transient_periods)),
+        title: Some(format!(
+            "trajectory, {} periods after {} transient",
+            spec.periods, spec.transient_periods
+        )),
         x: Axis::auto(spec.x.label()),
         y: Axis::auto(spec.y.label()),
-        layers: vec![Layer::Line(line), dots(&section, "Poincaré points", Rgb(220, 40, 30), 5.0)],
+        layers: vec![
+            Layer::Line(line),
+            dots(&section, "Poincaré points", Rgb(220, 40, 30), 5.0),
+        ],
         legend: true,
     }];
     if spec.poincare_periods > 0 {
         panels.push(Panel {
-            title: Some(format!("Poincaré section, {} periods: {period_text}", long_section.len() - 1)),
+            title: Some(format!(
+                "Poincaré section, {} periods: {period_text}",
+                long_section.len() - 1
+            )),
             x: Axis::auto(spec.x.label()),
             y: Axis::auto(spec.y.label()),
-            layers: vec![dots(&long_section, "stroboscopic points", Rgb(20, 20, 20), 2.5)],
+            layers: vec![dots(
+                &long_section,
+                "stroboscopic points",
+                Rgb(20, 20, 20),
+                2.5,
+            )],
             legend: false,
         });
     }
     let tau0 = spec.transient_periods as f64 * m.c.period();
     let data = Table::default()
-        .with("tau", "-", (0..traj.len()).map(|i| tau0 + i as f64 * h).collect())
+        .with(
+            "tau",
+            "-",
+            (0..traj.len()).map(|i| tau0 + i as f64 * h).collect(),
+        )
         .with("u", "-", col(&traj, 0))
         .with("du", "-", col(&traj, 1))
         .with("v", "-", col(&traj, 2))
         .with("dv", "-", col(&traj, 3));
     let mut points = Table::default()
-        .with("n", "period", (0..long_section.len()).map(|i| (spec.transient_periods as usize + i) as f64).collect())
+        .with(
+            "n",
+            "period",
+            (0..long_section.len())
+                .map(|i| (spec.transient_periods as usize + i) as f64)
+                .collect(),
+        )
         .with("u", "-", col(&long_section, 0))
         .with("du", "-", col(&long_section, 1))
         .with("v", "-", col(&long_section, 2))
         .with("dv", "-", col(&long_section, 3));
-    points.notes.push(format!("stroboscopic section at forcing phase 0; {period_text}"));
-    let figure = Figure { title: scene.title.clone(), panels, columns: 2 };
+    points.notes.push(format!(
+        "stroboscopic section at forcing phase 0; {period_text}"
+    ));
+    let figure = Figure {
+        title: scene.title.clone(),
+        panels,
+        columns: 2,
+    };
     let mut out = Rendered::new(figure, data);
-    out.extra.push((".poincare.csv".into(), points.to_csv().into_bytes()));
+    out.extra
+        .push((".poincare.csv".into(), points.to_csv().into_bytes()));
     out.summary.push(format!("Poincaré section: {period_text}"));
     Ok(out)
 }

@@ -1,0 +1,122 @@
+//! `AxisSpec`: a swept model parameter as written in a scene
+//! (`x = { param = "kp", range = [3000.0, 13000.0], steps = 800 }`), shared by every kind that
+//! sweeps (bifurcation, chaos maps, stability maps).
+
+use crate::error::{Error, Result};
+use crate::model::{check_range, param_index, PARAMS};
+use serde::{Deserialize, Serialize};
+
+/// A swept parameter: name, inclusive range and number of values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    /// Parameter name (see `maglev-bif params`).
+    pub param: String,
+    /// First and last value, in the parameter's unit.
+    pub range: [f64; 2],
+    /// Number of values (columns or rows).
+    pub steps: u32,
+}
+
+impl AxisSpec {
+    /// Checks the parameter name, the range against the parameter's allowed range, and
+    /// `1 <= steps <= max_steps`; `field` is the path used in errors (e.g. "plot.x").
+    pub fn validate(&self, field: &str, max_steps: u32) -> Result<()> {
+        let i = param_index(&self.param).map_err(|e| match e {
+            Error::UnknownParam { known, .. } => Error::UnknownParam {
+                name: format!("{field}.param = {}", self.param),
+                known,
+            },
+            e => e,
+        })?;
+        let spec = &PARAMS[i];
+        for (k, v) in self.range.iter().enumerate() {
+            check_range(&format!("{field}.range[{k}]"), *v, spec.min, spec.max)?;
+        }
+        if self.range[0] >= self.range[1] {
+            return Err(Error::invalid(
+                format!("{field}.range"),
+                format!("{:?} must be increasing (lo < hi)", self.range),
+            ));
+        }
+        check_range(
+            &format!("{field}.steps"),
+            self.steps as f64,
+            1.0,
+            max_steps as f64,
+        )
+    }
+
+    /// Index of the parameter in `PARAMS` (valid after `validate`).
+    pub fn index(&self) -> usize {
+        param_index(&self.param).expect("validated axis")
+    }
+
+    /// Value number `i`: lo + (hi - lo) i / (steps - 1); a single step gives lo.
+    pub fn value(&self, i: u32) -> f64 {
+        let [lo, hi] = self.range;
+        if self.steps <= 1 {
+            lo
+        } else {
+            lo + (hi - lo) * i as f64 / (self.steps - 1) as f64
+        }
+    }
+
+    /// Axis label with unit, e.g. "kp [A/m]".
+    pub fn label(&self) -> String {
+        let unit = PARAMS[self.index()].unit;
+        format!("{} [{unit}]", self.param)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: values and errors worked out by hand.
+    #[test]
+    fn axis_values_and_errors() {
+        let a = AxisSpec {
+            param: "kp".into(),
+            range: [1000.0, 2000.0],
+            steps: 5,
+        };
+        a.validate("plot.x", 100).unwrap();
+        assert_eq!(a.value(0), 1000.0);
+        assert_eq!(a.value(4), 2000.0);
+        assert_eq!(a.value(1), 1250.0);
+        assert_eq!(a.label(), "kp [A/m]");
+        let bad = AxisSpec {
+            steps: 0,
+            ..a.clone()
+        };
+        assert!(bad
+            .validate("plot.x", 100)
+            .unwrap_err()
+            .to_string()
+            .contains("plot.x.steps"));
+        let bad = AxisSpec {
+            param: "kq".into(),
+            ..a.clone()
+        };
+        assert!(bad
+            .validate("plot.x", 100)
+            .unwrap_err()
+            .to_string()
+            .contains("plot.x.param"));
+        let bad = AxisSpec {
+            range: [2.0, 1.0],
+            ..a.clone()
+        };
+        assert!(bad.validate("plot.x", 100).is_err());
+        let bad = AxisSpec {
+            range: [-1.0, 1.0],
+            ..a
+        };
+        assert!(bad
+            .validate("plot.x", 100)
+            .unwrap_err()
+            .to_string()
+            .contains("plot.x.range[0]"));
+    }
+}
