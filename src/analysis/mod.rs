@@ -3,3 +3,4 @@
 
 pub mod orbit;
 pub mod period;
+pub mod stability;

@@ -7,6 +7,7 @@ mod jacobian;
 mod maglev;
 mod params;
 
+pub(crate) use derived::ix;
 pub use derived::{Coeffs, Derived, MU0};
 
 pub use input::{bump, excitation};
