@@ -3,3 +3,4 @@
 mod integrate;
 mod model;
 mod reference;
+mod stability;
