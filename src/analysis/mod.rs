@@ -1,5 +1,7 @@
 //! Analyses of the model: stroboscopic orbits, period detection (and, in later modules,
 //! stability, Lyapunov exponents, harmonic balance).
 
+pub mod lyapunov;
 pub mod orbit;
 pub mod period;
+pub mod spectrum;

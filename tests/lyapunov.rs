@@ -1,0 +1,246 @@
+//! Lyapunov exponents and spectra (CPU, f64) against independent oracles: equilibrium
+//! eigenvalues, the divergence of the field, Floquet multipliers, MODEL.md §7.3-7.9.
+
+use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
+use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
+use maglev_bif::analysis::spectrum::lyapunov_spectrum;
+use maglev_bif::model::{Derived, Maglev, Params, State, Stop, Variant};
+use nalgebra::{Complex, Matrix4};
+
+/// Parameter set: defaults (kd = -0.9, ka = 0.5, Omega = 3.4, F0 = 11000 kN) with overrides.
+fn params(set: &[(&str, f64)]) -> Params {
+    let mut p = Params::default();
+    for &(name, value) in set {
+        p.set(name, value, name).unwrap();
+    }
+    p
+}
+
+fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
+    LyapunovSpec {
+        strobe: Strobe {
+            steps_per_period,
+            transient_periods,
+            samples,
+        },
+        max_period: 64,
+        period_tol: 1e-5,
+        dead_band: 1e-3,
+    }
+}
+
+fn bounded(p: &Params, variant: Variant, s0: State, spec: &LyapunovSpec) -> (f64, f64, Class) {
+    let m = Maglev::new(variant, p);
+    match largest_lyapunov(&m, Derived::new(p).w0, s0, spec).unwrap() {
+        Lyapunov::Bounded(r) => (r.lle, r.lle_per_s, r.class),
+        other => panic!("expected a bounded orbit, got {other:?}"),
+    }
+}
+
+/// Largest real part (1/s) of the eigenvalues of the dimensional equilibrium Jacobian A of
+/// MODEL.md §5 (x1 = x, x2 = x', x3 = y, x4 = y'), computed here with nalgebra.
+fn max_real_eigenvalue_si(p: &Params) -> f64 {
+    let d = Derived::new(p);
+    let (me, de, ke) = (d.me, d.de, d.ke);
+    let (k1, c, m2) = (
+        p.get("k1").unwrap(),
+        p.get("c").unwrap(),
+        p.get("m2").unwrap(),
+    );
+    let s = (me + m2) / (me * m2);
+    #[rustfmt::skip]
+    let a = Matrix4::new(
+        0.0, 1.0, 0.0, 0.0,
+        -ke / me, -de / me, k1 / me, c / me,
+        0.0, 0.0, 0.0, 1.0,
+        ke / me, de / me, -k1 * s, -c * s,
+    );
+    a.complex_eigenvalues()
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Oracle: with k3 = 0 the tangent dynamics is the equilibrium linearisation for any forcing,
+/// so the largest exponent is the largest real part of the eigenvalues of MODEL.md §5's A
+/// (nalgebra, here), and MODEL.md §7.1 prints it for the default set: -1.19687 1/s.
+/// The full model at rest (F0 = 0) has the same linearisation.
+#[test]
+fn linear_case_exponent_equals_largest_eigenvalue_real_part() {
+    let p = params(&[("k3", 0.0)]);
+    let want = max_real_eigenvalue_si(&p);
+    assert!((want + 1.19687).abs() < 1e-5, "eigenvalue oracle {want}");
+    let w0 = Derived::new(&p).w0;
+    let sp = spec(100, 500, 16000);
+    let (lle, per_s, class) = bounded(&p, Variant::Linearized, State::zeros(), &sp);
+    assert!(
+        (per_s - want).abs() < 1e-3 * want.abs(),
+        "{per_s} vs {want}"
+    );
+    assert!((lle * w0 - per_s).abs() < 1e-12);
+    assert_eq!(class, Class::Period(1));
+
+    let p = params(&[("F0", 0.0)]);
+    let want = max_real_eigenvalue_si(&p);
+    let (_, per_s, _) = bounded(&p, Variant::Full, State::zeros(), &sp);
+    assert!(
+        (per_s - want).abs() < 1e-3 * want.abs(),
+        "full: {per_s} vs {want}"
+    );
+}
+
+/// Oracle: the sum of all exponents is the mean divergence of the field, for the linearised
+/// model a constant. From MODEL.md §3: u'' = (... - dl u' + ze v' ...)/gam and
+/// v'' = -u'' - (ze v' + ...)/mu, so tr J = -dl/gam - ze/gam - ze/mu. Checked at a chaotic
+/// point, where the Jacobian changes along the orbit but its trace does not.
+#[test]
+fn spectrum_sum_equals_the_divergence_of_the_field() {
+    let p = params(&[("kp", 4500.0)]);
+    let m = Maglev::new(Variant::Linearized, &p);
+    let c = &m.c;
+    let div = -(c.dl + c.ze) / c.gam - c.ze / c.mu;
+    assert!((div - m.divergence_linearized()).abs() < 1e-12 * div.abs());
+    let s = lyapunov_spectrum(
+        &m,
+        Derived::new(&p).w0,
+        State::zeros(),
+        &spec(400, 200, 500),
+    )
+    .unwrap();
+    let sum: f64 = s.exponents.iter().sum();
+    assert!((sum - div).abs() < 1e-4 * div.abs(), "sum {sum} vs {div}");
+    assert!(s.exponents.windows(2).all(|w| w[0] >= w[1]));
+    assert_eq!(s.class, Class::Chaotic);
+    assert!(
+        s.kaplan_yorke > 1.0 && s.kaplan_yorke < 4.0,
+        "{}",
+        s.kaplan_yorke
+    );
+}
+
+/// Oracle: at the P1 point kp = 12000 (MODEL.md §7.9) the exponents are log|rho_i| / T of
+/// the Floquet multipliers rho_i, here the eigenvalues of a monodromy matrix from central
+/// differences of the one-period map `advance_period` (no tangent code involved).
+#[test]
+fn p1_exponents_equal_log_floquet_multipliers_over_the_period() {
+    let p = params(&[("kp", 12000.0)]);
+    let m = Maglev::new(Variant::Linearized, &p);
+    let w0 = Derived::new(&p).w0;
+    let table = cos_table(400);
+    let mut x = State::zeros();
+    for _ in 0..1000 {
+        x = advance_period(&m, &x, &table).unwrap();
+    }
+    let fixed = advance_period(&m, &x, &table).unwrap();
+    assert!(
+        (fixed - x).amax() < 1e-9 * x.amax(),
+        "not at the fixed point"
+    );
+    let mut mono = Matrix4::zeros();
+    for k in 0..4 {
+        let d = 1e-6 * (1.0 + x[k].abs());
+        let (mut xp, mut xm) = (x, x);
+        xp[k] += d;
+        xm[k] -= d;
+        let col = (advance_period(&m, &xp, &table).unwrap()
+            - advance_period(&m, &xm, &table).unwrap())
+            / (2.0 * d);
+        mono.set_column(k, &col);
+    }
+    let period = m.c.period();
+    let mut floquet: Vec<f64> = mono
+        .complex_eigenvalues()
+        .iter()
+        .map(|r: &Complex<f64>| r.norm().ln() / period)
+        .collect();
+    floquet.sort_by(|a, b| b.total_cmp(a));
+
+    // Both multiplier pairs are complex: a single tangent vector's log-growth carries a
+    // bounded oscillating term, so the window must be long for 1e-3; the area spanned by
+    // two vectors grows exactly like |rho|^2, so pair sums of the spectrum are sharp.
+    let sp = spec(400, 1000, 12000);
+    let (lle, _, class) = bounded(&p, Variant::Linearized, State::zeros(), &sp);
+    assert_eq!(class, Class::Period(1));
+    assert!(lle < 0.0);
+    assert!(
+        (lle - floquet[0]).abs() < 1e-3 * floquet[0].abs(),
+        "{lle} vs {floquet:?}"
+    );
+    let s = lyapunov_spectrum(&m, w0, State::zeros(), &spec(400, 1000, 2000)).unwrap();
+    let e = s.exponents;
+    for (got, want) in e.iter().zip(&floquet) {
+        assert!(
+            (got - want).abs() < 1e-2 * want.abs(),
+            "{e:?} vs {floquet:?}"
+        );
+    }
+    for pair in [0, 2] {
+        let (got, want) = (e[pair] + e[pair + 1], floquet[pair] + floquet[pair + 1]);
+        assert!(
+            (got - want).abs() < 1e-6 * want.abs(),
+            "pair {pair}: {e:?} vs {floquet:?}"
+        );
+    }
+    assert_eq!(s.kaplan_yorke, 0.0);
+}
+
+/// Oracle: MODEL.md §7.3/§7.4 (independent two-trajectory LLE): kp = 4500 chaotic with LLE
+/// +0.04..+0.09, kp = 7590 chaotic and clearly positive (+0.002..+0.024 over 300 periods),
+/// kp = 7640 period 2 (§7.9). Bands, not digits: chaotic exponents converge slowly.
+#[test]
+fn chaotic_points_are_positive_and_kp_7640_is_period_two() {
+    let (lle, per_s, class) = bounded(
+        &params(&[("kp", 4500.0)]),
+        Variant::Linearized,
+        State::zeros(),
+        &spec(400, 500, 1000),
+    );
+    assert_eq!(class, Class::Chaotic);
+    assert!((0.04..=0.09).contains(&lle), "kp 4500: {lle}");
+    assert!(per_s > 0.0);
+    let (lle, _, class) = bounded(
+        &params(&[("kp", 7590.0)]),
+        Variant::Linearized,
+        State::zeros(),
+        &spec(400, 500, 2000),
+    );
+    assert_eq!(class, Class::Chaotic);
+    assert!((0.005..=0.04).contains(&lle), "kp 7590: {lle}");
+    let (lle, _, class) = bounded(
+        &params(&[("kp", 7640.0)]),
+        Variant::Linearized,
+        State::zeros(),
+        &spec(400, 1000, 300),
+    );
+    assert_eq!(class, Class::Period(2));
+    assert!(lle < -1e-3, "kp 7640: {lle}");
+}
+
+/// Oracle: MODEL.md §7.3 (kp <= 3750 diverges; kp = 3000 is below the a4 > 0 bound 3005.89)
+/// and §7.6 (the full model at F0 = 200 kN reaches the rail).
+#[test]
+fn divergent_and_rail_touching_instances_report_their_status() {
+    let p = params(&[("kp", 3000.0)]);
+    let m = Maglev::new(Variant::Linearized, &p);
+    let w0 = Derived::new(&p).w0;
+    let sp = spec(400, 100, 100);
+    let r = largest_lyapunov(&m, w0, State::zeros(), &sp).unwrap();
+    assert!(
+        matches!(
+            r,
+            Lyapunov::Stopped {
+                stop: Stop::Diverged,
+                ..
+            }
+        ),
+        "{r:?}"
+    );
+    assert_eq!(r.class(), Class::Diverged);
+    let e = lyapunov_spectrum(&m, w0, State::zeros(), &sp).unwrap_err();
+    assert!(matches!(e, maglev_bif::Error::Trajectory { .. }), "{e:?}");
+
+    let p = params(&[("F0", 2e5)]);
+    let m = Maglev::new(Variant::Full, &p);
+    let r = largest_lyapunov(&m, w0, State::zeros(), &sp).unwrap();
+    assert_eq!(r.class(), Class::Contact, "{r:?}");
+}
