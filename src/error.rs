@@ -70,6 +70,15 @@ pub enum Error {
         /// What to change.
         hint: String,
     },
+    /// The adaptive integrator could not go on: its step size underflowed or it spent its
+    /// step budget.
+    #[error("the integration failed at t = {t} (normalised time): {reason}")]
+    IntegrationFailed {
+        /// Time reached, normalised.
+        t: f64,
+        /// What happened and what to change.
+        reason: String,
+    },
     /// The run was interrupted (Ctrl-C); no output was written.
     #[error("interrupted; no output written")]
     Interrupted,
@@ -92,18 +101,14 @@ impl Error {
         }
     }
 
-    /// Whether the error is the user's to fix (exit code 2) rather than an environment or
-    /// internal failure (exit code 1).
-    pub fn is_user_error(&self) -> bool {
-        matches!(
-            self,
-            Error::OutOfRange { .. }
-                | Error::UnknownParam { .. }
-                | Error::Invalid { .. }
-                | Error::Scene { .. }
-                | Error::Unsupported(_)
-                | Error::Trajectory { .. }
-        )
+    /// Process exit code: 2 for input the user can fix (scene, flags, files), 130 for an
+    /// interruption, 1 for environment or GPU failures.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Interrupted => 130,
+            Error::NoAdapter { .. } | Error::Shader { .. } | Error::Gpu(_) => 1,
+            _ => 2,
+        }
     }
 }
 

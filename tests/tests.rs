@@ -1,4 +1,6 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
+mod integrate;
 mod lyapunov;
+mod model;
 mod reference;
