@@ -1,6 +1,7 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
 mod integrate;
+mod lyapunov;
 mod model;
 mod reference;
 mod stability;
