@@ -24,6 +24,9 @@ pub struct Cli {
 pub enum Command {
     /// Render scene files to PNG + CSV + resolved scene (no SCENE: the embedded default).
     Render(RenderArgs),
+    /// Linear stability of the equilibrium (MODEL.md §5): characteristic coefficients,
+    /// Hurwitz determinants, eigenvalues, verdict, kd_crit and the Hopf frequency.
+    Stability(StabilityArgs),
     /// Print every model parameter with its default, unit, allowed range and provenance.
     Params,
 }
@@ -58,10 +61,35 @@ pub struct RenderArgs {
     pub quiet: bool,
 }
 
+/// Arguments of `stability`.
+#[derive(Debug, clap::Args)]
+pub struct StabilityArgs {
+    /// Set a parameter, e.g. `--set kd=-0.9` or `--set params.c=0` (repeatable; unset
+    /// parameters keep their defaults, see `maglev-bif params`).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Print one JSON object (fields a, hurwitz, eigenvalues, stable, kd_crit, hopf_omega ...).
+    #[arg(long)]
+    pub json: bool,
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render::run(&args),
+        Command::Stability(args) => {
+            let params = crate::scene::params_from_assignments(&args.set)?;
+            let report = crate::analysis::stability::analyze(&params)?;
+            if args.json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&report).expect("report serialises")
+                );
+            } else {
+                print!("{report}");
+            }
+            Ok(())
+        }
         Command::Params => {
             print!("{}", params::table());
             Ok(())

@@ -7,7 +7,7 @@ mod validate;
 
 pub use file::{apply_override, parse, Image, SceneFile};
 pub use resolved::resolved_toml;
-pub use validate::check_model;
+pub use validate::{check_model, params_from_map};
 
 use crate::engine::{Backend, Precision};
 use crate::error::{Error, Result};
@@ -37,6 +37,26 @@ pub struct Scene {
     pub image: Image,
     /// What to draw (validated).
     pub plot: Plot,
+}
+
+/// Parameters from command-line assignments `NAME=VALUE` or `params.NAME=VALUE` (the
+/// `--set` of `stability` and `lyapunov`), validated like a scene's `[params]`.
+pub fn params_from_assignments(sets: &[String]) -> Result<Params> {
+    let mut map = std::collections::BTreeMap::new();
+    for a in sets {
+        let (k, v) = a.split_once('=').ok_or_else(|| {
+            Error::invalid("--set", format!("'{a}' is not NAME=VALUE (e.g. kd=-0.9)"))
+        })?;
+        let name = k.trim().strip_prefix("params.").unwrap_or(k.trim());
+        let value: f64 = v.trim().parse().map_err(|_| {
+            Error::invalid(
+                format!("params.{name}"),
+                format!("'{}' is not a number", v.trim()),
+            )
+        })?;
+        map.insert(name.to_string(), value);
+    }
+    params_from_map(&map)
 }
 
 impl Scene {

@@ -4,6 +4,7 @@
 use super::{Scene, SceneFile};
 use crate::error::{Error, Result};
 use crate::model::{check_range, param_index, Derived, Params, Variant, PARAMS};
+use std::collections::BTreeMap;
 
 /// Validates a parsed scene file.
 pub fn validate(f: SceneFile) -> Result<Scene> {
@@ -25,7 +26,7 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
     }
     check_range("image.width", f.image.width as f64, 160.0, 8000.0)?;
     check_range("image.height", f.image.height as f64, 120.0, 8000.0)?;
-    let params = resolve_params(&f)?;
+    let params = params_from_map(&f.params)?;
     check_model(&params, f.model)?;
     let plot = f.plot.validate(&params, f.model)?;
     Ok(Scene {
@@ -40,10 +41,11 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
     })
 }
 
-/// Defaults plus the `[params]` overrides; `omega` (rad/s) and `i0` (A) are special.
-fn resolve_params(f: &SceneFile) -> Result<Params> {
+/// Defaults plus `[params]`-style overrides by name; `omega` (rad/s) and `i0` (A) are
+/// special. Errors name `params.<name>`.
+pub fn params_from_map(map: &BTreeMap<String, f64>) -> Result<Params> {
     let mut p = Params::default();
-    for (name, &value) in &f.params {
+    for (name, &value) in map {
         let field = format!("params.{name}");
         match name.as_str() {
             "omega" | "i0" => {}
@@ -59,12 +61,12 @@ fn resolve_params(f: &SceneFile) -> Result<Params> {
             }
         }
     }
-    if let Some(&i0) = f.params.get("i0") {
+    if let Some(&i0) = map.get("i0") {
         check_range("params.i0", i0, 1e-6, 1e6)?;
         p.i0 = Some(i0);
     }
-    if let Some(&omega) = f.params.get("omega") {
-        if f.params.contains_key("Omega") {
+    if let Some(&omega) = map.get("omega") {
+        if map.contains_key("Omega") {
             return Err(Error::invalid(
                 "params.omega",
                 "give either omega (rad/s) or Omega (normalised), not both",
