@@ -59,7 +59,7 @@ impl Table {
                 .columns
                 .iter()
                 .map(|c| match c.values.get(r) {
-                    Some(v) if v.is_finite() => format!("{v}"),
+                    Some(v) if v.is_finite() => number(*v),
                     _ => String::new(),
                 })
                 .collect();
@@ -67,6 +67,16 @@ impl Table {
             out.push('\n');
         }
         out
+    }
+}
+
+/// Shortest round-trip text of `v`, in exponent form for very large or small magnitudes.
+fn number(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-6..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

@@ -4,6 +4,7 @@
 
 pub mod axis;
 pub mod phase_portrait;
+pub mod stability_map;
 pub mod time_response;
 
 use crate::engine::{Backend, Precision};
@@ -24,13 +25,15 @@ pub enum Plot {
     TimeResponse(time_response::Spec),
     /// Trajectory in a state plane with the Poincaré section (figures 14-16).
     PhasePortrait(phase_portrait::Spec),
+    /// A gain plane coloured by max Re(eigenvalue) with the Hurwitz boundary.
+    StabilityMap(stability_map::Spec),
 }
 
 impl Plot {
     /// Whether the kind runs a parameter sweep (and so uses the backend).
     pub fn uses_sweep(&self) -> bool {
         match self {
-            Plot::TimeResponse(_) | Plot::PhasePortrait(_) => false,
+            Plot::TimeResponse(_) | Plot::PhasePortrait(_) | Plot::StabilityMap(_) => false,
         }
     }
 
@@ -39,6 +42,7 @@ impl Plot {
         Ok(match self {
             Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
+            Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
         })
     }
 }
@@ -94,5 +98,6 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
     match &scene.plot {
         Plot::TimeResponse(spec) => time_response::build(scene, spec),
         Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
+        Plot::StabilityMap(spec) => stability_map::build(scene, spec),
     }
 }

@@ -1,0 +1,245 @@
+//! `kind = "stability_map"`: a 2-D plane of two parameters (gains kp, kd, ka, c ...)
+//! coloured by the largest real part of the equilibrium eigenvalues (MODEL.md §5), with the
+//! Hurwitz boundary D3 = 0 drawn and kd_crit of the scene's parameters marked.
+
+use super::axis::AxisSpec;
+use super::Rendered;
+use crate::analysis::stability::{coefficients, hurwitz, kd_crit, max_real_eigenvalue};
+use crate::error::{Error, Result};
+use crate::model::{Params, Variant};
+use crate::output::Table;
+use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series, Stroke};
+use crate::scene::Scene;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The `[plot]` table of a stability map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Spec {
+    /// Horizontal parameter axis (1..=2000 steps).
+    pub x: AxisSpec,
+    /// Vertical parameter axis (1..=2000 steps).
+    pub y: AxisSpec,
+}
+
+impl Default for Spec {
+    fn default() -> Self {
+        Spec {
+            x: AxisSpec {
+                param: "kd".into(),
+                range: [-8.0, 4.0],
+                steps: 240,
+            },
+            y: AxisSpec {
+                param: "kp".into(),
+                range: [2500.0, 13000.0],
+                steps: 200,
+            },
+        }
+    }
+}
+
+impl Spec {
+    /// Checks both axes; errors name `plot.x...` / `plot.y...`.
+    pub fn validate(self, _params: &Params, _variant: Variant) -> Result<Spec> {
+        self.x.validate("plot.x", 2000)?;
+        self.y.validate("plot.y", 2000)?;
+        if self.x.param == self.y.param {
+            return Err(Error::invalid(
+                "plot.y.param",
+                "must differ from plot.x.param",
+            ));
+        }
+        Ok(self)
+    }
+}
+
+/// Largest real eigenvalue and the sign of D3 at one point.
+fn cell(p: &Params) -> (f64, f64) {
+    (max_real_eigenvalue(p), hurwitz(&coefficients(p))[2])
+}
+
+/// Computes the map and builds the figure and table.
+pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
+    let (ix, iy) = (spec.x.index(), spec.y.index());
+    let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
+    let base = &scene.params;
+    let at = |i: usize, j: usize| {
+        base.with(ix, spec.x.value(i as u32))
+            .with(iy, spec.y.value(j as u32))
+    };
+    let cells: Vec<(f64, f64)> = (0..nx * ny)
+        .into_par_iter()
+        .map(|k| cell(&at(k % nx, k / nx)))
+        .collect();
+    let values: Vec<f64> = cells.iter().map(|c| c.0).collect();
+    let mut mags: Vec<f64> = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|v| v.abs())
+        .collect();
+    mags.sort_by(f64::total_cmp);
+    let m = mags
+        .get(mags.len() * 98 / 100)
+        .copied()
+        .unwrap_or(1.0)
+        .max(1e-9);
+    let half = |a: &AxisSpec, n: usize| {
+        let d = if n > 1 {
+            (a.range[1] - a.range[0]) / (n - 1) as f64
+        } else {
+            1.0
+        };
+        (a.range[0] - 0.5 * d, a.range[1] + 0.5 * d)
+    };
+    let (xr, yr) = (half(&spec.x, nx), half(&spec.y, ny));
+    let raster = Raster {
+        x: xr,
+        y: yr,
+        nx,
+        ny,
+        values: values.clone(),
+        colormap: Colormap::Diverging,
+        scale: Scale::Linear { lo: -m, hi: m },
+        label: "max Re(eigenvalue) [1/s]".into(),
+    };
+    let mut layers = vec![Layer::Raster(raster)];
+    layers.extend(boundary(spec, base));
+    let mut here = Series::new(
+        Some("scene parameters".into()),
+        vec![base.values[ix]],
+        vec![base.values[iy]],
+    );
+    here.color = Some(Rgb(0, 0, 0));
+    here.size = 7.0;
+    layers.push(Layer::Points(here));
+    let mut summary = vec![];
+    if let Some(k) = kd_crit(base) {
+        summary.push(format!("kd_crit = {k:.6} A s/m at the scene's parameters"));
+        let label = Some(format!("kd_crit = {k:.4} A s/m"));
+        if spec.x.param == "kd" {
+            layers.push(Layer::VLine {
+                x: k,
+                color: Rgb(20, 20, 20),
+                label,
+            });
+        } else if spec.y.param == "kd" {
+            let mut s = Series::new(label, vec![spec.x.range[0], spec.x.range[1]], vec![k, k]);
+            s.color = Some(Rgb(20, 20, 20));
+            s.stroke = Stroke::Dashed;
+            layers.push(Layer::Line(s));
+        }
+    }
+    let panel = Panel {
+        title: None,
+        x: Axis::fixed(spec.x.label(), xr.0, xr.1),
+        y: Axis::fixed(spec.y.label(), yr.0, yr.1),
+        layers,
+        legend: true,
+    };
+    let (xs, ys): (Vec<f64>, Vec<f64>) = (0..nx * ny)
+        .map(|k| (spec.x.value((k % nx) as u32), spec.y.value((k / nx) as u32)))
+        .unzip();
+    let table = Table::default()
+        .with(&spec.x.param, crate::model::PARAMS[ix].unit, xs)
+        .with(&spec.y.param, crate::model::PARAMS[iy].unit, ys)
+        .with("max_re", "1/s", values)
+        .with(
+            "stable",
+            "-",
+            cells
+                .iter()
+                .map(|c| if c.0 < 0.0 { 1.0 } else { 0.0 })
+                .collect(),
+        )
+        .with("D3", "kg^6/s^6", cells.iter().map(|c| c.1).collect());
+    let figure = Figure {
+        title: scene.title.clone(),
+        panels: vec![panel],
+        columns: 1,
+    };
+    let mut out = Rendered::new(figure, table);
+    out.summary = summary;
+    Ok(out)
+}
+
+/// The Hurwitz boundary D3 = 0: where one axis is kd, the curve kd_crit(other axis) as a
+/// line; otherwise the points between neighbouring cells whose D3 signs differ.
+fn boundary(spec: &Spec, base: &Params) -> Vec<Layer> {
+    let (ix, iy) = (spec.x.index(), spec.y.index());
+    let style = |s: &mut Series| {
+        s.color = Some(Rgb(20, 20, 20));
+        s.size = 2.0;
+    };
+    let label = Some("Hurwitz boundary D3 = 0".to_string());
+    let fine = 400u32;
+    let sweep = |a: &AxisSpec, i: usize| -> Vec<(f64, Option<f64>)> {
+        let fa = AxisSpec {
+            steps: fine,
+            ..a.clone()
+        };
+        (0..fine)
+            .map(|k| (fa.value(k), kd_crit(&base.with(i, fa.value(k)))))
+            .collect()
+    };
+    if spec.x.param == "kd" || spec.y.param == "kd" {
+        let kd_on_x = spec.x.param == "kd";
+        let (other, io) = if kd_on_x {
+            (&spec.y, iy)
+        } else {
+            (&spec.x, ix)
+        };
+        let pts = sweep(other, io);
+        let (mut xs, mut ys) = (vec![], vec![]);
+        for (v, k) in pts {
+            let k = k.unwrap_or(f64::NAN);
+            if kd_on_x {
+                xs.push(k);
+                ys.push(v);
+            } else {
+                xs.push(v);
+                ys.push(k);
+            }
+        }
+        let mut s = Series::new(label, xs, ys);
+        style(&mut s);
+        return vec![Layer::Line(s)];
+    }
+    let (nx, ny) = (fine as usize, fine as usize);
+    let fx = AxisSpec {
+        steps: fine,
+        ..spec.x.clone()
+    };
+    let fy = AxisSpec {
+        steps: fine,
+        ..spec.y.clone()
+    };
+    let sign: Vec<bool> = (0..nx * ny)
+        .into_par_iter()
+        .map(|k| {
+            let p = base
+                .with(ix, fx.value((k % nx) as u32))
+                .with(iy, fy.value((k / nx) as u32));
+            hurwitz(&coefficients(&p))[2] > 0.0
+        })
+        .collect();
+    let (mut xs, mut ys) = (vec![], vec![]);
+    for j in 0..ny {
+        for i in 0..nx {
+            let s = sign[j * nx + i];
+            if i + 1 < nx && sign[j * nx + i + 1] != s {
+                xs.push(0.5 * (fx.value(i as u32) + fx.value(i as u32 + 1)));
+                ys.push(fy.value(j as u32));
+            }
+            if j + 1 < ny && sign[(j + 1) * nx + i] != s {
+                xs.push(fx.value(i as u32));
+                ys.push(0.5 * (fy.value(j as u32) + fy.value(j as u32 + 1)));
+            }
+        }
+    }
+    let mut s = Series::new(label, xs, ys);
+    style(&mut s);
+    s.size = 1.5;
+    vec![Layer::Points(s)]
+}
