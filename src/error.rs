@@ -70,6 +70,16 @@ pub enum Error {
         /// What to change.
         hint: String,
     },
+    /// An iterative method (harmonic balance Newton, continuation) did not converge.
+    #[error("{what} did not converge at Omega = {omega}; {hint}")]
+    NoConvergence {
+        /// The method and what it was solving.
+        what: String,
+        /// Normalised forcing frequency where it failed.
+        omega: f64,
+        /// What to change.
+        hint: String,
+    },
     /// The run was interrupted (Ctrl-C); no output was written.
     #[error("interrupted; no output written")]
     Interrupted,
@@ -103,6 +113,7 @@ impl Error {
                 | Error::Scene { .. }
                 | Error::Unsupported(_)
                 | Error::Trajectory { .. }
+                | Error::NoConvergence { .. }
         )
     }
 }

@@ -1,0 +1,133 @@
+//! Brute-force frequency sweep on the CPU: steady amplitudes by time integration, Omega
+//! stepped up and then down with the final state carried to the next frequency, so that
+//! the jumps at folds of the amplitude-frequency curve appear (overlay for harmonic balance).
+
+use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::error::{Error, Result};
+use crate::integrate::rk4_step_table;
+use crate::model::{param_index, Derived, Maglev, Params, State, Variant};
+
+/// Integration settings of the sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepOptions {
+    /// RK4 steps per forcing period (the amplitude is read on this grid).
+    pub steps_per_period: u32,
+    /// Periods discarded at each frequency before measuring.
+    pub transient_periods: u32,
+    /// Periods over which max and min are taken.
+    pub measure_periods: u32,
+}
+
+impl Default for SweepOptions {
+    fn default() -> Self {
+        SweepOptions {
+            steps_per_period: 400,
+            transient_periods: 100,
+            measure_periods: 5,
+        }
+    }
+}
+
+/// Steady amplitudes at one frequency.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepPoint {
+    /// Normalised forcing frequency.
+    pub omega: f64,
+    /// (max - min)/2 of u over the measured periods.
+    pub amplitude_u: f64,
+    /// (max - min)/2 of v over the measured periods.
+    pub amplitude_v: f64,
+}
+
+/// Both directions of a sweep, each in the order integrated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpDown {
+    /// Increasing Omega, from rest at the first frequency.
+    pub up: Vec<SweepPoint>,
+    /// Decreasing Omega, from the last state of the up sweep.
+    pub down: Vec<SweepPoint>,
+}
+
+/// Sweeps the model of `params` (its `Omega` replaced) over `omegas` (normalised, strictly
+/// increasing) up and then down. Only the sinusoidal force drives it (like the sweep
+/// kernel). Amplitudes are read on the step grid: they under-read by about
+/// (pi / steps_per_period)^2 / 2 relative.
+pub fn sweep_up_down(
+    variant: Variant,
+    params: &Params,
+    omegas: &[f64],
+    opts: &SweepOptions,
+) -> Result<UpDown> {
+    if opts.steps_per_period < 8 || opts.measure_periods == 0 {
+        return Err(Error::invalid(
+            "sweep",
+            format!(
+                "steps_per_period = {} must be >= 8 and measure_periods = {} >= 1",
+                opts.steps_per_period, opts.measure_periods
+            ),
+        ));
+    }
+    let increasing = omegas.windows(2).all(|w| w[1] > w[0]);
+    let positive = omegas.iter().all(|w| w.is_finite() && *w > 0.0);
+    if omegas.is_empty() || !increasing || !positive {
+        return Err(Error::invalid(
+            "omegas",
+            "give at least one positive frequency, strictly increasing",
+        ));
+    }
+    let io = param_index("Omega")?;
+    let w0 = Derived::new(params).w0;
+    let table = cos_table(opts.steps_per_period);
+    let mut s = State::zeros();
+    let run = |omega: f64, s: &mut State| -> Result<SweepPoint> {
+        let m = Maglev::new(variant, &params.with(io, omega));
+        steady_amplitudes(&m, s, &table, opts).map_err(|tau| Error::Trajectory {
+            what: format!("diverged or touched the rail (Omega = {omega})"),
+            t: tau / w0,
+            hint: "sweep a smaller forcing or a stable gain set".into(),
+        })
+    };
+    let up = omegas
+        .iter()
+        .map(|&om| run(om, &mut s))
+        .collect::<Result<Vec<_>>>()?;
+    let down = omegas
+        .iter()
+        .rev()
+        .map(|&om| run(om, &mut s))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(UpDown { up, down })
+}
+
+/// Integrates transient and measured periods from `s` (updated to the final state) and
+/// returns the amplitudes, or the normalised time (from this frequency's start) of a stop.
+fn steady_amplitudes(
+    m: &Maglev,
+    s: &mut State,
+    table: &[f64],
+    opts: &SweepOptions,
+) -> Result<SweepPoint, f64> {
+    let n = table.len() / 2;
+    let h = m.c.period() / n as f64;
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let periods = opts.transient_periods + opts.measure_periods;
+    for p in 0..periods {
+        for k in 0..n {
+            *s = rk4_step_table(m, s, h, step_cosines(table, k));
+            if m.stop(s, 0.0).is_some() {
+                return Err((p as usize * n + k + 1) as f64 * h);
+            }
+            if p >= opts.transient_periods {
+                for (d, i) in [0, 2].into_iter().enumerate() {
+                    lo[d] = lo[d].min(s[i]);
+                    hi[d] = hi[d].max(s[i]);
+                }
+            }
+        }
+    }
+    Ok(SweepPoint {
+        omega: m.c.omega,
+        amplitude_u: 0.5 * (hi[0] - lo[0]),
+        amplitude_v: 0.5 * (hi[1] - lo[1]),
+    })
+}
