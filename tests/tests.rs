@@ -1,4 +1,8 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
 mod harmonic_balance;
+mod integrate;
+mod lyapunov;
+mod model;
 mod reference;
+mod stability;

@@ -5,5 +5,8 @@ pub mod continuation;
 pub mod floquet;
 pub mod frequency_sweep;
 pub mod harmonic_balance;
+pub mod lyapunov;
 pub mod orbit;
 pub mod period;
+pub mod spectrum;
+pub mod stability;
