@@ -1,5 +1,6 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
+mod amplitude_frequency;
 mod harmonic_balance;
 mod integrate;
 mod lyapunov;

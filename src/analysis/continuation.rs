@@ -214,7 +214,7 @@ pub fn continue_branch(
         let Some((yn, tn, it)) = step else {
             ds *= 0.5;
             if ds < co.ds_min {
-                let hint = "lower continuation.ds_min or raise hb.harmonics".into();
+                let hint = "lower ds_min or raise the number of harmonics".into();
                 return Err(fail(y[n], hint));
             }
             continue;
@@ -245,8 +245,8 @@ pub fn continue_branch(
     Err(fail(
         y[n],
         format!(
-            "the branch did not reach Omega = {hi} within {} points; raise \
-             continuation.max_points or ds_max",
+            "the branch did not reach Omega = {hi} within {} points; raise max_points or \
+             ds_max",
             co.max_points
         ),
     ))

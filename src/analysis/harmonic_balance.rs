@@ -126,11 +126,6 @@ pub struct HbSolution {
 }
 
 impl HbSolution {
-    /// Number of harmonics H of the solution.
-    pub fn harmonics(&self) -> usize {
-        (self.coeffs.len() / 2 - 1) / 2
-    }
-
     /// Coefficients of u (`dof` 0) or v (`dof` 1).
     pub fn dof_coeffs(&self, dof: usize) -> &[f64] {
         let nb = self.coeffs.len() / 2;

@@ -2,6 +2,7 @@
 //! unknown fields rejected), its validation and its `build`, which returns a [`Rendered`]:
 //! the figure, the raw-data table and any extra files.
 
+pub mod amplitude_frequency;
 pub mod axis;
 pub mod phase_portrait;
 pub mod time_response;
@@ -24,13 +25,15 @@ pub enum Plot {
     TimeResponse(time_response::Spec),
     /// Trajectory in a state plane with the Poincaré section (figures 14-16).
     PhasePortrait(phase_portrait::Spec),
+    /// Amplitude against forcing frequency by harmonic balance (figures 5-10).
+    AmplitudeFrequency(amplitude_frequency::Spec),
 }
 
 impl Plot {
     /// Whether the kind runs a parameter sweep (and so uses the backend).
     pub fn uses_sweep(&self) -> bool {
         match self {
-            Plot::TimeResponse(_) | Plot::PhasePortrait(_) => false,
+            Plot::TimeResponse(_) | Plot::PhasePortrait(_) | Plot::AmplitudeFrequency(_) => false,
         }
     }
 
@@ -39,6 +42,7 @@ impl Plot {
         Ok(match self {
             Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
+            Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
         })
     }
 }
@@ -94,5 +98,6 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
     match &scene.plot {
         Plot::TimeResponse(spec) => time_response::build(scene, spec),
         Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
+        Plot::AmplitudeFrequency(spec) => amplitude_frequency::build(scene, spec),
     }
 }
