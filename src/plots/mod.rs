@@ -2,6 +2,7 @@
 //! unknown fields rejected), its validation and its `build`, which returns a [`Rendered`]:
 //! the figure, the raw-data table and any extra files.
 
+pub mod amplitude_frequency;
 pub mod axis;
 pub mod phase_portrait;
 pub mod stability_map;
@@ -27,13 +28,18 @@ pub enum Plot {
     PhasePortrait(phase_portrait::Spec),
     /// A gain plane coloured by max Re(eigenvalue) with the Hurwitz boundary.
     StabilityMap(stability_map::Spec),
+    /// Amplitude against forcing frequency by harmonic balance (figures 5-10).
+    AmplitudeFrequency(amplitude_frequency::Spec),
 }
 
 impl Plot {
     /// Whether the kind runs a parameter sweep (and so uses the backend).
     pub fn uses_sweep(&self) -> bool {
         match self {
-            Plot::TimeResponse(_) | Plot::PhasePortrait(_) | Plot::StabilityMap(_) => false,
+            Plot::TimeResponse(_)
+            | Plot::PhasePortrait(_)
+            | Plot::StabilityMap(_)
+            | Plot::AmplitudeFrequency(_) => false,
         }
     }
 
@@ -43,6 +49,7 @@ impl Plot {
             Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
             Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
+            Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
         })
     }
 }
@@ -99,5 +106,6 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
         Plot::TimeResponse(spec) => time_response::build(scene, spec),
         Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
         Plot::StabilityMap(spec) => stability_map::build(scene, spec),
+        Plot::AmplitudeFrequency(spec) => amplitude_frequency::build(scene, spec),
     }
 }
