@@ -12,10 +12,14 @@
 //!   right-hand side (linearised and full magnet) and the inputs.
 //! - [`integrate`]: RK4 and Dormand-Prince 5(4) on nalgebra vectors, typed stop outcomes.
 //! - [`analysis`]: stroboscopic orbits, periods, stability, Lyapunov, harmonic balance.
+//! - [`render`]: a `Figure` (panels, axes, layers) drawn into an RGBA `Canvas`.
+//! - [`output`]: PNG and NumPy encoding, CSV tables, atomic writes of a run's files.
 
 pub mod analysis;
 pub mod error;
 pub mod integrate;
 pub mod model;
+pub mod output;
+pub mod render;
 
 pub use error::{Error, Result};

@@ -1,3 +1,4 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
 mod reference;
+mod render;

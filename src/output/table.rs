@@ -23,7 +23,11 @@ pub struct Table {
 impl Table {
     /// Adds a column; returns `self` for chaining.
     pub fn with(mut self, name: &str, unit: &str, values: Vec<f64>) -> Table {
-        self.columns.push(Column { name: name.into(), unit: unit.into(), values });
+        self.columns.push(Column {
+            name: name.into(),
+            unit: unit.into(),
+            values,
+        });
         self
     }
 
@@ -37,11 +41,19 @@ impl Table {
             out.push_str(n);
             out.push('\n');
         }
-        let header: Vec<String> =
-            self.columns.iter().map(|c| format!("{} [{}]", c.name, c.unit)).collect();
+        let header: Vec<String> = self
+            .columns
+            .iter()
+            .map(|c| format!("{} [{}]", c.name, c.unit))
+            .collect();
         out.push_str(&header.join(","));
         out.push('\n');
-        let rows = self.columns.iter().map(|c| c.values.len()).max().unwrap_or(0);
+        let rows = self
+            .columns
+            .iter()
+            .map(|c| c.values.len())
+            .max()
+            .unwrap_or(0);
         for r in 0..rows {
             let cells: Vec<String> = self
                 .columns
@@ -65,9 +77,12 @@ mod tests {
     /// Oracle: the CSV text written out by hand.
     #[test]
     fn csv_has_notes_header_units_and_empty_nan_cells() {
-        let t = Table { notes: vec!["code 0 = ok".into()], columns: vec![] }
-            .with("t", "s", vec![0.0, 0.5])
-            .with("x", "m", vec![1e-3, f64::NAN]);
+        let t = Table {
+            notes: vec!["code 0 = ok".into()],
+            columns: vec![],
+        }
+        .with("t", "s", vec![0.0, 0.5])
+        .with("x", "m", vec![1e-3, f64::NAN]);
         assert_eq!(t.to_csv(), "# code 0 = ok\nt [s],x [m]\n0,0.001\n0.5,\n");
     }
 }

@@ -160,18 +160,31 @@ pub struct Series {
 impl Series {
     /// A solid, 1.5 px, automatically coloured series.
     pub fn new(label: Option<String>, xs: Vec<f64>, ys: Vec<f64>) -> Series {
-        Series { label, xs, ys, color: None, stroke: Stroke::Solid, size: 1.5 }
+        Series {
+            label,
+            xs,
+            ys,
+            color: None,
+            stroke: Stroke::Solid,
+            size: 1.5,
+        }
     }
 }
 
 impl Axis {
     /// An automatically ranged axis.
     pub fn auto(label: impl Into<String>) -> Axis {
-        Axis { label: label.into(), range: None }
+        Axis {
+            label: label.into(),
+            range: None,
+        }
     }
 
     /// An axis with a fixed range.
     pub fn fixed(label: impl Into<String>, lo: f64, hi: f64) -> Axis {
-        Axis { label: label.into(), range: Some((lo, hi)) }
+        Axis {
+            label: label.into(),
+            range: Some((lo, hi)),
+        }
     }
 }
