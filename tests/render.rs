@@ -179,6 +179,96 @@ fn categorical_figure() -> Figure {
     }
 }
 
+/// A 2 x 2 grid with magnitudes that need scientific tick labels and a fine density raster
+/// (more cells than pixels).
+fn grid_figure() -> Figure {
+    let t: Vec<f64> = (0..2000).map(|i| i as f64 * 1e-3).collect();
+    let z: Vec<f64> = t
+        .iter()
+        .map(|&t| 2e-4 * (-t).exp() * (40.0 * t).sin())
+        .collect();
+    let dz: Vec<f64> = t
+        .iter()
+        .map(|&t| 8e-3 * (-t).exp() * (40.0 * t).cos())
+        .collect();
+    let time = Panel {
+        title: Some("(a) time response".into()),
+        x: Axis::auto("t [s]"),
+        y: Axis::auto("z [m]"),
+        layers: vec![Layer::Line(Series::new(None, t.clone(), z.clone()))],
+        legend: false,
+    };
+    let phase = Panel {
+        title: Some("(b) phase portrait".into()),
+        x: Axis::auto("z [m]"),
+        y: Axis::auto("dz/dt [m/s]"),
+        layers: vec![Layer::Line(Series::new(None, z, dz))],
+        legend: false,
+    };
+    let mut dens = raster(
+        2000,
+        500,
+        Scale::Log { lo: 1.0, hi: 1e3 },
+        Colormap::Inferno,
+        "samples per cell",
+        |x, y| {
+            let branch = |c: f64| (-((y - c) * 80.0).powi(2)).exp();
+            let v = 1e3
+                * (branch(0.5 + 0.3 * x)
+                    + if x > 0.5 {
+                        branch(0.5 - 0.6 * (x - 0.5))
+                    } else {
+                        0.0
+                    });
+            if v < 1.0 {
+                0.0
+            } else {
+                v
+            }
+        },
+    );
+    dens.x = (1e5, 6e5);
+    let bif = Panel {
+        title: Some("(c) bifurcation over kp".into()),
+        x: Axis::auto("kp [A/m]"),
+        y: Axis::auto("z at strobe [mm]"),
+        layers: vec![Layer::Raster(dens)],
+        legend: false,
+    };
+    let w: Vec<f64> = (0..300).map(|i| 5.0 + i as f64 * 0.1).collect();
+    let amp = |w: &f64| 1.0 / ((w - 20.0).powi(2) / 30.0 + 0.2).sqrt();
+    let mut unstable = Series::new(
+        Some("unstable".into()),
+        w.iter().map(|w| w + 0.5).collect(),
+        w.iter().map(|w| 0.6 * amp(w)).collect(),
+    );
+    unstable.stroke = Stroke::Dashed;
+    let af = Panel {
+        title: Some("(d) amplitude-frequency".into()),
+        x: Axis::auto("omega [rad/s]"),
+        y: Axis::auto("amplitude [mm]"),
+        layers: vec![
+            Layer::Line(Series::new(
+                Some("stable".into()),
+                w.clone(),
+                w.iter().map(amp).collect(),
+            )),
+            Layer::Line(unstable),
+            Layer::VLine {
+                x: 20.0,
+                color: Rgb(90, 90, 90),
+                label: Some("w0".into()),
+            },
+        ],
+        legend: true,
+    };
+    Figure {
+        title: "Demo: 2 x 2 grid".into(),
+        panels: vec![time, phase, bif, af],
+        columns: 2,
+    }
+}
+
 /// Writes the image if MAGLEV_RENDER_DEMO names a directory.
 fn keep(name: &str, c: &Canvas) {
     if let Ok(dir) = std::env::var("MAGLEV_RENDER_DEMO") {
@@ -208,6 +298,7 @@ fn demo_figures_leave_the_image_border_empty_at_all_sizes() {
         ("lines", lines_figure()),
         ("raster", raster_figure()),
         ("categorical", categorical_figure()),
+        ("grid", grid_figure()),
     ];
     for (name, fig) in &figs {
         for (w, h) in [(480, 320), (1200, 800), (3000, 2000)] {
@@ -312,8 +403,6 @@ fn degenerate_input_still_renders() {
     };
     let c = draw(&fig, 640, 480);
     assert_eq!((c.width(), c.height()), (640, 480));
-    assert_eq!(
-        (draw(&fig, 0, 0).width(), draw(&fig, 0, 0).height()),
-        (1, 1)
-    );
+    let tiny = draw(&fig, 0, 0);
+    assert_eq!((tiny.width(), tiny.height()), (1, 1));
 }

@@ -59,7 +59,7 @@ pub fn draw_axes(canvas: &mut Canvas, style: &Style, plan: &PanelPlan) {
     }
     if !panel.y.label.trim().is_empty() {
         let lh = style.label.line_height() as f64;
-        let text = fit(&style.label, &panel.y.label, plan.cell.h());
+        let text = fit(&style.label, &panel.y.label, p.h());
         let x = (label_right - widest - 0.5 * em - lh / 2.0).max(plan.cell.x0 + lh / 2.0);
         style.label.draw_vertical(
             canvas,

@@ -1,5 +1,6 @@
 //! Where everything goes: sizes that scale with the image (`Style`), the title band, the
-//! grid of panels with margins aligned per row and column, and each panel's ticks.
+//! grid of panels (plot tops and bottoms aligned per row, left edges per column), and each
+//! panel's ticks.
 
 use super::canvas::PixelRect;
 use super::colorbar::ColorBar;
@@ -158,6 +159,17 @@ pub struct FigurePlan<'a> {
     pub panels: Vec<PanelPlan<'a>>,
 }
 
+/// A panel's ranges, y ticks, side decoration and the margins it needs, before the
+/// left margins are aligned down its column.
+struct Draft {
+    xr: (f64, f64),
+    yr: (f64, f64),
+    y_ticks: Vec<(f64, String)>,
+    side: Side,
+    left: f64,
+    right: f64,
+}
+
 /// Lays out `fig` on a `width` x `height` image.
 pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
     let style = Style::new(width, height);
@@ -208,7 +220,7 @@ pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
     let row_top: Vec<f64> = (0..rows).map(|r| row_max(&tops, r)).collect();
     let row_bottom: Vec<f64> = (0..rows).map(|r| row_max(&bottoms, r)).collect();
 
-    // Horizontal margins need the y ticks (which need the plot height); align per column.
+    // Horizontal margins need the y ticks, which need the plot height.
     let mut drafts = Vec::with_capacity(n);
     for (i, p) in fig.panels.iter().enumerate() {
         let c = cell(i);
@@ -242,21 +254,35 @@ pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
         };
         left = left.max(overhang(x_ticks.first()));
         let right = side_w.max(overhang(x_ticks.last())) + 0.3 * em;
-        drafts.push((xr, yr, y_ticks, side, left, right));
+        drafts.push(Draft {
+            xr,
+            yr,
+            y_ticks,
+            side,
+            left,
+            right,
+        });
     }
-    let col_max =
-        |f: &dyn Fn(usize) -> f64, c: usize| (c..n).step_by(cols).map(f).fold(0.0f64, f64::max);
-    let col_left: Vec<f64> = (0..cols).map(|c| col_max(&|i| drafts[i].4, c)).collect();
-    let col_right: Vec<f64> = (0..cols).map(|c| col_max(&|i| drafts[i].5, c)).collect();
+    // Left edges line up per column; the right margin is each panel's own, so a colour bar
+    // in one panel does not narrow the panels above and below it.
+    let col_left: Vec<f64> = (0..cols)
+        .map(|c| {
+            (c..n)
+                .step_by(cols)
+                .map(|i| drafts[i].left)
+                .fold(0.0, f64::max)
+        })
+        .collect();
 
     let mut panels = Vec::with_capacity(n);
-    for (i, (p, (xr, yr, y_ticks, side, _, _))) in fig.panels.iter().zip(drafts).enumerate() {
+    for (i, (p, d)) in fig.panels.iter().zip(drafts).enumerate() {
+        let (xr, yr) = (d.xr, d.yr);
         let c = cell(i);
         let (r, col) = (i / cols, i % cols);
         let mut plot = Rect {
             x0: (c.x0 + col_left[col]).round(),
             y0: (c.y0 + row_top[r]).round(),
-            x1: (c.x1 - col_right[col]).round(),
+            x1: (c.x1 - d.right).round(),
             y1: (c.y1 - row_bottom[r]).round(),
         };
         plot.x1 = plot.x1.max(plot.x0 + 1.0);
@@ -281,8 +307,8 @@ pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
             tx,
             ty,
             x_ticks,
-            y_ticks,
-            side,
+            y_ticks: d.y_ticks,
+            side: d.side,
         });
     }
     FigurePlan {

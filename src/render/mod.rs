@@ -16,8 +16,7 @@ pub mod ticks;
 pub use canvas::{Canvas, Mask, PixelRect};
 pub use figure::*;
 
-use font::HAlign;
-use font::VAlign;
+use font::{HAlign, VAlign};
 use layout::Side;
 use legend::Legend;
 

@@ -50,7 +50,9 @@ impl Step {
     /// i * step, computed so that e.g. 3 * 0.2 is exactly the double nearest 0.6.
     fn times(self, i: i64) -> f64 {
         let n = (i * self.mantissa) as f64;
-        if self.exponent >= 0 {
+        // Dividing by an exact power of ten rounds once; 1e-300 and below are not exact
+        // reciprocals of a finite power, so multiply there.
+        if self.exponent >= 0 || self.exponent < -300 {
             n * pow10(self.exponent)
         } else {
             n / pow10(-self.exponent)
@@ -71,7 +73,10 @@ pub fn nice_ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
         return Vec::new();
     }
     let (lo, hi) = (lo.min(hi), lo.max(hi));
-    if hi - lo <= hi.abs().max(lo.abs()) * 1e-14 || hi == lo {
+    if !(hi - lo).is_finite() {
+        return Vec::new();
+    }
+    if hi - lo <= hi.abs().max(lo.abs()) * 1e-14 {
         return vec![lo];
     }
     let mut step = Step::near((hi - lo) / target.max(1) as f64);
@@ -228,6 +233,7 @@ mod tests {
         assert_ne!(l[0], l[1]);
         assert_eq!(nice_ticks(3.0, 3.0, 5), vec![3.0]);
         assert!(nice_ticks(f64::NAN, 1.0, 5).is_empty());
+        assert!(nice_ticks(-f64::MAX, f64::MAX, 5).is_empty());
     }
 
     #[test]
