@@ -6,4 +6,5 @@ mod integrate;
 mod lyapunov;
 mod model;
 mod reference;
+mod render;
 mod stability;
