@@ -388,12 +388,14 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     Ok(out)
 }
 
+/// A panel with a legend only where it tells series apart (or names a marker).
 fn panel(title: Option<String>, x: Axis, y: Axis, layers: Vec<Layer>) -> Panel {
+    let legend = layers.len() > 1;
     Panel {
         title,
         x,
         y,
         layers,
-        legend: true,
+        legend,
     }
 }
