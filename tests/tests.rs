@@ -1,5 +1,7 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
+mod cli;
 mod integrate;
 mod model;
 mod reference;
+mod scenes;

@@ -1,0 +1,173 @@
+//! Every scene of `scenes/`: it validates, renders at reduced size through the library, and
+//! each of its numeric fields pushed out of range is rejected by name.
+
+use maglev_bif::plots::{build, RunContext};
+use maglev_bif::render::Layer;
+use maglev_bif::scene::{resolved_toml, Scene};
+use std::path::PathBuf;
+
+/// Every `scenes/*.toml`, sorted.
+fn scene_files() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("scenes/ exists")
+        .map(|e| e.expect("dir entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty(), "no scenes in {}", dir.display());
+    files
+}
+
+/// The `plot.kind` written in a scene file.
+fn kind_of(path: &PathBuf) -> String {
+    let table: toml::Table = std::fs::read_to_string(path)
+        .expect("readable")
+        .parse()
+        .expect("TOML");
+    table["plot"]["kind"].as_str().expect("plot.kind").to_string()
+}
+
+/// `--set` overrides that make a scene of `kind` cheap enough for CI: a small image and,
+/// where the kind has them, fewer periods and steps. A new kind must add its reduction here.
+fn reduction(kind: &str) -> Vec<String> {
+    let mut set = vec!["image.width=320".to_string(), "image.height=200".to_string()];
+    let extra: &[&str] = match kind {
+        // A few 1e4 RK4 steps of a 4-state system: already cheap at full length.
+        "time_response" => &[],
+        "phase_portrait" => &[
+            "plot.transient_periods=20",
+            "plot.periods=4",
+            "plot.steps_per_period=64",
+            "plot.poincare_periods=40",
+        ],
+        other => panic!("tests/scenes.rs: no reduction known for plot kind '{other}'; add one"),
+    };
+    set.extend(extra.iter().map(|s| s.to_string()));
+    set
+}
+
+fn layer_has_data(l: &Layer) -> bool {
+    match l {
+        Layer::Line(s) | Layer::Points(s) => s
+            .xs
+            .iter()
+            .zip(&s.ys)
+            .any(|(x, y)| x.is_finite() && y.is_finite()),
+        Layer::Raster(r) => r.values.iter().any(|v| v.is_finite()),
+        Layer::Band { .. } | Layer::VLine { .. } => false,
+    }
+}
+
+/// Oracle: the scene format's own rules (validation) and structural checks of the result.
+#[test]
+fn every_scene_validates_and_renders_at_reduced_size() {
+    for path in scene_files() {
+        let name = path.display().to_string();
+        Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let scene = Scene::load(Some(&path), &reduction(&kind_of(&path)))
+            .unwrap_or_else(|e| panic!("{name} (reduced): {e}"));
+        let r = build(&scene, &RunContext::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(!r.figure.panels.is_empty(), "{name}: no panels");
+        for (i, p) in r.figure.panels.iter().enumerate() {
+            assert!(
+                p.layers.iter().any(layer_has_data),
+                "{name}: panel {i} has no data"
+            );
+        }
+        assert!(!r.table.columns.is_empty(), "{name}: empty table");
+        let csv = r.table.to_csv();
+        let header = csv.lines().find(|l| !l.starts_with('#')).expect("header");
+        assert_eq!(header.split(',').count(), r.table.columns.len(), "{name}");
+        assert!(
+            header.split(',').all(|c| c.ends_with(']') && c.contains(" [")),
+            "{name}: header {header:?} lacks units"
+        );
+        assert!(
+            csv.lines().filter(|l| !l.starts_with('#')).count() > 1,
+            "{name}: no data rows"
+        );
+        let canvas = maglev_bif::render::draw(&r.figure, scene.image.width, scene.image.height);
+        assert_eq!((canvas.width, canvas.height), (320, 200), "{name}");
+        assert_eq!(canvas.pixels.len(), 320 * 200 * 4, "{name}");
+        let resolved = resolved_toml(&scene, &r.provenance);
+        Scene::from_text("resolved", &resolved, &[])
+            .unwrap_or_else(|e| panic!("{name}: its resolved scene is invalid: {e}"));
+    }
+}
+
+/// Every numeric leaf of `v` with its dotted path (`params.kp`, `plot.x0[2]`).
+fn numeric_leaves(path: &str, v: &toml::Value, out: &mut Vec<(String, bool)>) {
+    match v {
+        toml::Value::Integer(_) => out.push((path.to_string(), true)),
+        toml::Value::Float(_) => out.push((path.to_string(), false)),
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                numeric_leaves(&p, v, out);
+            }
+        }
+        toml::Value::Array(a) => {
+            for (i, v) in a.iter().enumerate() {
+                numeric_leaves(&format!("{path}[{i}]"), v, out);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Replaces the leaf at `path` (as written by `numeric_leaves`) with `value`.
+fn set_leaf(t: &mut toml::Table, path: &str, value: toml::Value) {
+    let (head, last) = path.rsplit_once('.').unwrap_or(("", path));
+    let mut node = t;
+    for k in head.split('.').filter(|k| !k.is_empty()) {
+        node = node[k].as_table_mut().expect("table");
+    }
+    match last.split_once('[') {
+        Some((key, idx)) => {
+            let i: usize = idx.trim_end_matches(']').parse().expect("index");
+            node[key].as_array_mut().expect("array")[i] = value;
+        }
+        None => {
+            node.insert(last.to_string(), value);
+        }
+    }
+}
+
+/// Oracle: the allowed ranges of the scene format; every range is finite, so 1e300 (for
+/// floats) and 4e9 (for integers, still a valid u32) lie outside all of them. Walks the
+/// resolved scene, so defaults not written in the file are covered too.
+#[test]
+fn every_numeric_field_out_of_range_is_rejected_by_name() {
+    for path in scene_files() {
+        let name = path.display().to_string();
+        let scene = Scene::load(Some(&path), &[]).expect("valid");
+        let mut base: toml::Table = resolved_toml(&scene, &[]).parse().expect("TOML");
+        // Informational tables, ignored on load.
+        base.remove("derived");
+        base.remove("provenance");
+        let mut leaves = vec![];
+        numeric_leaves("", &toml::Value::Table(base.clone()), &mut leaves);
+        assert!(leaves.len() > 25, "{name}: only {} numeric fields", leaves.len());
+        for (field, integer) in leaves {
+            let mut t = base.clone();
+            let bad = match integer {
+                true => toml::Value::Integer(4_000_000_000),
+                false => toml::Value::Float(1e300),
+            };
+            set_leaf(&mut t, &field, bad);
+            let text = toml::to_string(&t).expect("serialise");
+            match Scene::from_text(&name, &text, &[]) {
+                Ok(_) => panic!("{name}: {field} out of range was accepted"),
+                Err(e) => assert!(
+                    e.to_string().contains(&field),
+                    "{name}: the error for {field} does not name it: {e}"
+                ),
+            }
+        }
+    }
+}
