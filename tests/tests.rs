@@ -2,6 +2,8 @@
 
 mod cli;
 mod integrate;
+mod lyapunov;
 mod model;
 mod reference;
 mod scenes;
+mod stability;
