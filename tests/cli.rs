@@ -147,7 +147,11 @@ fn assert_rejected(case: &str, scenes: &[String], extra: &[&str], names: &[&str]
     let lines: Vec<&str> = r.stderr.lines().collect();
     assert_eq!(lines.len(), 1, "{case}: stderr {:?}", r.stderr);
     for n in names {
-        assert!(lines[0].contains(n), "{case}: {:?} does not name {n}", lines[0]);
+        assert!(
+            lines[0].contains(n),
+            "{case}: {:?} does not name {n}",
+            lines[0]
+        );
     }
     let written: Vec<_> = std::fs::read_dir(&out)
         .map(|d| d.map(|e| e.unwrap().path()).collect())
@@ -160,7 +164,10 @@ fn assert_rejected(case: &str, scenes: &[String], extra: &[&str], names: &[&str]
 #[test]
 fn bad_input_exits_2_with_one_line_naming_the_problem_and_writes_nothing() {
     let ok = scene_text("", "", "");
-    assert!(Scene::from_text("ok", &ok, &[]).is_ok(), "the base scene is valid");
+    assert!(
+        Scene::from_text("ok", &ok, &[]).is_ok(),
+        "the base scene is valid"
+    );
     assert_rejected(
         "unknown-top",
         &[scene_text("colour = \"red\"", "", "")],
@@ -186,6 +193,12 @@ fn bad_input_exits_2_with_one_line_naming_the_problem_and_writes_nothing() {
         &["plot.t_end"],
     );
     assert_rejected(
+        "width-negative",
+        &[ok.replace("width = 320", "width = -3")],
+        &[],
+        &["image.width", "-3"],
+    );
+    assert_rejected(
         "unknown-param",
         &[scene_text("", "kq = 1.0", "")],
         &[],
@@ -193,13 +206,23 @@ fn bad_input_exits_2_with_one_line_naming_the_problem_and_writes_nothing() {
     );
     assert_rejected(
         "set-range",
-        &[ok.clone()],
+        std::slice::from_ref(&ok),
         &["--set", "params.kd=1e9"],
         &["params.kd"],
     );
-    assert_rejected("set-malformed", &[ok.clone()], &["--set", "params.kp"], &["params.kp"]);
+    assert_rejected(
+        "set-malformed",
+        std::slice::from_ref(&ok),
+        &["--set", "params.kp"],
+        &["params.kp"],
+    );
     let missing = std::env::temp_dir().join("maglev-bif-cli-no-such-scene.toml");
-    assert_rejected("missing", &[], &[s(&missing)], &["maglev-bif-cli-no-such-scene.toml"]);
+    assert_rejected(
+        "missing",
+        &[],
+        &[s(&missing)],
+        &["maglev-bif-cli-no-such-scene.toml"],
+    );
     // The CLI validates every scene before running any: the valid first scene is not written.
     assert_rejected(
         "second-bad",
@@ -221,7 +244,11 @@ fn params_lists_every_parameter_with_unit_and_range() {
             .find(|l| l.split_whitespace().next() == Some(p.name))
             .unwrap_or_else(|| panic!("no line for {}", p.name));
         // Units may contain spaces ("N s/m"); bounds are whole words.
-        assert!(line.contains(&format!(" {} ", p.unit)), "{line:?} lacks {}", p.unit);
+        assert!(
+            line.contains(&format!(" {} ", p.unit)),
+            "{line:?} lacks {}",
+            p.unit
+        );
         let words: Vec<&str> = line.split_whitespace().collect();
         for bound in [p.min, p.max] {
             let want = bound.to_string();

@@ -25,13 +25,19 @@ fn kind_of(path: &PathBuf) -> String {
         .expect("readable")
         .parse()
         .expect("TOML");
-    table["plot"]["kind"].as_str().expect("plot.kind").to_string()
+    table["plot"]["kind"]
+        .as_str()
+        .expect("plot.kind")
+        .to_string()
 }
 
 /// `--set` overrides that make a scene of `kind` cheap enough for CI: a small image and,
 /// where the kind has them, fewer periods and steps. A new kind must add its reduction here.
 fn reduction(kind: &str) -> Vec<String> {
-    let mut set = vec!["image.width=320".to_string(), "image.height=200".to_string()];
+    let mut set = vec![
+        "image.width=320".to_string(),
+        "image.height=200".to_string(),
+    ];
     let extra: &[&str] = match kind {
         // A few 1e4 RK4 steps of a 4-state system: already cheap at full length.
         "time_response" => &[],
@@ -41,6 +47,7 @@ fn reduction(kind: &str) -> Vec<String> {
             "plot.steps_per_period=64",
             "plot.poincare_periods=40",
         ],
+        "stability_map" => &["plot.x.steps=24", "plot.y.steps=20"],
         other => panic!("tests/scenes.rs: no reduction known for plot kind '{other}'; add one"),
     };
     set.extend(extra.iter().map(|s| s.to_string()));
@@ -49,11 +56,11 @@ fn reduction(kind: &str) -> Vec<String> {
 
 fn layer_has_data(l: &Layer) -> bool {
     match l {
-        Layer::Line(s) | Layer::Points(s) => s
-            .xs
-            .iter()
-            .zip(&s.ys)
-            .any(|(x, y)| x.is_finite() && y.is_finite()),
+        Layer::Line(s) | Layer::Points(s) => {
+            s.xs.iter()
+                .zip(&s.ys)
+                .any(|(x, y)| x.is_finite() && y.is_finite())
+        }
         Layer::Raster(r) => r.values.iter().any(|v| v.is_finite()),
         Layer::Band { .. } | Layer::VLine { .. } => false,
     }
@@ -80,7 +87,9 @@ fn every_scene_validates_and_renders_at_reduced_size() {
         let header = csv.lines().find(|l| !l.starts_with('#')).expect("header");
         assert_eq!(header.split(',').count(), r.table.columns.len(), "{name}");
         assert!(
-            header.split(',').all(|c| c.ends_with(']') && c.contains(" [")),
+            header
+                .split(',')
+                .all(|c| c.ends_with(']') && c.contains(" [")),
             "{name}: header {header:?} lacks units"
         );
         assert!(
@@ -152,7 +161,11 @@ fn every_numeric_field_out_of_range_is_rejected_by_name() {
         base.remove("provenance");
         let mut leaves = vec![];
         numeric_leaves("", &toml::Value::Table(base.clone()), &mut leaves);
-        assert!(leaves.len() > 25, "{name}: only {} numeric fields", leaves.len());
+        assert!(
+            leaves.len() > 25,
+            "{name}: only {} numeric fields",
+            leaves.len()
+        );
         for (field, integer) in leaves {
             let mut t = base.clone();
             let bad = match integer {

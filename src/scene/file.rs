@@ -63,41 +63,75 @@ impl Default for Image {
 /// Parses scene text, applies `overrides` (`dotted.path=VALUE`), and deserialises it.
 /// `origin` names the file in errors.
 pub fn parse(origin: &str, text: &str, overrides: &[String]) -> Result<SceneFile> {
+    if overrides.is_empty() {
+        // Straight from the file, so that error positions are the file's own lines.
+        return toml::from_str(text).map_err(|e| toml_error(origin, text, &e));
+    }
     let mut table: toml::Table = text.parse().map_err(|e| toml_error(origin, text, &e))?;
     for o in overrides {
         apply_override(&mut table, o)?;
     }
-    // Re-serialise so that errors of overridden values point at a readable text.
+    // Re-serialise: errors then point into this merged text, which names every field.
     let merged = toml::to_string(&table).map_err(|e| Error::Scene {
         path: origin.to_string(),
         message: e.to_string(),
     })?;
-    toml::from_str(&merged).map_err(|e| {
-        let shown = if overrides.is_empty() {
-            text
-        } else {
-            merged.as_str()
-        };
-        toml_error(origin, shown, &e)
-    })
+    toml::from_str(&merged).map_err(|e| toml_error(origin, &merged, &e))
 }
 
-/// One line naming the problem: "line N: message".
+/// One line naming the problem: "line N: [field: ]message".
 fn toml_error(origin: &str, text: &str, e: &toml::de::Error) -> Error {
     let message = e.message().trim().replace('\n', " ");
     let location = e
         .span()
+        .filter(|s| text.is_char_boundary(s.start.min(text.len())))
         .map(|s| {
-            format!(
-                "line {}: ",
-                text[..s.start.min(text.len())].lines().count().max(1)
-            )
+            let at = s.start.min(text.len());
+            let line = text[..at].matches('\n').count() + 1;
+            match field_at(text, at) {
+                Some(field) => format!("line {line}: {field}: "),
+                None => format!("line {line}: "),
+            }
         })
         .unwrap_or_default();
     Error::Scene {
         path: origin.to_string(),
         message: format!("{location}{message}"),
     }
+}
+
+/// What the error at byte `at` is about: for a value (type errors point at it) the last
+/// `[table]` header above plus its key; for a `[table]` header (unknown fields, and every
+/// error inside `[plot]`, whose tagged enum loses the values' positions) the table's name.
+/// `None` elsewhere, e.g. for errors about the whole document.
+fn field_at(text: &str, at: usize) -> Option<String> {
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let header = |l: &str| {
+        l.strip_prefix('[')
+            .filter(|l| !l.starts_with('['))
+            .and_then(|l| l.split(']').next())
+            .map(|t| t.trim().to_string())
+            .filter(|t| !t.is_empty())
+    };
+    let line = text[start..].lines().next().unwrap_or("").trim_start();
+    if line.starts_with('[') && !text[start..at].contains('=') {
+        return header(line);
+    }
+    let (key, _) = text[start..at].split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+        return None;
+    }
+    let table = text[..start]
+        .lines()
+        .rev()
+        .map(str::trim_start)
+        .find(|l| l.starts_with('['))
+        .and_then(header);
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_string(),
+    })
 }
 
 /// Sets `path.to.key = VALUE` in `table`. VALUE is read as a TOML value (number, boolean,
@@ -155,5 +189,43 @@ mod tests {
         assert!(apply_override(&mut t, "novalue").is_err());
         assert!(apply_override(&mut t, "a.b=1").is_err());
         assert!(apply_override(&mut t, "x..y=1").is_err());
+    }
+
+    /// Oracle: scene texts with one error at a known line and field, written by hand.
+    #[test]
+    fn errors_name_the_line_and_the_field() {
+        let head = "title = 't'\noutput = 'o'\n";
+        let plot = "[plot]\nkind = 'time_response'\n";
+        let cases = [
+            (
+                format!("[image]\nwidth = -3\n{plot}"),
+                "line 4: image.width: ",
+            ),
+            // Blank lines and comments: positions are the file's own.
+            (
+                format!("\n# c\n[params]\nF0 = 0.0\n\n[image]\nheight = 1.5\n{plot}"),
+                "line 9: image.height: ",
+            ),
+            // Inside the tagged [plot] table only the table is known.
+            (format!("{plot}t_end = 'x'\n"), "line 3: plot: invalid type"),
+            (
+                format!("{plot}\n\nt_stop = 1\n"),
+                "line 3: plot: unknown field `t_stop`",
+            ),
+            (
+                format!("colour = 1\n{plot}"),
+                "line 3: unknown field `colour`",
+            ),
+        ];
+        for (body, want) in cases {
+            let e = parse("s", &format!("{head}{body}"), &[]).unwrap_err();
+            assert!(e.to_string().starts_with(&format!("s: {want}")), "{e}");
+        }
+        // Through an override the error points into the merged text, which names the field.
+        let e = parse("s", &format!("{head}{plot}"), &["image.height=1.5".into()]).unwrap_err();
+        assert!(
+            e.to_string().contains(": image.height: invalid type"),
+            "{e}"
+        );
     }
 }
