@@ -70,6 +70,16 @@ pub enum Error {
         /// What to change.
         hint: String,
     },
+    /// An iterative method (harmonic balance Newton, continuation) did not converge.
+    #[error("{what} did not converge at Omega = {omega}; {hint}")]
+    NoConvergence {
+        /// The method and what it was solving.
+        what: String,
+        /// Normalised forcing frequency where it failed.
+        omega: f64,
+        /// What to change.
+        hint: String,
+    },
     /// The adaptive integrator could not go on: its step size underflowed or it spent its
     /// step budget.
     #[error("the integration failed at t = {t} (normalised time): {reason}")]
