@@ -19,39 +19,46 @@ fn scene_files() -> Vec<PathBuf> {
     files
 }
 
-/// The `plot.kind` written in a scene file.
-fn kind_of(path: &PathBuf) -> String {
-    let table: toml::Table = std::fs::read_to_string(path)
+/// The scene file as a TOML table.
+fn table_of(path: &PathBuf) -> toml::Table {
+    std::fs::read_to_string(path)
         .expect("readable")
         .parse()
-        .expect("TOML");
-    table["plot"]["kind"]
-        .as_str()
-        .expect("plot.kind")
-        .to_string()
+        .expect("TOML")
 }
 
-/// `--set` overrides that make a scene of `kind` cheap enough for CI: a small image and,
-/// where the kind has them, fewer periods and steps. A new kind must add its reduction here.
-fn reduction(kind: &str) -> Vec<String> {
-    let mut set = vec![
-        "image.width=320".to_string(),
-        "image.height=200".to_string(),
-    ];
-    let extra: &[&str] = match kind {
-        // A few 1e4 RK4 steps of a 4-state system: already cheap at full length.
-        "time_response" => &[],
-        "phase_portrait" => &[
+/// `--set` overrides that make `scene` cheap enough for CI: a small image and, where its
+/// kind has them, fewer periods, steps, harmonics or grid points. A new kind must add its
+/// reduction here.
+fn reduction(scene: &toml::Table) -> Vec<String> {
+    let plot = scene["plot"].as_table().expect("[plot]");
+    let kind = plot["kind"].as_str().expect("plot.kind");
+    let mut set = vec!["image.width=320", "image.height=200"];
+    match kind {
+        // A few 1e5 RK4 steps of a 4-state system: already cheap at full length.
+        "time_response" => {}
+        "phase_portrait" => set.extend([
             "plot.transient_periods=20",
             "plot.periods=4",
             "plot.steps_per_period=64",
             "plot.poincare_periods=40",
-        ],
-        "stability_map" => &["plot.x.steps=24", "plot.y.steps=20"],
+        ]),
+        "stability_map" => set.extend(["plot.x.steps=24", "plot.y.steps=20"]),
+        "amplitude_frequency" => {
+            set.extend(["plot.harmonics=3", "plot.time_samples=16"]);
+            // Only where the scene has a sweep: setting one would add it.
+            if plot.contains_key("sweep") {
+                set.extend([
+                    "plot.sweep.points=6",
+                    "plot.sweep.steps_per_period=64",
+                    "plot.sweep.transient_periods=10",
+                    "plot.sweep.measure_periods=1",
+                ]);
+            }
+        }
         other => panic!("tests/scenes.rs: no reduction known for plot kind '{other}'; add one"),
-    };
-    set.extend(extra.iter().map(|s| s.to_string()));
-    set
+    }
+    set.into_iter().map(String::from).collect()
 }
 
 fn layer_has_data(l: &Layer) -> bool {
@@ -72,7 +79,7 @@ fn every_scene_validates_and_renders_at_reduced_size() {
     for path in scene_files() {
         let name = path.display().to_string();
         Scene::load(Some(&path), &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let scene = Scene::load(Some(&path), &reduction(&kind_of(&path)))
+        let scene = Scene::load(Some(&path), &reduction(&table_of(&path)))
             .unwrap_or_else(|e| panic!("{name} (reduced): {e}"));
         let r = build(&scene, &RunContext::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(!r.figure.panels.is_empty(), "{name}: no panels");
@@ -97,8 +104,13 @@ fn every_scene_validates_and_renders_at_reduced_size() {
             "{name}: no data rows"
         );
         let canvas = maglev_bif::render::draw(&r.figure, scene.image.width, scene.image.height);
-        assert_eq!((canvas.width, canvas.height), (320, 200), "{name}");
-        assert_eq!(canvas.pixels.len(), 320 * 200 * 4, "{name}");
+        assert_eq!((canvas.width(), canvas.height()), (320, 200), "{name}");
+        let inked = canvas
+            .pixels()
+            .chunks(4)
+            .filter(|p| p[..3] != [255, 255, 255])
+            .count();
+        assert!(inked > 320 * 200 / 50, "{name}: only {inked} pixels drawn");
         let resolved = resolved_toml(&scene, &r.provenance);
         Scene::from_text("resolved", &resolved, &[])
             .unwrap_or_else(|e| panic!("{name}: its resolved scene is invalid: {e}"));
