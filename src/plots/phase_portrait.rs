@@ -1,6 +1,6 @@
 //! `kind = "phase_portrait"`: after a transient, the trajectory in a pair of state variables
-//! as a thin line with the stroboscopic Poincaré points overlaid as dots; optionally a second
-//! panel with the Poincaré section alone over many more periods (paper figures 14-16).
+//! as a thin line with the stroboscopic Poincare points overlaid as dots; optionally a second
+//! panel with the Poincare section alone over many more periods (paper figures 14-16).
 
 use super::Rendered;
 use crate::analysis::orbit::{cos_table, step_cosines};
@@ -58,7 +58,7 @@ pub struct Spec {
     pub x: StateVar,
     /// Vertical variable.
     pub y: StateVar,
-    /// Periods of the extra Poincaré-only panel (0 = no such panel; up to 1e6).
+    /// Periods of the extra Poincare-only panel (0 = no such panel; up to 1e6).
     pub poincare_periods: u32,
     /// Initial state (u, u', v, v'), normalised.
     pub x0: [f64; 4],
@@ -149,7 +149,7 @@ fn run_periods(
     Ok(())
 }
 
-/// Integrates and builds the figure, the trajectory table and the Poincaré points file.
+/// Integrates and builds the figure, the trajectory table and the Poincare points file.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let m = Maglev::new(scene.model, &scene.params);
     let w0 = Derived::new(&scene.params).w0;
@@ -214,14 +214,14 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         y: Axis::auto(spec.y.label()),
         layers: vec![
             Layer::Line(line),
-            dots(&section, "Poincaré points", Rgb(220, 40, 30), 5.0),
+            dots(&section, "Poincare points", Rgb(220, 40, 30), 5.0),
         ],
         legend: true,
     }];
     if spec.poincare_periods > 0 {
         panels.push(Panel {
             title: Some(format!(
-                "Poincaré section, {} periods: {period_text}",
+                "Poincare section, {} periods: {period_text}",
                 long_section.len() - 1
             )),
             x: Axis::auto(spec.x.label()),
@@ -269,6 +269,6 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let mut out = Rendered::new(figure, data);
     out.extra
         .push((".poincare.csv".into(), points.to_csv().into_bytes()));
-    out.summary.push(format!("Poincaré section: {period_text}"));
+    out.summary.push(format!("Poincare section: {period_text}"));
     Ok(out)
 }
