@@ -111,7 +111,7 @@ fn every_scene_validates_and_renders_at_reduced_size() {
             .filter(|p| p[..3] != [255, 255, 255])
             .count();
         assert!(inked > 320 * 200 / 50, "{name}: only {inked} pixels drawn");
-        let resolved = resolved_toml(&scene, &r.provenance);
+        let resolved = resolved_toml(&scene, &r.provenance).expect("resolved scene");
         Scene::from_text("resolved", &resolved, &[])
             .unwrap_or_else(|e| panic!("{name}: its resolved scene is invalid: {e}"));
     }
@@ -167,7 +167,10 @@ fn every_numeric_field_out_of_range_is_rejected_by_name() {
     for path in scene_files() {
         let name = path.display().to_string();
         let scene = Scene::load(Some(&path), &[]).expect("valid");
-        let mut base: toml::Table = resolved_toml(&scene, &[]).parse().expect("TOML");
+        let mut base: toml::Table = resolved_toml(&scene, &[])
+            .expect("resolved scene")
+            .parse()
+            .expect("TOML");
         // Informational tables, ignored on load.
         base.remove("derived");
         base.remove("provenance");

@@ -1,5 +1,5 @@
 //! Largest Lyapunov exponent of one instance by the tangent method, with period detection and
-//! classification (twin of `shaders/lyapunov.wgsl` once the GPU engine has it).
+//! classification (CPU, f64).
 //!
 //! The tangent vectors are integrated beside the state by RK4 applied to the combined system
 //! (x' = f(x, tau), Y' = J(x, tau) Y), with the Jacobian evaluated at the same RK stages as

@@ -1,5 +1,6 @@
-//! Analyses of the model: stroboscopic orbits, period detection (and, in later modules,
-//! stability, Lyapunov exponents, harmonic balance).
+//! Analyses of the model: stroboscopic orbits and periods, equilibrium stability (Hurwitz,
+//! Hopf), Lyapunov exponents, Floquet multipliers, harmonic balance with continuation, and
+//! brute-force frequency sweeps.
 
 pub mod continuation;
 pub mod floquet;

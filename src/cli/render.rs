@@ -55,7 +55,7 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
     }
     let mut provenance = vec![("backend_used".to_string(), describe_backend(scene))];
     provenance.extend(rendered.provenance.iter().cloned());
-    let resolved = resolved_toml(scene, &provenance);
+    let resolved = resolved_toml(scene, &provenance)?;
     let canvas = crate::render::draw(&rendered.figure, scene.image.width, scene.image.height);
     let software = concat!("maglev-bif ", env!("CARGO_PKG_VERSION"));
     let png = crate::output::png_bytes(

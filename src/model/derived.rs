@@ -193,6 +193,39 @@ impl Coeffs {
 mod tests {
     use super::*;
 
+    /// Oracle: the names in the `PARAMS` table (the hand-written indices must follow it).
+    #[test]
+    fn named_indices_follow_the_parameter_table() {
+        use crate::model::PARAMS;
+        let pairs = [
+            (ix::M1, "m1"),
+            (ix::M2, "m2"),
+            (ix::K1, "k1"),
+            (ix::K3, "k3"),
+            (ix::C, "c"),
+            (ix::N, "N"),
+            (ix::S, "S"),
+            (ix::C0, "c0"),
+            (ix::G, "g"),
+            (ix::KP, "kp"),
+            (ix::KD, "kd"),
+            (ix::KA, "ka"),
+            (ix::F0, "F0"),
+            (ix::OMEGA, "Omega"),
+            (ix::SHOCK_FORCE, "shock_force"),
+            (ix::SHOCK_START, "shock_start"),
+            (ix::SHOCK_DURATION, "shock_duration"),
+            (ix::BUMP_AMPLITUDE, "bump_amplitude"),
+            (ix::BUMP_START, "bump_start"),
+            (ix::BUMP_DURATION, "bump_duration"),
+            (ix::CONTACT_MARGIN, "contact_margin"),
+        ];
+        assert_eq!(pairs.len(), PARAMS.len());
+        for (i, name) in pairs {
+            assert_eq!(PARAMS[i].name, name);
+        }
+    }
+
     /// Oracle: the derived values printed in MODEL.md §6 (independent computation).
     #[test]
     fn default_derived_values_match_model_md() {

@@ -63,8 +63,9 @@ impl Maglev {
 mod tests {
     use crate::model::{Excitation, Maglev, Params, State, Variant};
 
-    /// Oracle: central differences of `deriv` (for the analytic linearised Jacobian) and
-    /// the analytic one at rest (for the full model, whose Jacobian at rest equals it).
+    /// Oracle: central differences of `deriv` (for the analytic linearised Jacobian), a
+    /// directional difference with another step (full model), and the analytic linearised
+    /// Jacobian at and near rest (where the full model's must equal it, MODEL.md §2.6).
     #[test]
     fn jacobians_match_finite_differences_and_each_other_at_rest() {
         let p = Params::default();
@@ -76,11 +77,6 @@ mod tests {
         };
         let s = State::new(0.3, -1.2, 2.5, 0.7);
         let ja = lin.jacobian(&s, &e);
-        let jn = Maglev {
-            variant: Variant::Full,
-            ..lin
-        }
-        .jacobian(&s, &e);
         // The numerical branch evaluated on the linearised right-hand side:
         let jfd = {
             let mut j = nalgebra::Matrix4::zeros();
@@ -94,7 +90,29 @@ mod tests {
             j
         };
         assert!((ja - jfd).amax() < 1e-6 * ja.amax());
-        assert!(jn.amax() > 0.0);
+        // Full model away from rest: its Jacobian applied to a direction d equals the
+        // directional difference quotient taken with a much larger step (1e-4 vs 1e-6 ...),
+        // and near rest it approaches the linearised one.
+        let s_full = State::new(0.2, -0.8, 1.5, 0.4);
+        let jf = full.jacobian(&s_full, &e);
+        let d = State::new(0.3, -0.7, 0.2, 0.5);
+        let h = 1e-4;
+        let dq =
+            (full.deriv(&(s_full + d * h), &e) - full.deriv(&(s_full - d * h), &e)) / (2.0 * h);
+        assert!(
+            (jf * d - dq).amax() < 1e-5 * dq.amax(),
+            "{:?} vs {:?}",
+            jf * d,
+            dq
+        );
+        let tiny = s_full * 1e-5;
+        let near = (full.jacobian(&tiny, &Excitation::default())
+            - lin.jacobian(&tiny, &Excitation::default()))
+        .amax();
+        assert!(
+            near < 1e-3 * lin.jacobian(&tiny, &Excitation::default()).amax(),
+            "near {near}"
+        );
         let rest = State::zeros();
         let e0 = Excitation::default();
         let diff = (full.jacobian(&rest, &e0) - lin.jacobian(&rest, &e0)).amax();

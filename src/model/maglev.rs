@@ -56,6 +56,16 @@ pub enum Stop {
     Contact,
 }
 
+impl std::fmt::Display for Stop {
+    /// "diverged" or "touched the rail", for sentences like "the trajectory diverged at ...".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Stop::Diverged => "diverged",
+            Stop::Contact => "touched the rail",
+        })
+    }
+}
+
 /// Divergence bound on |u| and |v| (normalised, MODEL.md §7.9: bounded chaos stays below
 /// ~145, divergent runs reach 1e8).
 pub const DIVERGENCE_BOUND: f64 = 1e4;

@@ -6,12 +6,13 @@
 //! "Body" is v = y/c0, the relative (spring) displacement of the body, as in MODEL.md §7.5;
 //! "frame" is u = x/c0. Amplitudes are (max - min)/2, normalised by the gap c0.
 
+use super::vary::{family, Vary};
 use super::Rendered;
 use crate::analysis::continuation::{continue_branch, Branch, ContinuationOptions};
 use crate::analysis::frequency_sweep::{sweep_up_down, SweepOptions, UpDown};
 use crate::analysis::harmonic_balance::HbOptions;
 use crate::error::{Error, Result};
-use crate::model::{check_range, param_index, Derived, Maglev, Params, Variant};
+use crate::model::{check_range, Derived, Maglev, Params, Variant};
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series, Stroke};
 use crate::scene::Scene;
@@ -55,16 +56,6 @@ impl FrequencyUnit {
             FrequencyUnit::Hz => ("frequency", "Hz"),
         }
     }
-}
-
-/// One curve per value of a parameter.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Vary {
-    /// Parameter name (any except `Omega`), e.g. "k1", "k3", "kp", "kd", "ka".
-    pub param: String,
-    /// Values, in the parameter's unit (1 to 8).
-    pub values: Vec<f64>,
 }
 
 /// Brute-force time-integration sweep drawn over the curves.
@@ -150,6 +141,7 @@ const COLORS: [Rgb; 8] = [
 impl Spec {
     /// Checks ranges; errors name `plot.<field>`.
     pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
+        super::reject_pulse_inputs(params, "amplitude_frequency")?;
         if variant != Variant::Linearized {
             return Err(Error::invalid(
                 "model",
@@ -178,27 +170,13 @@ impl Spec {
         check_range("plot.ds_max", self.ds_max, 1e-4, 10.0)?;
         check_range("plot.max_points", self.max_points as f64, 10.0, 1e6)?;
         if let Some(v) = &self.vary {
-            let i = param_index(&v.param).map_err(|e| match e {
-                Error::UnknownParam { known, .. } => Error::UnknownParam {
-                    name: "plot.vary.param".into(),
-                    known,
-                },
-                e => e,
-            })?;
             if v.param == "Omega" {
                 return Err(Error::invalid(
                     "plot.vary.param",
                     "Omega is the horizontal axis; vary another parameter",
                 ));
             }
-            if v.values.is_empty() || v.values.len() > COLORS.len() {
-                return Err(Error::invalid("plot.vary.values", "give 1 to 8 values"));
-            }
-            for (k, &x) in v.values.iter().enumerate() {
-                let field = format!("plot.vary.values[{k}]");
-                params.with(i, x).set(&v.param, x, &field)?;
-                crate::scene::check_model(&params.with(i, x), variant)?;
-            }
+            v.validate("plot.vary", params, variant, COLORS.len())?;
         }
         if let Some(s) = &self.sweep {
             check_range("plot.sweep.points", s.points as f64, 2.0, 2000.0)?;
@@ -223,20 +201,6 @@ impl Spec {
             harmonics: self.harmonics,
             time_samples: self.time_samples,
             ..HbOptions::default()
-        }
-    }
-
-    /// The parameter sets of the curves with their legend labels.
-    fn curve_params(&self, base: &Params) -> Vec<(Params, Option<String>)> {
-        match &self.vary {
-            None => vec![(base.clone(), None)],
-            Some(v) => {
-                let i = param_index(&v.param).expect("validated");
-                v.values
-                    .iter()
-                    .map(|&x| (base.with(i, x), Some(format!("{} = {x}", v.param))))
-                    .collect()
-            }
         }
     }
 }
@@ -371,8 +335,7 @@ fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
 
 /// Continues every curve (and sweeps, if asked) and builds the figure and tables.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let curves = spec
-        .curve_params(&scene.params)
+    let curves = family(spec.vary.as_ref(), &scene.params)?
         .into_iter()
         .map(|(p, label)| compute(spec, &p, label))
         .collect::<Result<Vec<_>>>()?;

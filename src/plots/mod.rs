@@ -7,6 +7,7 @@ pub mod axis;
 pub mod phase_portrait;
 pub mod stability_map;
 pub mod time_response;
+pub mod vary;
 
 use crate::engine::{Backend, Precision};
 use crate::error::Result;
@@ -97,6 +98,25 @@ pub struct RunContext {
     pub points: bool,
     /// Set by Ctrl-C; long runs stop between chunks with `Error::Interrupted`.
     pub cancel: Arc<AtomicBool>,
+}
+
+/// Kinds that integrate under the sinusoidal force alone reject the shock and bump inputs
+/// rather than silently ignore them.
+pub(crate) fn reject_pulse_inputs(p: &Params, kind: &str) -> Result<()> {
+    for name in ["shock_force", "bump_amplitude"] {
+        let v = p.get(name)?;
+        if v != 0.0 {
+            return Err(crate::error::Error::OutOfRange {
+                field: format!("params.{name}"),
+                value: v.to_string(),
+                allowed: format!(
+                    "0 for kind = \"{kind}\", which integrates under the sinusoidal force only \
+                     (use time_response for shocks and track bumps)"
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Builds the figure and data of a validated scene.

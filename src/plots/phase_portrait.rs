@@ -7,7 +7,7 @@ use crate::analysis::orbit::{cos_table, step_cosines};
 use crate::analysis::period::detect_period;
 use crate::error::{Error, Result};
 use crate::integrate::rk4_step_table;
-use crate::model::{check_range, Derived, Maglev, Params, State, Stop, Variant};
+use crate::model::{check_range, Derived, Maglev, Params, State, Variant};
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
 use crate::scene::Scene;
@@ -80,7 +80,8 @@ impl Default for Spec {
 
 impl Spec {
     /// Checks ranges; errors name `plot.<field>`.
-    pub fn validate(self, _params: &Params, _variant: Variant) -> Result<Spec> {
+    pub fn validate(self, params: &Params, _variant: Variant) -> Result<Spec> {
+        super::reject_pulse_inputs(params, "phase_portrait")?;
         check_range(
             "plot.transient_periods",
             self.transient_periods as f64,
@@ -131,10 +132,7 @@ fn run_periods(
             *s = rk4_step_table(m, s, h, step_cosines(table, k));
             if let Some(stop) = m.stop(s, 0.0) {
                 let t = (p as f64 * m.c.period() + (k + 1) as f64 * h) / w0;
-                let what = match stop {
-                    Stop::Diverged => "diverged",
-                    Stop::Contact => "touched the rail",
-                };
+                let what = stop.to_string();
                 return Err(Error::Trajectory {
                     what: what.into(),
                     t,

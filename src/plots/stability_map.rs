@@ -150,7 +150,11 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
             "-",
             cells
                 .iter()
-                .map(|c| if c.0 < 0.0 { 1.0 } else { 0.0 })
+                .map(|c| match c.0 {
+                    v if v < 0.0 => 1.0,
+                    v if v >= 0.0 => 0.0,
+                    _ => f64::NAN,
+                })
                 .collect(),
         )
         .with("D3", "kg^6/s^6", cells.iter().map(|c| c.1).collect());
@@ -164,8 +168,9 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     Ok(out)
 }
 
-/// The Hurwitz boundary D3 = 0: where one axis is kd, the curve kd_crit(other axis) as a
-/// line; otherwise the points between neighbouring cells whose D3 signs differ.
+/// The stability boundary: where one axis is kd, the Hurwitz curve D3 = 0 (kd_crit of the
+/// other axis) as a line; otherwise the points between neighbouring cells of a fine grid whose
+/// verdicts (sign of max Re) differ — D3 alone is not the boundary where a0 or a4 change sign.
 fn boundary(spec: &Spec, base: &Params) -> Vec<Layer> {
     let (ix, iy) = (spec.x.index(), spec.y.index());
     let style = |s: &mut Series| {
@@ -221,7 +226,7 @@ fn boundary(spec: &Spec, base: &Params) -> Vec<Layer> {
             let p = base
                 .with(ix, fx.value((k % nx) as u32))
                 .with(iy, fy.value((k / nx) as u32));
-            hurwitz(&coefficients(&p))[2] > 0.0
+            max_real_eigenvalue(&p) < 0.0
         })
         .collect();
     let (mut xs, mut ys) = (vec![], vec![]);
@@ -238,7 +243,7 @@ fn boundary(spec: &Spec, base: &Params) -> Vec<Layer> {
             }
         }
     }
-    let mut s = Series::new(label, xs, ys);
+    let mut s = Series::new(Some("stability boundary (max Re = 0)".into()), xs, ys);
     style(&mut s);
     s.size = 1.5;
     vec![Layer::Points(s)]

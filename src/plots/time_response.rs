@@ -3,13 +3,11 @@
 //! every input of the model (sinusoid, shock, bump). An optional `vary` draws one series per
 //! value of a parameter.
 
+use super::vary::{family, Vary};
 use super::Rendered;
-use crate::analysis::stability::kd_crit;
 use crate::error::{Error, Result};
 use crate::integrate::{integrate_rk4, Driven, Outcome};
-use crate::model::{
-    bump, check_range, excitation, param_index, Derived, Maglev, Params, State, Stop, Variant,
-};
+use crate::model::{bump, check_range, excitation, Derived, Maglev, Params, State, Variant};
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
 use crate::scene::Scene;
@@ -85,61 +83,6 @@ pub enum Layout {
     Overlay,
 }
 
-/// One series per value of a parameter.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Vary {
-    /// Parameter name (see `maglev-bif params`).
-    pub param: String,
-    /// Values, in the parameter's unit (offsets when `relative_to` is set).
-    pub values: Vec<f64>,
-    /// `"kd_crit"`: the values are offsets from the critical velocity gain computed by the
-    /// stability analysis (MODEL.md §5) for the scene's other parameters (needs param = "kd").
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub relative_to: Option<Reference>,
-}
-
-/// A computed reference value for [`Vary::relative_to`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Reference {
-    /// The Hopf value of kd where D3 = 0.
-    KdCrit,
-}
-
-impl Vary {
-    /// The absolute parameter values with their legend labels.
-    fn resolved(&self, base: &Params) -> Result<Vec<(f64, String)>> {
-        let origin = match self.relative_to {
-            None => {
-                return Ok(self
-                    .values
-                    .iter()
-                    .map(|&v| (v, format!("{} = {v}", self.param)))
-                    .collect())
-            }
-            Some(Reference::KdCrit) => kd_crit(base).ok_or_else(|| {
-                Error::invalid(
-                    "plot.vary.relative_to",
-                    "these parameters have no kd_crit (see `maglev-bif stability`)",
-                )
-            })?,
-        };
-        Ok(self
-            .values
-            .iter()
-            .map(|&d| {
-                let rel = match d {
-                    d if d > 0.0 => format!("kd_crit + {d}"),
-                    d if d < 0.0 => format!("kd_crit - {}", -d),
-                    _ => "kd_crit".to_string(),
-                };
-                (origin + d, format!("kd = {rel} = {:.4}", origin + d))
-            })
-            .collect())
-    }
-}
-
 /// The `[plot]` table of a time response.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -208,43 +151,9 @@ impl Spec {
             }
         }
         if let Some(v) = &self.vary {
-            let i = param_index(&v.param).map_err(|e| match e {
-                Error::UnknownParam { known, .. } => Error::UnknownParam {
-                    name: "plot.vary.param".into(),
-                    known,
-                },
-                e => e,
-            })?;
-            if v.values.is_empty() || v.values.len() > 12 {
-                return Err(Error::invalid("plot.vary.values", "give 1 to 12 values"));
-            }
-            if v.relative_to == Some(Reference::KdCrit) && v.param != "kd" {
-                return Err(Error::invalid(
-                    "plot.vary.relative_to",
-                    "\"kd_crit\" needs param = \"kd\"",
-                ));
-            }
-            for (k, (x, _)) in v.resolved(params)?.into_iter().enumerate() {
-                let field = format!("plot.vary.values[{k}]");
-                params.with(i, x).set(&v.param, x, &field)?;
-                crate::scene::check_model(&params.with(i, x), variant)?;
-            }
+            v.validate("plot.vary", params, variant, 12)?;
         }
         Ok(self)
-    }
-
-    /// The parameter sets of the series with their legend labels.
-    fn series_params(&self, base: &Params) -> Result<Vec<(Params, Option<String>)>> {
-        match &self.vary {
-            None => Ok(vec![(base.clone(), None)]),
-            Some(v) => {
-                let i = param_index(&v.param)?;
-                Ok(v.resolved(base)?
-                    .into_iter()
-                    .map(|(x, l)| (base.with(i, x), Some(l)))
-                    .collect())
-            }
-        }
     }
 }
 
@@ -289,7 +198,7 @@ fn integrate(spec: &Spec, p: &Params, variant: Variant) -> Run {
 
 /// Integrates every series and builds the figure and table.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let sets = spec.series_params(&scene.params)?;
+    let sets = family(spec.vary.as_ref(), &scene.params)?;
     let runs: Vec<Run> = sets
         .iter()
         .map(|(p, _)| integrate(spec, p, scene.model))
@@ -310,10 +219,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
             table = table.with(&name, unit, col);
         }
         if let Outcome::Stopped { stop, t } = run.outcome {
-            let what = match stop {
-                Stop::Diverged => "diverged",
-                Stop::Contact => "touched the rail",
-            };
+            let what = stop.to_string();
             let who = label.clone().unwrap_or_else(|| "the trajectory".into());
             summary.push(format!(
                 "{who} {what} at t = {t:.4} s; drawn up to that time"

@@ -3,10 +3,14 @@
 //! itself a valid scene file.
 
 use super::Scene;
+use crate::error::{Error, Result};
 use crate::model::{Coeffs, Derived, PARAMS};
 
 /// TOML text of the resolved scene; `provenance` adds lines such as the adapter name.
-pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> String {
+pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<String> {
+    let ser = |what: &str, e: &dyn std::fmt::Display| {
+        Error::invalid("scene", format!("cannot write the resolved {what}: {e}"))
+    };
     let mut root = toml::Table::new();
     let s = |v: &str| toml::Value::String(v.to_string());
     root.insert("title".into(), s(&scene.title));
@@ -34,7 +38,7 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> String {
     );
     root.insert(
         "plot".into(),
-        toml::Value::try_from(&scene.plot).unwrap_or_else(|e| s(&format!("<{e}>"))),
+        toml::Value::try_from(&scene.plot).map_err(|e| ser("plot", &e))?,
     );
     let d = Derived::new(&scene.params);
     let mut derived = table_of(&d);
@@ -52,11 +56,11 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> String {
         prov.insert(k.clone(), s(v));
     }
     root.insert("provenance".into(), toml::Value::Table(prov));
-    let body = toml::to_string(&root).unwrap_or_default();
-    format!(
+    let body = toml::to_string(&root).map_err(|e| ser("scene", &e))?;
+    Ok(format!(
         "# Resolved scene written by maglev-bif: every parameter, defaults included.\n\
          # [derived] and [provenance] are informational and ignored when this file is loaded.\n{body}"
-    )
+    ))
 }
 
 fn table_of<T: serde::Serialize>(v: &T) -> toml::Table {

@@ -27,7 +27,7 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
     check_range("image.width", f.image.width as f64, 160.0, 8000.0)?;
     check_range("image.height", f.image.height as f64, 120.0, 8000.0)?;
     let params = params_from_map(&f.params)?;
-    check_model(&params, f.model)?;
+    check_model(&params, f.model, "params.ka")?;
     let plot = f.plot.validate(&params, f.model)?;
     Ok(Scene {
         title: f.title,
@@ -79,14 +79,15 @@ pub fn params_from_map(map: &BTreeMap<String, f64>) -> Result<Params> {
     Ok(p)
 }
 
-/// Physical constraints that span several parameters.
-pub fn check_model(p: &Params, variant: Variant) -> Result<()> {
+/// Physical constraints that span several parameters; `field` names the value that set ka
+/// (or the varied parameter) in errors.
+pub fn check_model(p: &Params, variant: Variant, field: &str) -> Result<()> {
     let d = Derived::new(p);
     let ka = p.get("ka")?;
     if d.me <= 0.0 {
         return Err(Error::OutOfRange {
-            field: "params.ka".into(),
-            value: ka.to_string(),
+            field: field.into(),
+            value: format!("ka = {ka}"),
             allowed: format!(
                 "ka > -m1/ki = {:.6} A s^2/m (the apparent frame mass m1 + ki*ka must stay positive)",
                 -p.get("m1")? / d.ki
@@ -95,8 +96,8 @@ pub fn check_model(p: &Params, variant: Variant) -> Result<()> {
     }
     if variant == Variant::Full && ka < 0.0 {
         return Err(Error::OutOfRange {
-            field: "params.ka".into(),
-            value: ka.to_string(),
+            field: field.into(),
+            value: format!("ka = {ka}"),
             allowed: "ka >= 0 for model = \"full\" (MODEL.md §2.6)".into(),
         });
     }

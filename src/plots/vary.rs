@@ -1,0 +1,179 @@
+//! `vary`: one curve or series per value of a model parameter, shared by the kinds that draw
+//! families (time responses, amplitude-frequency curves).
+
+use crate::analysis::stability::kd_crit;
+use crate::error::{Error, Result};
+use crate::model::{check_range, param_index, Params, Variant, PARAMS};
+use crate::scene::check_model;
+use serde::{Deserialize, Serialize};
+
+/// One series per value of a parameter: `vary = { param = "kd", values = [...] }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Vary {
+    /// Parameter name (see `maglev-bif params`).
+    pub param: String,
+    /// Values, in the parameter's unit (offsets when `relative_to` is set).
+    pub values: Vec<f64>,
+    /// `"kd_crit"`: the values are offsets from the critical velocity gain computed by the
+    /// stability analysis (MODEL.md §5) for the scene's other parameters (needs param = "kd").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relative_to: Option<Reference>,
+}
+
+/// A computed reference value for [`Vary::relative_to`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Reference {
+    /// The Hopf value of kd where D3 = 0.
+    KdCrit,
+}
+
+impl Vary {
+    /// Checks the name, the number of values (1..=`max`) and each resolved value against the
+    /// parameter's range and the model's constraints; errors name `{field}.param`,
+    /// `{field}.values[k]`.
+    pub fn validate(&self, field: &str, base: &Params, variant: Variant, max: usize) -> Result<()> {
+        let i = param_index(&self.param).map_err(|e| match e {
+            Error::UnknownParam { known, .. } => Error::UnknownParam {
+                name: format!("{field}.param = {}", self.param),
+                known,
+            },
+            e => e,
+        })?;
+        if self.relative_to == Some(Reference::KdCrit) && self.param != "kd" {
+            return Err(Error::invalid(
+                format!("{field}.relative_to"),
+                format!("\"kd_crit\" needs param = \"kd\", not \"{}\"", self.param),
+            ));
+        }
+        check_range(
+            &format!("{field}.values (count)"),
+            self.values.len() as f64,
+            1.0,
+            max as f64,
+        )?;
+        let spec = &PARAMS[i];
+        for (k, (x, _)) in self.resolved(base)?.into_iter().enumerate() {
+            let at = format!("{field}.values[{k}]");
+            check_range(
+                &format!("{at} ({} = {x})", self.param),
+                x,
+                spec.min,
+                spec.max,
+            )?;
+            check_model(&base.with(i, x), variant, &at)?;
+        }
+        Ok(())
+    }
+
+    /// The absolute parameter values with their legend labels.
+    pub fn resolved(&self, base: &Params) -> Result<Vec<(f64, String)>> {
+        let p = &self.param;
+        let Some(Reference::KdCrit) = self.relative_to else {
+            return Ok(self
+                .values
+                .iter()
+                .map(|&v| (v, format!("{p} = {}", short(v))))
+                .collect());
+        };
+        let origin = kd_crit(base).ok_or_else(|| {
+            Error::invalid(
+                "plot.vary.relative_to",
+                "these parameters have no kd_crit (see `maglev-bif stability`)",
+            )
+        })?;
+        Ok(self
+            .values
+            .iter()
+            .map(|&d| {
+                let rel = match d {
+                    d if d > 0.0 => format!("kd_crit + {d}"),
+                    d if d < 0.0 => format!("kd_crit - {}", -d),
+                    _ => "kd_crit".to_string(),
+                };
+                (origin + d, format!("kd = {rel} = {:.4}", origin + d))
+            })
+            .collect())
+    }
+
+    /// The parameter sets of the family with their legend labels.
+    pub fn params(&self, base: &Params) -> Result<Vec<(Params, Option<String>)>> {
+        let i = param_index(&self.param)?;
+        Ok(self
+            .resolved(base)?
+            .into_iter()
+            .map(|(x, l)| (base.with(i, x), Some(l)))
+            .collect())
+    }
+}
+
+/// The family of `vary`, or the base set alone.
+pub fn family(vary: Option<&Vary>, base: &Params) -> Result<Vec<(Params, Option<String>)>> {
+    match vary {
+        None => Ok(vec![(base.clone(), None)]),
+        Some(v) => v.params(base),
+    }
+}
+
+/// A short legend number: exponent form for large or tiny magnitudes (1.5e6, not 1500000).
+fn short(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: kd_crit = -3.150358 A s/m for the default set (MODEL.md §7.1) and labels by hand.
+    #[test]
+    fn resolves_offsets_from_kd_crit_and_names_bad_fields() {
+        let base = Params::default();
+        let v = Vary {
+            param: "kd".into(),
+            values: vec![-0.5, 0.0],
+            relative_to: Some(Reference::KdCrit),
+        };
+        let r = v.resolved(&base).unwrap();
+        assert!((r[0].0 - (-3.650358)).abs() < 1e-5, "{}", r[0].0);
+        assert_eq!(r[1].1, "kd = kd_crit = -3.1504");
+        let k1 = Vary {
+            param: "k1".into(),
+            values: vec![1.5e6],
+            relative_to: None,
+        };
+        assert_eq!(k1.resolved(&base).unwrap()[0].1, "k1 = 1.5e6");
+        let bad = Vary {
+            param: "kq".into(),
+            values: vec![1.0],
+            relative_to: None,
+        };
+        let e = bad
+            .validate("plot.vary", &base, Variant::Linearized, 4)
+            .unwrap_err();
+        assert!(e.to_string().contains("plot.vary.param = kq"), "{e}");
+        let bad = Vary {
+            param: "kp".into(),
+            values: vec![1.0, -5.0],
+            relative_to: None,
+        };
+        let e = bad
+            .validate("plot.vary", &base, Variant::Linearized, 4)
+            .unwrap_err();
+        assert!(e.to_string().contains("plot.vary.values[1]"), "{e}");
+        let bad = Vary {
+            param: "ka".into(),
+            values: vec![-0.5],
+            relative_to: None,
+        };
+        let e = bad
+            .validate("plot.vary", &base, Variant::Linearized, 4)
+            .unwrap_err();
+        assert!(e.to_string().contains("plot.vary.values[0]"), "{e}");
+    }
+}
