@@ -244,3 +244,39 @@ fn divergent_and_rail_touching_instances_report_their_status() {
     let r = largest_lyapunov(&m, w0, State::zeros(), &sp).unwrap();
     assert_eq!(r.class(), Class::Contact, "{r:?}");
 }
+
+/// Oracle: MODEL.md §7.3 (kp = 4500 bounded and chaotic, kp = 3000 divergent) and the
+/// command's stated ranges: `maglev-bif lyapunov` runs, reports a divergent point as a
+/// trajectory error, and names a bad flag.
+#[test]
+fn lyapunov_command_runs_and_names_bad_flags() {
+    use clap::Parser;
+    use maglev_bif::cli::{run, Cli};
+    let cli = |args: &[&str]| {
+        let mut all = vec!["maglev-bif", "lyapunov"];
+        all.extend(args);
+        Cli::try_parse_from(all).unwrap()
+    };
+    run(cli(&[
+        "--set",
+        "kp=4500",
+        "--periods",
+        "50",
+        "--transient",
+        "50",
+        "--json",
+    ]))
+    .unwrap();
+    let e = run(cli(&["--set", "kp=3000", "--periods", "50"])).unwrap_err();
+    assert!(matches!(e, maglev_bif::Error::Trajectory { .. }), "{e}");
+    let e = run(cli(&["--periods", "0"])).unwrap_err().to_string();
+    assert!(e.contains("--periods"), "{e}");
+    let e = run(cli(&["--steps-per-period", "4"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--steps-per-period"), "{e}");
+    let e = run(cli(&["--model", "full", "--set", "ka=-0.1"]))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("params.ka"), "{e}");
+}

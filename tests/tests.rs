@@ -1,5 +1,6 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
+mod chaos_map;
 mod integrate;
 mod lyapunov;
 mod model;

@@ -72,6 +72,20 @@ impl Class {
     }
 }
 
+impl std::fmt::Display for Class {
+    /// "P2", "chaotic", "quasi-periodic", "long period", "diverged", "rail contact".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Class::Period(k) => write!(f, "P{k}"),
+            Class::Chaotic => f.write_str("chaotic"),
+            Class::QuasiPeriodic => f.write_str("quasi-periodic"),
+            Class::LongPeriod => f.write_str("long period"),
+            Class::Diverged => f.write_str("diverged"),
+            Class::Contact => f.write_str("rail contact"),
+        }
+    }
+}
+
 impl From<Stop> for Class {
     fn from(s: Stop) -> Class {
         match s {
@@ -136,19 +150,34 @@ impl Lyapunov {
 /// # References
 /// Benettin, Galgani, Giorgilli, Strelcyn, Meccanica 15, 9 (1980).
 pub fn largest_lyapunov(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<Lyapunov> {
+    Ok(largest_lyapunov_samples(m, w0, s0, spec)?.0)
+}
+
+/// [`largest_lyapunov`] together with the stroboscopic samples of the averaging window
+/// (empty for a stopped orbit), e.g. to tell coexisting attractors apart.
+///
+/// # Errors
+/// As [`largest_lyapunov`].
+pub fn largest_lyapunov_samples(
+    m: &Maglev,
+    w0: f64,
+    s0: State,
+    spec: &LyapunovSpec,
+) -> Result<(Lyapunov, Vec<State>)> {
     spec.validate()?;
     check_range("w0", w0, f64::MIN_POSITIVE, f64::MAX)?;
     Ok(match tangent_run::<1>(m, s0, &spec.strobe) {
-        Err((stop, t)) => Lyapunov::Stopped { stop, t },
+        Err((stop, t)) => (Lyapunov::Stopped { stop, t }, vec![]),
         Ok(run) => {
             let lle = run.exponents[0];
             let period = detect_period(&run.samples, spec.period_tol, spec.max_period);
-            Lyapunov::Bounded(LyapunovResult {
+            let result = LyapunovResult {
                 lle,
                 lle_per_s: lle * w0,
                 period,
                 class: Class::of(period, lle, spec.dead_band),
-            })
+            };
+            (Lyapunov::Bounded(result), run.samples)
         }
     })
 }

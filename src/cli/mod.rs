@@ -1,8 +1,11 @@
-//! Command line: `render`, `stability`, `params` (clap derive). `run` dispatches; `main`
+//! Command line: `render`, `stability`, `lyapunov`, `params` (clap derive). `run` dispatches; `main`
 //! prints the error chain and maps user errors to exit code 2.
 
+mod lyapunov;
 mod params;
 mod render;
+
+pub use lyapunov::{LyapunovArgs, ModelArg};
 
 use crate::engine::{Backend, Precision};
 use crate::error::Result;
@@ -27,6 +30,10 @@ pub enum Command {
     /// Linear stability of the equilibrium (MODEL.md §5): characteristic coefficients,
     /// Hurwitz determinants, eigenvalues, verdict, kd_crit and the Hopf frequency.
     Stability(StabilityArgs),
+    /// Lyapunov spectrum of one parameter point from rest (tangent method, QR every forcing
+    /// period): the four exponents in 1/tau and 1/s, the period, the class and the
+    /// Kaplan-Yorke dimension.
+    Lyapunov(LyapunovArgs),
     /// Print every model parameter with its default, unit, allowed range and provenance.
     Params,
 }
@@ -90,6 +97,7 @@ pub fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Lyapunov(args) => lyapunov::run(&args),
         Command::Params => {
             print!("{}", params::table());
             Ok(())

@@ -3,6 +3,7 @@
 //! the figure, the raw-data table and any extra files.
 
 pub mod axis;
+pub mod chaos_map;
 pub mod phase_portrait;
 pub mod time_response;
 
@@ -24,6 +25,8 @@ pub enum Plot {
     TimeResponse(time_response::Spec),
     /// Trajectory in a state plane with the Poincaré section (figures 14-16).
     PhasePortrait(phase_portrait::Spec),
+    /// Largest Lyapunov exponent or period over a plane of two parameters.
+    ChaosMap(chaos_map::Spec),
 }
 
 impl Plot {
@@ -31,6 +34,7 @@ impl Plot {
     pub fn uses_sweep(&self) -> bool {
         match self {
             Plot::TimeResponse(_) | Plot::PhasePortrait(_) => false,
+            Plot::ChaosMap(_) => true,
         }
     }
 
@@ -39,6 +43,7 @@ impl Plot {
         Ok(match self {
             Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
+            Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(params, variant)?),
         })
     }
 }
@@ -90,9 +95,9 @@ pub struct RunContext {
 
 /// Builds the figure and data of a validated scene.
 pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
-    let _ = ctx;
     match &scene.plot {
         Plot::TimeResponse(spec) => time_response::build(scene, spec),
         Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
+        Plot::ChaosMap(spec) => chaos_map::build(scene, spec, ctx),
     }
 }

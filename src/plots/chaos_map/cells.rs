@@ -1,0 +1,248 @@
+//! Per-cell work of a chaos map: the largest exponent, period and class from every initial
+//! state of every cell, merged into one result per cell. [`compute_cells`] is the one entry
+//! point; a backend reports one [`Instance`] per (cell, initial state) and [`merge`] turns
+//! them into [`CellResult`]s, so a GPU kernel plugs in beside the CPU path.
+
+use crate::analysis::lyapunov::{largest_lyapunov_samples, Class, Lyapunov, LyapunovSpec};
+use crate::engine::Backend;
+use crate::error::{Error, Result};
+use crate::model::{Derived, Maglev, Params, State, Variant};
+use crate::plots::RunContext;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::sync::atomic::Ordering;
+
+/// What every cell computes; the same for every backend.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellJob {
+    /// Magnet model.
+    pub model: Variant,
+    /// Initial states (normalised), each started at tau = 0.
+    pub x0: Vec<State>,
+    /// Step, transient, averaging window, period search and dead band.
+    pub spec: LyapunovSpec,
+    /// Two periodic attractors of equal period are the same when the bounding boxes of their
+    /// stroboscopic samples agree to `attractor_tol` times the attractor size.
+    pub attractor_tol: f64,
+}
+
+/// One initial state's outcome, as a backend reports it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Instance {
+    /// Largest exponent, 1/tau (NaN for a stopped instance).
+    pub lle: f64,
+    /// Period / class, or the stop.
+    pub class: Class,
+    /// Component-wise minimum of the stroboscopic samples of the averaging window.
+    pub lo: State,
+    /// Component-wise maximum of the same samples.
+    pub hi: State,
+}
+
+/// Merged outcome of one cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellResult {
+    /// Largest exponent over the bounded instances, 1/tau (NaN when none stayed bounded).
+    pub lle: f64,
+    /// The same in 1/s.
+    pub lle_per_s: f64,
+    /// Class of the instance with the largest exponent; the stop of the first instance when
+    /// none stayed bounded.
+    pub class: Class,
+    /// Distinct bounded attractors reached from the cell's initial states.
+    pub attractors: usize,
+    /// Initial states whose orbit diverged or touched the rail.
+    pub escaped: usize,
+}
+
+impl CellResult {
+    /// The detected period, if the cell's class is periodic.
+    pub fn period(&self) -> Option<usize> {
+        match self.class {
+            Class::Period(k) => Some(k),
+            _ => None,
+        }
+    }
+}
+
+/// Results of all cells and the backend that produced them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellRun {
+    /// One result per cell, in the order of the cells given.
+    pub results: Vec<CellResult>,
+    /// What ran, for provenance, e.g. "cpu" or "cpu (no GPU Lyapunov kernel yet)".
+    pub backend_used: String,
+}
+
+/// Computes every cell (`cells[i]` is the full parameter set of cell i) with `backend`.
+///
+/// There is no GPU Lyapunov kernel yet: `Backend::Gpu` runs the CPU path and says so in
+/// `backend_used`. The CPU path is f64, rayon over cells, with a progress bar when
+/// `ctx.progress` and `ctx.cancel` checked before every cell.
+///
+/// # Errors
+/// [`Error::Interrupted`] when `ctx.cancel` is set; [`Error::OutOfRange`] for an invalid
+/// `job.spec`.
+pub fn compute_cells(
+    cells: &[Params],
+    job: &CellJob,
+    backend: Backend,
+    ctx: &RunContext,
+) -> Result<CellRun> {
+    let backend_used = match backend {
+        Backend::Cpu => "cpu",
+        Backend::Gpu => "cpu (no GPU Lyapunov kernel yet)",
+    };
+    Ok(CellRun {
+        results: cpu_cells(cells, job, ctx)?,
+        backend_used: backend_used.to_string(),
+    })
+}
+
+/// The CPU backend: every instance by [`largest_lyapunov_samples`], cells in parallel.
+fn cpu_cells(cells: &[Params], job: &CellJob, ctx: &RunContext) -> Result<Vec<CellResult>> {
+    job.spec.validate()?;
+    let bar = if ctx.progress {
+        let style = ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} cells, {elapsed} elapsed, ~{eta} left",
+        )
+        .expect("constant template")
+        .progress_chars("=> ");
+        ProgressBar::new(cells.len() as u64)
+            .with_style(style)
+            .with_message("chaos map")
+    } else {
+        ProgressBar::hidden()
+    };
+    let results = cells
+        .par_iter()
+        .map(|p| {
+            if ctx.cancel.load(Ordering::SeqCst) {
+                return Err(Error::Interrupted);
+            }
+            let m = Maglev::new(job.model, p);
+            let w0 = Derived::new(p).w0;
+            let instances = job
+                .x0
+                .iter()
+                .map(|s0| cpu_instance(&m, w0, *s0, &job.spec))
+                .collect::<Result<Vec<_>>>()?;
+            bar.inc(1);
+            Ok(merge(&instances, w0, job.attractor_tol))
+        })
+        .collect::<Result<Vec<_>>>();
+    bar.finish_and_clear();
+    results
+}
+
+/// One instance on the CPU: exponent, class and the box of its stroboscopic samples.
+fn cpu_instance(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<Instance> {
+    let (run, samples) = largest_lyapunov_samples(m, w0, s0, spec)?;
+    let lo = samples
+        .iter()
+        .fold(State::repeat(f64::INFINITY), |a, s| a.inf(s));
+    let hi = samples
+        .iter()
+        .fold(State::repeat(f64::NEG_INFINITY), |a, s| a.sup(s));
+    Ok(match run {
+        Lyapunov::Bounded(r) => Instance {
+            lle: r.lle,
+            class: r.class,
+            lo,
+            hi,
+        },
+        Lyapunov::Stopped { stop, .. } => Instance {
+            lle: f64::NAN,
+            class: Class::from(stop),
+            lo: State::zeros(),
+            hi: State::zeros(),
+        },
+    })
+}
+
+/// Merges the instances of one cell (`w0` in 1/s converts the exponent): the largest
+/// exponent over the bounded ones, its class, the number of distinct bounded attractors
+/// ([`same_attractor`]) and the number of escaped instances.
+pub fn merge(instances: &[Instance], w0: f64, attractor_tol: f64) -> CellResult {
+    let stopped = |i: &Instance| matches!(i.class, Class::Diverged | Class::Contact);
+    let bounded: Vec<&Instance> = instances.iter().filter(|i| !stopped(i)).collect();
+    let mut distinct: Vec<&Instance> = vec![];
+    for i in &bounded {
+        if !distinct.iter().any(|d| same_attractor(d, i, attractor_tol)) {
+            distinct.push(i);
+        }
+    }
+    let best = bounded.iter().max_by(|a, b| a.lle.total_cmp(&b.lle));
+    let (lle, class) = match (best, instances.first()) {
+        (Some(b), _) => (b.lle, b.class),
+        (None, Some(first)) => (f64::NAN, first.class),
+        (None, None) => (f64::NAN, Class::Diverged),
+    };
+    CellResult {
+        lle,
+        lle_per_s: lle * w0,
+        class,
+        attractors: distinct.len(),
+        escaped: instances.len() - bounded.len(),
+    }
+}
+
+/// Whether two bounded instances sit on the same attractor: periodic ones when their periods
+/// are equal and their sample boxes agree to `tol` times the larger attractor size (the box
+/// of a cycle's points is a property of the cycle, whatever point the orbit started on);
+/// aperiodic ones (chaotic, quasi-periodic, long period) when their boxes overlap in every
+/// component. The second rule only separates attractors in disjoint regions, so the count is
+/// a lower bound where aperiodic attractors coexist.
+pub fn same_attractor(a: &Instance, b: &Instance, tol: f64) -> bool {
+    let periodic = |c: Class| matches!(c, Class::Period(_));
+    match (periodic(a.class), periodic(b.class)) {
+        (true, true) => {
+            let size =
+                a.lo.amax()
+                    .max(a.hi.amax())
+                    .max(b.lo.amax())
+                    .max(b.hi.amax());
+            let eps = tol * size.max(f64::MIN_POSITIVE);
+            a.class == b.class && (a.lo - b.lo).amax() <= eps && (a.hi - b.hi).amax() <= eps
+        }
+        (false, false) => (0..4).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k]),
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn inst(lle: f64, class: Class, lo: f64, hi: f64) -> Instance {
+        Instance {
+            lle,
+            class,
+            lo: State::repeat(lo),
+            hi: State::repeat(hi),
+        }
+    }
+
+    /// Oracle: the merging rules applied by hand to synthetic instances.
+    #[test]
+    fn merge_counts_distinct_attractors_and_keeps_the_largest_exponent() {
+        let p2a = inst(-0.05, Class::Period(2), 1.0, 27.0);
+        let p2b = inst(-0.051, Class::Period(2), 1.0 + 1e-6, 27.0);
+        let p2c = inst(-0.04, Class::Period(2), 3.0, 20.0);
+        let p1 = inst(-0.02, Class::Period(1), 5.0, 5.0);
+        let chaos1 = inst(0.06, Class::Chaotic, -20.0, 40.0);
+        let chaos2 = inst(0.05, Class::QuasiPeriodic, 30.0, 50.0);
+        let far = inst(0.01, Class::Chaotic, 60.0, 70.0);
+        let gone = inst(f64::NAN, Class::Diverged, 0.0, 0.0);
+        let r = merge(&[p2a, p2b, gone, p1], 2.0, 1e-3);
+        assert_eq!((r.attractors, r.escaped), (2, 1));
+        assert_eq!(r.class, Class::Period(1));
+        assert_eq!(r.lle_per_s, -0.04);
+        assert_eq!(merge(&[p2a, p2c], 1.0, 1e-3).attractors, 2);
+        let r = merge(&[chaos1, chaos2, far, p2a], 1.0, 1e-3);
+        assert_eq!((r.attractors, r.class, r.lle), (3, Class::Chaotic, 0.06));
+        let r = merge(&[gone, inst(f64::NAN, Class::Contact, 0.0, 0.0)], 1.0, 1e-3);
+        assert_eq!((r.attractors, r.escaped, r.class), (0, 2, Class::Diverged));
+        assert!(r.lle.is_nan() && r.period().is_none());
+    }
+}
