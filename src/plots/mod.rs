@@ -2,9 +2,11 @@
 //! unknown fields rejected), its validation and its `build`, which returns a [`Rendered`]:
 //! the figure, the raw-data table and any extra files.
 
+pub mod amplitude_frequency;
 pub mod axis;
 pub mod chaos_map;
 pub mod phase_portrait;
+pub mod stability_map;
 pub mod time_response;
 
 use crate::engine::{Backend, Precision};
@@ -25,6 +27,10 @@ pub enum Plot {
     TimeResponse(time_response::Spec),
     /// Trajectory in a state plane with the Poincaré section (figures 14-16).
     PhasePortrait(phase_portrait::Spec),
+    /// A gain plane coloured by max Re(eigenvalue) with the Hurwitz boundary.
+    StabilityMap(stability_map::Spec),
+    /// Amplitude against forcing frequency by harmonic balance (figures 5-10).
+    AmplitudeFrequency(amplitude_frequency::Spec),
     /// Largest Lyapunov exponent or period over a plane of two parameters.
     ChaosMap(chaos_map::Spec),
 }
@@ -33,7 +39,10 @@ impl Plot {
     /// Whether the kind runs a parameter sweep (and so uses the backend).
     pub fn uses_sweep(&self) -> bool {
         match self {
-            Plot::TimeResponse(_) | Plot::PhasePortrait(_) => false,
+            Plot::TimeResponse(_)
+            | Plot::PhasePortrait(_)
+            | Plot::StabilityMap(_)
+            | Plot::AmplitudeFrequency(_) => false,
             Plot::ChaosMap(_) => true,
         }
     }
@@ -43,6 +52,8 @@ impl Plot {
         Ok(match self {
             Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
+            Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
+            Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
             Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(params, variant)?),
         })
     }
@@ -98,6 +109,8 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
     match &scene.plot {
         Plot::TimeResponse(spec) => time_response::build(scene, spec),
         Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
+        Plot::StabilityMap(spec) => stability_map::build(scene, spec),
+        Plot::AmplitudeFrequency(spec) => amplitude_frequency::build(scene, spec),
         Plot::ChaosMap(spec) => chaos_map::build(scene, spec, ctx),
     }
 }

@@ -11,7 +11,7 @@ use crate::analysis::lyapunov::{Class, LyapunovSpec};
 use crate::analysis::orbit::Strobe;
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, State, Variant, PARAMS};
-use crate::output::Table;
+use crate::output::{npy_bytes_f64, Table};
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale};
 use crate::scene::{check_model, Scene};
 use cells::{compute_cells, CellJob, CellResult};
@@ -312,23 +312,6 @@ fn categories(shown: usize, max_period: usize) -> (Vec<String>, Vec<Rgb>) {
     (labels, colors)
 }
 
-/// `.npy` (format 1.0) bytes of a row-major `rows x cols` array of little-endian f64.
-fn npy_f64(rows: usize, cols: usize, data: &[f64]) -> Vec<u8> {
-    let mut header =
-        format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
-    // Magic (6) + version (2) + header length (2) + header + '\n': a multiple of 64 bytes.
-    let pad = (64 - (11 + header.len()) % 64) % 64;
-    header.push_str(&" ".repeat(pad));
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend((header.len() as u16).to_le_bytes());
-    out.extend(header.as_bytes());
-    for v in data {
-        out.extend(v.to_le_bytes());
-    }
-    out
-}
-
 /// Cell edges of an axis: half a step beyond the first and last value.
 fn edges(a: &AxisSpec) -> (f64, f64) {
     let half = 0.5 * (a.range[1] - a.range[0]) / (a.steps - 1) as f64;
@@ -447,9 +430,10 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         format!("backend: {}", run.backend_used),
     ];
     let mut out = Rendered::new(figure, table);
-    out.extra.push((".lle.npy".into(), npy_f64(ny, nx, &lle)));
     out.extra
-        .push((".period.npy".into(), npy_f64(ny, nx, &period)));
+        .push((".lle.npy".into(), npy_bytes_f64(ny, nx, &lle)?));
+    out.extra
+        .push((".period.npy".into(), npy_bytes_f64(ny, nx, &period)?));
     out.summary = summary(r, &run.backend_used, backend);
     out.provenance = vec![
         ("backend_used".into(), run.backend_used.clone()),
