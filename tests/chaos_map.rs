@@ -182,7 +182,8 @@ fn period_map_uses_categories_with_a_legend() {
     let ras = raster(&r);
     match &ras.scale {
         Scale::Categorical { labels, colors } => {
-            assert_eq!(labels.len(), 4 + 5);
+            // P1..P4, longer, chaotic, quasi-periodic, diverged (no contact: linearised).
+            assert_eq!(labels.len(), 4 + 4);
             assert_eq!(colors.len(), labels.len());
             assert_eq!(labels[0], "P1");
         }
@@ -292,5 +293,36 @@ fn committed_chaos_scenes_validate() {
             Plot::ChaosMap(spec) => assert_eq!(spec.measure, measure, "{file}"),
             other => panic!("{file}: {other:?}"),
         }
+    }
+}
+
+/// Oracle: MODEL.md §7.6: the full model at Omega = 3.4 oscillates at 30 kN (P1, |x| ~ 1 mm)
+/// and reaches the rail at 200 kN and above.
+#[test]
+fn full_model_map_reports_rail_contact() {
+    let text = r#"
+title = "contact"
+output = "contact"
+model = "full"
+[plot]
+kind = "chaos_map"
+measure = "period"
+x = { param = "F0", range = [3.0e4, 3.0e5], steps = 2 }
+y = { param = "Omega", range = [3.4, 3.41], steps = 2 }
+transient_periods = 100
+periods = 40
+steps_per_period = 200
+max_period = 8
+"#;
+    let r = build(&scene(text, &[]).unwrap(), &RunContext::default()).unwrap();
+    let status = column(&r, "status");
+    let lle = column(&r, "lle");
+    assert_eq!((status[0], column(&r, "period")[0]), (0.0, 1.0), "30 kN");
+    assert!(lle[0] < 0.0);
+    assert_eq!(status[1], 5.0, "300 kN");
+    assert!(lle[1].is_nan());
+    match &raster(&r).scale {
+        Scale::Categorical { labels, .. } => assert_eq!(labels.last().unwrap(), "rail contact"),
+        s => panic!("{s:?}"),
     }
 }

@@ -293,8 +293,9 @@ fn category(c: Class, shown: usize) -> usize {
     }
 }
 
-/// Legend labels and colours of the period map's categories.
-fn categories(shown: usize, max_period: usize) -> (Vec<String>, Vec<Rgb>) {
+/// Legend labels and colours of the period map's categories; "rail contact" only for the
+/// full model (the last category, so dropping it shifts no other).
+fn categories(shown: usize, max_period: usize, variant: Variant) -> (Vec<String>, Vec<Rgb>) {
     let mut labels: Vec<String> = (1..=shown).map(|k| format!("P{k}")).collect();
     let mut colors = PERIOD_COLORS[..shown].to_vec();
     labels.push(format!(
@@ -309,6 +310,10 @@ fn categories(shown: usize, max_period: usize) -> (Vec<String>, Vec<Rgb>) {
         Rgb(25, 25, 25),
         Rgb(110, 70, 30),
     ]);
+    if variant == Variant::Linearized {
+        labels.pop();
+        colors.pop();
+    }
     (labels, colors)
 }
 
@@ -347,7 +352,9 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
                 .unwrap_or(if largest > 0.0 { largest } else { 1.0 });
             let stopped = lle.iter().filter(|v| v.is_nan()).count();
             (
-                format!("largest Lyapunov exponent; no data: {stopped} diverged / contact cells"),
+                format!(
+                    "largest Lyapunov exponent; grey: {stopped} cells diverged or touched the rail"
+                ),
                 Raster {
                     x: edges(&spec.x),
                     y: edges(&spec.y),
@@ -364,7 +371,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
             )
         }
         Measure::Period => {
-            let (labels, colors) = categories(shown, spec.max_period as usize);
+            let (labels, colors) = categories(shown, spec.max_period as usize, scene.model);
             (
                 "stroboscopic period and class".to_string(),
                 Raster {
@@ -385,7 +392,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         title: scene.title.clone(),
         panels: vec![Panel {
             title: Some(format!(
-                "{title} ({} model, {} + {} periods, T/{})",
+                "{} model, {} + {} periods, T/{}: {title}",
                 scene.model.name(),
                 spec.transient_periods,
                 spec.periods,
