@@ -44,6 +44,14 @@ fn reduction(scene: &toml::Table) -> Vec<String> {
             "plot.poincare_periods=40",
         ]),
         "stability_map" => set.extend(["plot.x.steps=24", "plot.y.steps=20"]),
+        "chaos_map" => set.extend([
+            "plot.x.steps=8",
+            "plot.y.steps=6",
+            "plot.transient_periods=20",
+            "plot.periods=40",
+            "plot.steps_per_period=64",
+            "plot.max_period=16",
+        ]),
         "amplitude_frequency" => {
             set.extend(["plot.harmonics=3", "plot.time_samples=16"]);
             // Only where the scene has a sweep: setting one would add it.

@@ -1,6 +1,7 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
 mod amplitude_frequency;
+mod chaos_map;
 mod cli;
 mod harmonic_balance;
 mod integrate;

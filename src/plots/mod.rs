@@ -4,6 +4,7 @@
 
 pub mod amplitude_frequency;
 pub mod axis;
+pub mod chaos_map;
 pub mod phase_portrait;
 pub mod stability_map;
 pub mod time_response;
@@ -31,6 +32,8 @@ pub enum Plot {
     StabilityMap(stability_map::Spec),
     /// Amplitude against forcing frequency by harmonic balance (figures 5-10).
     AmplitudeFrequency(amplitude_frequency::Spec),
+    /// Largest Lyapunov exponent or period over a plane of two parameters.
+    ChaosMap(chaos_map::Spec),
 }
 
 impl Plot {
@@ -41,6 +44,7 @@ impl Plot {
             | Plot::PhasePortrait(_)
             | Plot::StabilityMap(_)
             | Plot::AmplitudeFrequency(_) => false,
+            Plot::ChaosMap(_) => true,
         }
     }
 
@@ -51,6 +55,7 @@ impl Plot {
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
             Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
             Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
+            Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(params, variant)?),
         })
     }
 }
@@ -121,11 +126,11 @@ pub(crate) fn reject_pulse_inputs(p: &Params, kind: &str) -> Result<()> {
 
 /// Builds the figure and data of a validated scene.
 pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
-    let _ = ctx;
     match &scene.plot {
         Plot::TimeResponse(spec) => time_response::build(scene, spec),
         Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
         Plot::StabilityMap(spec) => stability_map::build(scene, spec),
         Plot::AmplitudeFrequency(spec) => amplitude_frequency::build(scene, spec),
+        Plot::ChaosMap(spec) => chaos_map::build(scene, spec, ctx),
     }
 }
