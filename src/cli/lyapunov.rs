@@ -63,7 +63,7 @@ pub fn run(args: &LyapunovArgs) -> Result<()> {
         ModelArg::Full => Variant::Full,
     };
     let params = params_from_assignments(&args.set)?;
-    check_model(&params, variant)?;
+    check_model(&params, variant, "params.ka")?;
     let spec = LyapunovSpec {
         strobe: Strobe {
             steps_per_period: args.steps_per_period,

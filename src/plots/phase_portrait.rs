@@ -134,7 +134,7 @@ fn run_periods(
                 let t = (p as f64 * m.c.period() + (k + 1) as f64 * h) / w0;
                 let what = stop.to_string();
                 return Err(Error::Trajectory {
-                    what: what.into(),
+                    what,
                     t,
                     hint: "choose parameters with a bounded response (see the bifurcation diagram)"
                         .into(),

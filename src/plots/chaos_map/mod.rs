@@ -139,6 +139,7 @@ mod defaults {
 impl Spec {
     /// Checks every field and that every cell is a valid model; errors name `plot.<field>`.
     pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
+        super::reject_pulse_inputs(params, "chaos_map")?;
         if self.x.param == self.y.param {
             return Err(Error::invalid(
                 "plot.y.param",
@@ -187,8 +188,8 @@ impl Spec {
         for j in 0..self.y.steps {
             for i in 0..self.x.steps {
                 let p = params.with(ix, self.x.value(i)).with(iy, self.y.value(j));
-                if let Err(e) = check_model(&p, variant) {
-                    let x_alone = check_model(&params.with(ix, self.x.value(i)), variant);
+                if let Err(e) = check_model(&p, variant, "params.ka") {
+                    let x_alone = check_model(&params.with(ix, self.x.value(i)), variant, "plot.x");
                     let field = if x_alone.is_err() { "plot.x" } else { "plot.y" };
                     return Err(Error::invalid(
                         format!("{field}.range"),
