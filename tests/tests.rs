@@ -1,7 +1,17 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
+mod amplitude_frequency;
+mod chaos_map;
+mod cli;
 mod common;
 mod gpu_parity;
+mod harmonic_balance;
+mod integrate;
+mod lyapunov;
+mod model;
 mod reference;
+mod render;
+mod scenes;
 mod shaders;
+mod stability;
 mod sweep;

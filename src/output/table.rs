@@ -23,7 +23,11 @@ pub struct Table {
 impl Table {
     /// Adds a column; returns `self` for chaining.
     pub fn with(mut self, name: &str, unit: &str, values: Vec<f64>) -> Table {
-        self.columns.push(Column { name: name.into(), unit: unit.into(), values });
+        self.columns.push(Column {
+            name: name.into(),
+            unit: unit.into(),
+            values,
+        });
         self
     }
 
@@ -37,17 +41,25 @@ impl Table {
             out.push_str(n);
             out.push('\n');
         }
-        let header: Vec<String> =
-            self.columns.iter().map(|c| format!("{} [{}]", c.name, c.unit)).collect();
+        let header: Vec<String> = self
+            .columns
+            .iter()
+            .map(|c| format!("{} [{}]", c.name, c.unit))
+            .collect();
         out.push_str(&header.join(","));
         out.push('\n');
-        let rows = self.columns.iter().map(|c| c.values.len()).max().unwrap_or(0);
+        let rows = self
+            .columns
+            .iter()
+            .map(|c| c.values.len())
+            .max()
+            .unwrap_or(0);
         for r in 0..rows {
             let cells: Vec<String> = self
                 .columns
                 .iter()
                 .map(|c| match c.values.get(r) {
-                    Some(v) if v.is_finite() => format!("{v}"),
+                    Some(v) if v.is_finite() => number(*v),
                     _ => String::new(),
                 })
                 .collect();
@@ -58,6 +70,16 @@ impl Table {
     }
 }
 
+/// Shortest round-trip text of `v`, in exponent form for very large or small magnitudes.
+fn number(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && !(1e-6..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,9 +87,12 @@ mod tests {
     /// Oracle: the CSV text written out by hand.
     #[test]
     fn csv_has_notes_header_units_and_empty_nan_cells() {
-        let t = Table { notes: vec!["code 0 = ok".into()], columns: vec![] }
-            .with("t", "s", vec![0.0, 0.5])
-            .with("x", "m", vec![1e-3, f64::NAN]);
+        let t = Table {
+            notes: vec!["code 0 = ok".into()],
+            columns: vec![],
+        }
+        .with("t", "s", vec![0.0, 0.5])
+        .with("x", "m", vec![1e-3, f64::NAN]);
         assert_eq!(t.to_csv(), "# code 0 = ok\nt [s],x [m]\n0,0.001\n0.5,\n");
     }
 }

@@ -1,0 +1,136 @@
+//! One builder per scene kind. Each kind's file holds its spec (the `[plot]` table, serde with
+//! unknown fields rejected), its validation and its `build`, which returns a [`Rendered`]:
+//! the figure, the raw-data table and any extra files.
+
+pub mod amplitude_frequency;
+pub mod axis;
+pub mod chaos_map;
+pub mod phase_portrait;
+pub mod stability_map;
+pub mod time_response;
+pub mod vary;
+
+use crate::engine::{Backend, Precision};
+use crate::error::Result;
+use crate::model::{Params, Variant};
+use crate::output::Table;
+use crate::render::Figure;
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// What a scene draws; `kind` in the `[plot]` table selects the variant.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Plot {
+    /// Chosen quantities against time (MODEL.md §8 figures 2-4, 11-12).
+    TimeResponse(time_response::Spec),
+    /// Trajectory in a state plane with the Poincaré section (figures 14-16).
+    PhasePortrait(phase_portrait::Spec),
+    /// A gain plane coloured by max Re(eigenvalue) with the Hurwitz boundary.
+    StabilityMap(stability_map::Spec),
+    /// Amplitude against forcing frequency by harmonic balance (figures 5-10).
+    AmplitudeFrequency(amplitude_frequency::Spec),
+    /// Largest Lyapunov exponent or period over a plane of two parameters.
+    ChaosMap(chaos_map::Spec),
+}
+
+impl Plot {
+    /// Whether the kind runs a parameter sweep (and so uses the backend).
+    pub fn uses_sweep(&self) -> bool {
+        match self {
+            Plot::TimeResponse(_)
+            | Plot::PhasePortrait(_)
+            | Plot::StabilityMap(_)
+            | Plot::AmplitudeFrequency(_) => false,
+            Plot::ChaosMap(_) => true,
+        }
+    }
+
+    /// Checks every field of the spec; errors name `plot.<field>`.
+    pub fn validate(self, params: &Params, variant: Variant) -> Result<Plot> {
+        Ok(match self {
+            Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
+            Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
+            Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
+            Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
+            Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(params, variant)?),
+        })
+    }
+}
+
+/// A built figure with its raw data.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// What to draw.
+    pub figure: Figure,
+    /// Raw data written as `<stem>.csv`.
+    pub table: Table,
+    /// Extra files beside the PNG: (suffix appended to the stem, e.g. ".npy", bytes).
+    pub extra: Vec<(String, Vec<u8>)>,
+    /// Lines printed after rendering (divergence counts, detected periods ...).
+    pub summary: Vec<String>,
+    /// Provenance recorded in the resolved scene and the PNG (adapter, precision ...).
+    pub provenance: Vec<(String, String)>,
+}
+
+impl Rendered {
+    /// A rendered figure with no extra files, summary or provenance yet.
+    pub fn new(figure: Figure, table: Table) -> Rendered {
+        Rendered {
+            figure,
+            table,
+            extra: vec![],
+            summary: vec![],
+            provenance: vec![],
+        }
+    }
+}
+
+/// How to run: choices from the command line that are not part of the scene.
+#[derive(Debug, Clone, Default)]
+pub struct RunContext {
+    /// Backend override (`--backend`); `None` uses the scene's.
+    pub backend: Option<Backend>,
+    /// Precision override (`--precision`); `None` uses the scene's.
+    pub precision: Option<Precision>,
+    /// Adapter name filter (`--adapter`).
+    pub adapter: Option<String>,
+    /// Show progress bars.
+    pub progress: bool,
+    /// Also write per-point data where the kind supports it (`--points`).
+    pub points: bool,
+    /// Set by Ctrl-C; long runs stop between chunks with `Error::Interrupted`.
+    pub cancel: Arc<AtomicBool>,
+}
+
+/// Kinds that integrate under the sinusoidal force alone reject the shock and bump inputs
+/// rather than silently ignore them.
+pub(crate) fn reject_pulse_inputs(p: &Params, kind: &str) -> Result<()> {
+    for name in ["shock_force", "bump_amplitude"] {
+        let v = p.get(name)?;
+        if v != 0.0 {
+            return Err(crate::error::Error::OutOfRange {
+                field: format!("params.{name}"),
+                value: v.to_string(),
+                allowed: format!(
+                    "0 for kind = \"{kind}\", which integrates under the sinusoidal force only \
+                     (use time_response for shocks and track bumps)"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Builds the figure and data of a validated scene.
+pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
+    match &scene.plot {
+        Plot::TimeResponse(spec) => time_response::build(scene, spec),
+        Plot::PhasePortrait(spec) => phase_portrait::build(scene, spec),
+        Plot::StabilityMap(spec) => stability_map::build(scene, spec),
+        Plot::AmplitudeFrequency(spec) => amplitude_frequency::build(scene, spec),
+        Plot::ChaosMap(spec) => chaos_map::build(scene, spec, ctx),
+    }
+}

@@ -1,0 +1,231 @@
+//! `SceneFile`: the literal TOML of a scene, and `--set` overrides applied to it by dotted path.
+
+use crate::engine::{Backend, Precision};
+use crate::error::{Error, Result};
+use crate::model::Variant;
+use crate::plots::Plot;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A scene as written in the file, before validation. Unknown fields are rejected.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Figure title.
+    pub title: String,
+    /// Output stem: `<stem>.png`, `.csv`, `.scene.toml` are written into the output folder.
+    pub output: String,
+    /// Magnet model: "linearized" (seed eq. 7, default) or "full" (MODEL.md §2.6).
+    #[serde(default)]
+    pub model: Variant,
+    /// Sweep backend: "gpu" (default) or "cpu".
+    #[serde(default)]
+    pub backend: Backend,
+    /// GPU precision: "f32" (default) or "f64".
+    #[serde(default)]
+    pub precision: Precision,
+    /// Overrides of the SI parameters by name; also `omega` (rad/s, instead of `Omega`) and
+    /// `i0` (explicit equilibrium current, A).
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
+    /// Image size in pixels.
+    #[serde(default)]
+    pub image: Image,
+    /// What to draw; `kind` selects the plot.
+    pub plot: Plot,
+    /// Written by `render` into resolved scenes for provenance; ignored on load.
+    #[serde(default)]
+    pub derived: Option<toml::Table>,
+    /// Written by `render` into resolved scenes for provenance; ignored on load.
+    #[serde(default)]
+    pub provenance: Option<toml::Table>,
+}
+
+/// Image size in pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Image {
+    /// Width, 160..=8000.
+    pub width: u32,
+    /// Height, 120..=8000.
+    pub height: u32,
+}
+
+impl Default for Image {
+    fn default() -> Self {
+        Image {
+            width: 1600,
+            height: 1000,
+        }
+    }
+}
+
+/// Parses scene text, applies `overrides` (`dotted.path=VALUE`), and deserialises it.
+/// `origin` names the file in errors.
+pub fn parse(origin: &str, text: &str, overrides: &[String]) -> Result<SceneFile> {
+    if overrides.is_empty() {
+        // Straight from the file, so that error positions are the file's own lines.
+        return toml::from_str(text).map_err(|e| toml_error(origin, text, &e));
+    }
+    let mut table: toml::Table = text.parse().map_err(|e| toml_error(origin, text, &e))?;
+    for o in overrides {
+        apply_override(&mut table, o)?;
+    }
+    // Re-serialise: errors then point into this merged text, which names every field.
+    let merged = toml::to_string(&table).map_err(|e| Error::Scene {
+        path: origin.to_string(),
+        message: e.to_string(),
+    })?;
+    toml::from_str(&merged).map_err(|e| toml_error(origin, &merged, &e))
+}
+
+/// One line naming the problem: "line N: [field: ]message".
+fn toml_error(origin: &str, text: &str, e: &toml::de::Error) -> Error {
+    let message = e.message().trim().replace('\n', " ");
+    let location = e
+        .span()
+        .filter(|s| text.is_char_boundary(s.start.min(text.len())))
+        .map(|s| {
+            let at = s.start.min(text.len());
+            let line = text[..at].matches('\n').count() + 1;
+            match field_at(text, at) {
+                Some(field) => format!("line {line}: {field}: "),
+                None => format!("line {line}: "),
+            }
+        })
+        .unwrap_or_default();
+    Error::Scene {
+        path: origin.to_string(),
+        message: format!("{location}{message}"),
+    }
+}
+
+/// What the error at byte `at` is about: for a value (type errors point at it) the last
+/// `[table]` header above plus its key; for a `[table]` header (unknown fields, and every
+/// error inside `[plot]`, whose tagged enum loses the values' positions) the table's name.
+/// `None` elsewhere, e.g. for errors about the whole document.
+fn field_at(text: &str, at: usize) -> Option<String> {
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let header = |l: &str| {
+        l.strip_prefix('[')
+            .filter(|l| !l.starts_with('['))
+            .and_then(|l| l.split(']').next())
+            .map(|t| t.trim().to_string())
+            .filter(|t| !t.is_empty())
+    };
+    let line = text[start..].lines().next().unwrap_or("").trim_start();
+    if line.starts_with('[') && !text[start..at].contains('=') {
+        return header(line);
+    }
+    let (key, _) = text[start..at].split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    if key.is_empty() || key.starts_with('[') || key.starts_with('#') {
+        return None;
+    }
+    let table = text[..start]
+        .lines()
+        .rev()
+        .map(str::trim_start)
+        .find(|l| l.starts_with('['))
+        .and_then(header);
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_string(),
+    })
+}
+
+/// Sets `path.to.key = VALUE` in `table`. VALUE is read as a TOML value (number, boolean,
+/// string, array, inline table); anything that does not parse is taken as a string.
+pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<()> {
+    let (path, raw) = assignment.split_once('=').ok_or_else(|| {
+        Error::invalid(
+            "--set",
+            format!("'{assignment}' is not KEY=VALUE (e.g. params.kp=9000)"),
+        )
+    })?;
+    let path = path.trim();
+    let keys: Vec<&str> = path.split('.').collect();
+    if path.is_empty() || keys.iter().any(|k| k.is_empty()) {
+        return Err(Error::invalid(
+            "--set",
+            format!("'{path}' is not a dotted field path"),
+        ));
+    }
+    let value = format!("v = {}", raw.trim())
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.trim().to_string()));
+    let mut node = table;
+    for key in &keys[..keys.len() - 1] {
+        let entry = node
+            .entry(key.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = entry.as_table_mut().ok_or_else(|| {
+            Error::invalid(
+                "--set",
+                format!("'{path}': '{key}' is not a table in the scene"),
+            )
+        })?;
+    }
+    node.insert(keys[keys.len() - 1].to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the expected TOML trees written by hand.
+    #[test]
+    fn overrides_set_nested_values_and_parse_types() {
+        let mut t: toml::Table = "a = 1\n[plot]\nkind = 'x'\n".parse().unwrap();
+        apply_override(&mut t, "params.kp=9000").unwrap();
+        apply_override(&mut t, "plot.t_end = 2.5").unwrap();
+        apply_override(&mut t, "plot.kind=time_response").unwrap();
+        assert_eq!(t["params"]["kp"].as_integer(), Some(9000));
+        assert_eq!(t["plot"]["t_end"].as_float(), Some(2.5));
+        assert_eq!(t["plot"]["kind"].as_str(), Some("time_response"));
+        assert!(apply_override(&mut t, "novalue").is_err());
+        assert!(apply_override(&mut t, "a.b=1").is_err());
+        assert!(apply_override(&mut t, "x..y=1").is_err());
+    }
+
+    /// Oracle: scene texts with one error at a known line and field, written by hand.
+    #[test]
+    fn errors_name_the_line_and_the_field() {
+        let head = "title = 't'\noutput = 'o'\n";
+        let plot = "[plot]\nkind = 'time_response'\n";
+        let cases = [
+            (
+                format!("[image]\nwidth = -3\n{plot}"),
+                "line 4: image.width: ",
+            ),
+            // Blank lines and comments: positions are the file's own.
+            (
+                format!("\n# c\n[params]\nF0 = 0.0\n\n[image]\nheight = 1.5\n{plot}"),
+                "line 9: image.height: ",
+            ),
+            // Inside the tagged [plot] table only the table is known.
+            (format!("{plot}t_end = 'x'\n"), "line 3: plot: invalid type"),
+            (
+                format!("{plot}\n\nt_stop = 1\n"),
+                "line 3: plot: unknown field `t_stop`",
+            ),
+            (
+                format!("colour = 1\n{plot}"),
+                "line 3: unknown field `colour`",
+            ),
+        ];
+        for (body, want) in cases {
+            let e = parse("s", &format!("{head}{body}"), &[]).unwrap_err();
+            assert!(e.to_string().starts_with(&format!("s: {want}")), "{e}");
+        }
+        // Through an override the error points into the merged text, which names the field.
+        let e = parse("s", &format!("{head}{plot}"), &["image.height=1.5".into()]).unwrap_err();
+        assert!(
+            e.to_string().contains(": image.height: invalid type"),
+            "{e}"
+        );
+    }
+}

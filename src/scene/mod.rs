@@ -1,0 +1,83 @@
+//! Scenes: one TOML file describes one figure. `load` reads, overrides and validates a scene
+//! once; inner code only sees the checked [`Scene`].
+
+mod file;
+mod resolved;
+mod validate;
+
+pub use file::{apply_override, parse, Image, SceneFile};
+pub use resolved::resolved_toml;
+pub use validate::{check_model, params_from_map};
+
+use crate::engine::{Backend, Precision};
+use crate::error::{Error, Result};
+use crate::model::{Params, Variant};
+use crate::plots::Plot;
+use std::path::Path;
+
+/// The embedded default scene (`scenes/default.toml`), rendered by `render` with no argument.
+pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
+
+/// A validated scene: every value checked against its allowed range.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// Figure title.
+    pub title: String,
+    /// Output file stem.
+    pub output: String,
+    /// Magnet model.
+    pub model: Variant,
+    /// Sweep backend.
+    pub backend: Backend,
+    /// GPU precision.
+    pub precision: Precision,
+    /// All SI parameters (defaults plus overrides).
+    pub params: Params,
+    /// Image size.
+    pub image: Image,
+    /// What to draw (validated).
+    pub plot: Plot,
+}
+
+/// Parameters from command-line assignments `NAME=VALUE` or `params.NAME=VALUE` (the
+/// `--set` of `stability` and `lyapunov`), validated like a scene's `[params]`.
+pub fn params_from_assignments(sets: &[String]) -> Result<Params> {
+    let mut map = std::collections::BTreeMap::new();
+    for a in sets {
+        let (k, v) = a.split_once('=').ok_or_else(|| {
+            Error::invalid("--set", format!("'{a}' is not NAME=VALUE (e.g. kd=-0.9)"))
+        })?;
+        let name = k.trim().strip_prefix("params.").unwrap_or(k.trim());
+        let value: f64 = v.trim().parse().map_err(|_| {
+            Error::invalid(
+                format!("params.{name}"),
+                format!("'{}' is not a number", v.trim()),
+            )
+        })?;
+        map.insert(name.to_string(), value);
+    }
+    params_from_map(&map)
+}
+
+impl Scene {
+    /// Reads the scene file at `path` (or the embedded default for `None`), applies the
+    /// `--set` overrides and validates it.
+    pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scene> {
+        let (origin, text) = match path {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
+                    path: p.to_path_buf(),
+                    source,
+                })?;
+                (p.display().to_string(), text)
+            }
+            None => ("<default scene>".to_string(), DEFAULT_SCENE.to_string()),
+        };
+        Scene::from_text(&origin, &text, overrides)
+    }
+
+    /// Parses and validates scene text; `origin` names it in errors.
+    pub fn from_text(origin: &str, text: &str, overrides: &[String]) -> Result<Scene> {
+        validate::validate(parse(origin, text, overrides)?)
+    }
+}
