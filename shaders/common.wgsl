@@ -24,7 +24,7 @@ struct Header {
     i0_given: u32,
     step_begin: u32,
     step_end: u32,
-    pad: u32,
+    mode: u32,
 }
 
 // Per-instance progress; must match `Track` in src/gpu/layout.rs.
@@ -50,9 +50,13 @@ const R_LEN: u32 = 29u;
 // Entries of the uniform forcing table (one vec4 per step of a period).
 const TABLE_LEN: u32 = 2048u;
 
+const MODE_RECORD: u32 = 0u;
+const MODE_SUBTRACT: u32 = 1u;
+
 const STATUS_RUNNING: u32 = 0u;
 const STATUS_DIVERGED: u32 = 1u;
 const STATUS_CONTACT: u32 = 2u;
+const STATUS_SKIP: u32 = 3u;
 
 const OBS_U: u32 = 0u;
 const OBS_DU: u32 = 1u;

@@ -7,7 +7,9 @@
 // the last step of period p the state is sample j = p - transient_periods when
 // p >= transient_periods. Samples j < pilot go to the pilot buffer (binned by `bin_pilot`
 // once the y range is known); the others are binned at once. A stopped instance keeps its
-// last good state and its status, and is skipped afterwards.
+// last good state and its status, and is skipped afterwards. Samples of stopped instances
+// are never drawn: `bin_pilot` skips them, and the host runs those that stopped later again
+// in MODE_SUBTRACT, which takes their samples back out.
 //
 // Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
 // loops counted. Per dispatch an invocation runs at most MAX_STEPS_PER_DISPATCH (24 000)
@@ -56,8 +58,8 @@ fn observe(c: Coeffs, s: vec4<real>) -> real {
     }
 }
 
-// Adds y to the density histogram of column `col`; 1 when y lies outside the y range (not
-// binned), else 0.
+// Adds y to the density histogram of column `col` (takes it back out in MODE_SUBTRACT);
+// returns 1 when y lies outside the y range (not binned), else 0.
 fn bin_sample(col: u32, y: real) -> u32 {
     let lo = consts[R_Y_LO];
     let hi = consts[R_Y_HI];
@@ -65,7 +67,11 @@ fn bin_sample(col: u32, y: real) -> u32 {
         return 1u;
     }
     let b = min(u32((y - lo) * consts[R_Y_SCALE]), hd.bins - 1u);
-    atomicAdd(&hist[b * hd.columns + col], 1u);
+    if (hd.mode == MODE_SUBTRACT) {
+        atomicSub(&hist[b * hd.columns + col], 1u);
+    } else {
+        atomicAdd(&hist[b * hd.columns + col], 1u);
+    }
     return 0u;
 }
 
@@ -129,7 +135,8 @@ fn mark_stop(l: Lane, was_live: bool, p: u32) -> Lane {
     return r;
 }
 
-// Records sample j of a live lane: extremes, pilot or histogram, tail.
+// Records sample j of a live lane: extremes, pilot or histogram, tail. In MODE_SUBTRACT
+// every sample (the pilot's too: the range is known by then) leaves the histogram again.
 fn sample_lane(c: Coeffs, l: Lane, j: u32) -> Lane {
     if (!l.live) {
         return l;
@@ -138,7 +145,7 @@ fn sample_lane(c: Coeffs, l: Lane, j: u32) -> Lane {
     let y = observe(c, l.s);
     r.ext = vec2<real>(min(l.ext.x, y), max(l.ext.y, y));
     r.t.taken = j + 1u;
-    if (j < hd.pilot) {
+    if (j < hd.pilot && hd.mode == MODE_RECORD) {
         pilot[l.li * max(hd.pilot, 1u) + j] = y;
     } else {
         r.t.out_of_range += bin_sample(lane_column(l.li), y);
@@ -239,7 +246,7 @@ fn advance(
     }
 }
 
-// Bins the pilot samples of every instance once the y range is known.
+// Bins the pilot samples of every instance still running once the y range is known.
 @compute @workgroup_size(64)
 fn bin_pilot(
     @builtin(workgroup_id) wid: vec3<u32>,
@@ -251,6 +258,9 @@ fn bin_pilot(
         return;
     }
     var t = track[li];
+    if (t.status != STATUS_RUNNING) {
+        return;
+    }
     let col = (hd.first + li) / hd.ics;
     let stride = max(hd.pilot, 1u);
     let count = min(t.taken, hd.pilot);

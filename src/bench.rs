@@ -32,8 +32,8 @@ impl Default for BenchSize {
 impl BenchSize {
     /// The benchmark sweep and measure of this size.
     pub fn sweep(&self) -> Result<(Sweep, OrbitMeasure)> {
-        crate::model::check_range("size.columns", self.columns as f64, 1.0, 1e6)?;
-        crate::model::check_range("size.periods", self.periods as f64, 17.0, 1e5)?;
+        crate::model::check_range("--size", self.columns as f64, 1.0, 1e6)?;
+        crate::model::check_range("--periods", self.periods as f64, 17.0, 1e5)?;
         let sweep = Sweep {
             variant: Variant::Linearized,
             base: Params::default(),

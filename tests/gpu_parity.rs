@@ -204,11 +204,11 @@ fn boundary_sweep(columns: u32) -> Sweep {
     kp_sweep(3000.0, 4500.0, columns, x0)
 }
 
-/// Oracle: counting. The histogram plus the samples outside the y range hold columns x ICs
-/// x samples minus the samples that stopped instances never took; the range is wide enough
-/// for every bounded orbit (MODEL.md §7.9: |u| < 145), so only diverging instances (which
-/// pass 400 on their way to the bound 1e4) have samples outside it. On f64 the GPU's
-/// statuses and histogram equal the CPU's.
+/// Oracle: counting. Stopped instances are never drawn, so the histogram holds columns x
+/// ICs x samples minus every sample of the stopped instances (those they took before the
+/// stop included: the GPU takes these back out by running them again). The range is wide
+/// enough for every bounded orbit (MODEL.md §7.9: |u| < 145), so nothing completed falls
+/// outside. On f64 the GPU's statuses and histogram equal the CPU's.
 #[test]
 fn histogram_total_is_all_samples_minus_those_of_stopped_instances() {
     let s = boundary_sweep(16);
@@ -225,20 +225,15 @@ fn histogram_total_is_all_samples_minus_those_of_stopped_instances() {
             "{}",
             e.describe()
         );
-        let missing: u64 = stopped
-            .iter()
-            .map(|&i| 48 - r.samples_taken[i] as u64)
-            .sum();
-        let outside: u64 = r.out_of_range.iter().map(|&o| o as u64).sum();
-        assert_eq!(
-            r.histogram_total() + outside,
-            16 * 4 * 48 - missing,
+        let completed = (r.status.len() - stopped.len()) as u64;
+        assert_eq!(r.histogram_total(), completed * 48, "{}", e.describe());
+        assert!(r.out_of_range.iter().all(|&o| o == 0), "{}", e.describe());
+        // Not vacuous: some stopped instances took samples before they stopped.
+        assert!(
+            stopped.iter().any(|&i| r.samples_taken[i] > 0),
             "{}",
             e.describe()
         );
-        for i in (0..r.status.len()).filter(|&i| r.status[i] == Status::Ok) {
-            assert_eq!(r.out_of_range[i], 0, "{}", e.describe());
-        }
         for &i in &stopped {
             // From rest with no transient, sample j is taken after period j: a stop in
             // period p leaves exactly p samples.
@@ -307,7 +302,8 @@ fn one_batch_equals_many_batches_chunks_and_lanes() {
 }
 
 /// Oracle: MODEL.md §7.3 (kp <= 3750 diverges from rest). Every instance is reported as
-/// diverged, with the samples it took before; nothing non-finite is binned or kept.
+/// diverged, none of its samples (some taken before the divergence) is binned, and nothing
+/// non-finite is kept.
 #[test]
 fn divergent_columns_are_reported_and_never_binned() {
     let s = kp_sweep(3000.0, 3600.0, 8, X0::Rest);
@@ -322,9 +318,16 @@ fn divergent_columns_are_reported_and_never_binned() {
                 r.status[i]
             );
         }
-        let taken: u64 = r.samples_taken.iter().map(|&t| t as u64).sum();
-        let outside: u64 = r.out_of_range.iter().map(|&t| t as u64).sum();
-        assert_eq!(r.histogram_total() + outside, taken);
+        assert!(
+            r.samples_taken.iter().any(|&t| t > 0),
+            "samples before the divergence"
+        );
+        assert_eq!(
+            r.histogram_total(),
+            0,
+            "{}: stopped instances are never drawn",
+            e.describe()
+        );
         assert!(r.y_range.0.is_finite() && r.y_range.1.is_finite());
         assert!(r
             .extent

@@ -52,6 +52,14 @@ fn reduction(scene: &toml::Table) -> Vec<String> {
             "plot.steps_per_period=64",
             "plot.max_period=16",
         ]),
+        "bifurcation" => set.extend([
+            "plot.x.steps=16",
+            "plot.transient_periods=20",
+            "plot.samples=16",
+            "plot.steps_per_period=64",
+            "plot.bins=32",
+            "plot.tail=8",
+        ]),
         "amplitude_frequency" => {
             set.extend(["plot.harmonics=3", "plot.time_samples=16"]);
             // Only where the scene has a sweep: setting one would add it.
@@ -158,8 +166,17 @@ fn set_leaf(t: &mut toml::Table, path: &str, value: toml::Value) {
     }
     match last.split_once('[') {
         Some((key, idx)) => {
-            let i: usize = idx.trim_end_matches(']').parse().expect("index");
-            node[key].as_array_mut().expect("array")[i] = value;
+            // One or more indices: `x0[2]` or, for nested arrays, `x0[1][3]`.
+            let idx: Vec<usize> = idx
+                .trim_end_matches(']')
+                .split("][")
+                .map(|i| i.parse().expect("index"))
+                .collect();
+            let mut slot = &mut node[key];
+            for &i in &idx {
+                slot = &mut slot.as_array_mut().expect("array")[i];
+            }
+            *slot = value;
         }
         None => {
             node.insert(last.to_string(), value);

@@ -120,7 +120,7 @@ fn header_and_track_layouts_match_rust() {
         ("i0_given", std::mem::offset_of!(Header, i0_given)),
         ("step_begin", std::mem::offset_of!(Header, step_begin)),
         ("step_end", std::mem::offset_of!(Header, step_end)),
-        ("pad", std::mem::offset_of!(Header, pad)),
+        ("mode", std::mem::offset_of!(Header, mode)),
     ];
     let wgsl: Vec<(&str, usize)> = members
         .iter()
@@ -176,9 +176,12 @@ fn shared_constants_match_rust() {
     assert_eq!(u("R_Y_SCALE"), layout::R_Y_SCALE);
     assert_eq!(u("R_LEN"), layout::R_LEN);
     assert_eq!(u("TABLE_LEN"), layout::TABLE_LEN);
+    assert_eq!(u("MODE_RECORD") as u32, layout::MODE_RECORD);
+    assert_eq!(u("MODE_SUBTRACT") as u32, layout::MODE_SUBTRACT);
     assert_eq!(u("STATUS_RUNNING") as u32, layout::STATUS_RUNNING);
     assert_eq!(u("STATUS_DIVERGED") as u32, layout::STATUS_DIVERGED);
     assert_eq!(u("STATUS_CONTACT") as u32, layout::STATUS_CONTACT);
+    assert_eq!(u("STATUS_SKIP") as u32, layout::STATUS_SKIP);
     assert_eq!(u("VARIANT"), 1);
     let names = [
         "OBS_U", "OBS_DU", "OBS_V", "OBS_DV", "OBS_X", "OBS_GAP", "OBS_Z2",

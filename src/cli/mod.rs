@@ -1,10 +1,12 @@
-//! Command line: `render`, `stability`, `lyapunov`, `params` (clap derive). `run` dispatches; `main`
+//! Command line: `render`, `stability`, `lyapunov`, `params`, `devices`, `bench` (clap derive). `run` dispatches; `main`
 //! prints the error chain and maps user errors to exit code 2.
 
+mod bench;
 mod lyapunov;
 mod params;
 mod render;
 
+pub use bench::BenchArgs;
 pub use lyapunov::{LyapunovArgs, ModelArg};
 
 use crate::engine::{Backend, Precision};
@@ -36,6 +38,13 @@ pub enum Command {
     Lyapunov(LyapunovArgs),
     /// Print every model parameter with its default, unit, allowed range and provenance.
     Params,
+    /// List every GPU adapter with its backend, device type, f64 and timestamp support and
+    /// key limits (pick one with --adapter NAME or MAGLEV_ADAPTER).
+    Devices,
+    /// Time the same orbit sweep on the GPU backend and on the CPU backend (all threads and
+    /// one thread) in one process; print instance-steps per second, the ratios, the adapter
+    /// and the precision.
+    Bench(BenchArgs),
 }
 
 /// Arguments of `render`.
@@ -102,5 +111,7 @@ pub fn run(cli: Cli) -> Result<()> {
             print!("{}", params::table());
             Ok(())
         }
+        Command::Devices => bench::devices(),
+        Command::Bench(args) => bench::run(&args),
     }
 }

@@ -37,8 +37,9 @@ pub struct Header {
     pub step_begin: u32,
     /// One past the last global step of this dispatch.
     pub step_end: u32,
-    /// Padding to a 16-byte multiple.
-    pub pad: u32,
+    /// `MODE_RECORD`, or `MODE_SUBTRACT` to re-run stopped instances and take their
+    /// samples back out of the histogram (also pads the record to 64 bytes).
+    pub mode: u32,
 }
 
 /// Per-instance progress (`struct Track` in `shaders/common.wgsl`).
@@ -79,9 +80,16 @@ pub const R_LEN: usize = NP + 8;
 /// `analysis::orbit::step_cosines`), so steps_per_period is at most this.
 pub const TABLE_LEN: usize = 2048;
 
+/// Header mode: record samples.
+pub const MODE_RECORD: u32 = 0;
+/// Header mode: re-run and subtract every sample from the histogram.
+pub const MODE_SUBTRACT: u32 = 1;
+
 /// Instance running (or finished without a stop).
 pub const STATUS_RUNNING: u32 = 0;
 /// Instance diverged.
 pub const STATUS_DIVERGED: u32 = 1;
 /// Instance touched the rail (full model).
 pub const STATUS_CONTACT: u32 = 2;
+/// Instance left out of a `MODE_SUBTRACT` run.
+pub const STATUS_SKIP: u32 = 3;

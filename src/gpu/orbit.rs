@@ -2,12 +2,14 @@
 //! dispatches and reads the histogram and the per-instance records back.
 //!
 //! The protocol is the CPU's (`sweep::cpu`): transient, `pilot` leading samples (when the
-//! y range is automatic), the range from their extremes, the pilot samples binned, then the
-//! remaining samples binned as they come.
+//! y range is automatic), the range from the extremes of the instances still running, their
+//! pilot samples binned, then the remaining samples binned as they come; finally the samples
+//! of instances that stopped later are taken back out (`subtract_stopped`).
 
 use super::layout::{
-    Header, Track, R_I0, R_LEN, R_MU0, R_TWO_PI, R_X_HI, R_X_LO, R_Y_HI, R_Y_LO, R_Y_SCALE,
-    STATUS_CONTACT, STATUS_DIVERGED, TABLE_LEN,
+    Header, Track, MODE_RECORD, MODE_SUBTRACT, R_I0, R_LEN, R_MU0, R_TWO_PI, R_X_HI, R_X_LO,
+    R_Y_HI, R_Y_LO, R_Y_SCALE, STATUS_CONTACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
+    TABLE_LEN,
 };
 use super::shader::orbit_source;
 use super::Context;
@@ -321,7 +323,7 @@ impl<'a> Run<'a> {
             i0_given: u32::from(sweep.base.i0.is_some()),
             step_begin: 0,
             step_end: 0,
-            pad: 0,
+            mode: MODE_RECORD,
         };
         let chunk = tuning.steps_per_dispatch.unwrap_or_else(|| {
             ((1u64 << 27) / n_inst.max(1)).clamp(1024, MAX_STEPS_PER_DISPATCH as u64) as u32
@@ -426,13 +428,9 @@ impl<'a> Run<'a> {
             .collect();
         q.write_buffer(&self.bufs.table, 0, &encode(self.precision, &entries));
         self.write_range(y_range);
-        let ics = sw.x0.states();
         let n = sw.instances();
-        let states: Vec<f64> = (0..n)
-            .flat_map(|i| ics[i % ics.len()].iter().copied().collect::<Vec<_>>())
-            .collect();
         let [state, track, extent, _, _] = &self.bufs.per_instance;
-        q.write_buffer(&state.0, 0, &encode(self.precision, &states));
+        q.write_buffer(&state.0, 0, &self.initial_states());
         q.write_buffer(
             &track.0,
             0,
@@ -446,6 +444,15 @@ impl<'a> Run<'a> {
         q.write_buffer(&extent.0, 0, &encode(self.precision, &ext));
     }
 
+    /// The initial state of every instance as `real` bytes.
+    fn initial_states(&self) -> Vec<u8> {
+        let ics = self.sweep.x0.states();
+        let states: Vec<f64> = (0..self.sweep.instances())
+            .flat_map(|i| ics[i % ics.len()].iter().copied().collect::<Vec<_>>())
+            .collect();
+        encode(self.precision, &states)
+    }
+
     fn write_range(&self, (lo, hi): (f64, f64)) {
         let scale = self.measure.bins as f64 / (hi - lo);
         let bytes = encode(self.precision, &[lo, hi, scale]);
@@ -455,27 +462,28 @@ impl<'a> Run<'a> {
             .write_buffer(&self.bufs.consts, R_Y_LO as u64 * self.real, &bytes);
     }
 
-    /// One dispatch of `pipeline` (`lanes` instances per invocation) over every batch for
-    /// global steps [begin, end).
+    /// One dispatch of `pipeline` (`lanes` instances per invocation) with `header` over every
+    /// batch for global steps [begin, end).
     fn dispatch(
         &self,
         pipeline: &wgpu::ComputePipeline,
         lanes: u32,
+        header: Header,
         begin: u32,
         end: u32,
     ) -> Result<()> {
         let ctx = self.ctx;
         let max_dim = self.max_dim.max(1);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        for (first, count, header, group) in &self.batches {
+        for (first, count, uniform, group) in &self.batches {
             let h = Header {
                 instances: *count,
                 first: *first,
                 step_begin: begin,
                 step_end: end,
-                ..self.header
+                ..header
             };
-            ctx.queue.write_buffer(header, 0, bytemuck::bytes_of(&h));
+            ctx.queue.write_buffer(uniform, 0, bytemuck::bytes_of(&h));
             let groups = count.div_ceil(lanes).div_ceil(WORKGROUP);
             let y = groups.div_ceil(max_dim);
             let x = groups.div_ceil(y);
@@ -517,22 +525,83 @@ impl<'a> Run<'a> {
             if i == 1 {
                 range = self.pilot_range()?;
                 self.write_range(range);
-                self.dispatch(&self.pipes.bin_pilot, 1, 0, 0)?;
+                self.dispatch(&self.pipes.bin_pilot, 1, self.header, 0, 0)?;
             }
-            let mut g = a;
-            while g < b {
-                progress.check()?;
-                let stop = b.min(g.saturating_add(self.chunk));
-                self.dispatch(&self.pipes.advance, self.lanes, g, stop)?;
-                bar.inc(n_inst * (stop - g) as u64);
-                g = stop;
-            }
+            self.advance(self.header, a, b, progress, Some(&bar))?;
         }
         bar.finish_and_clear();
-        self.collect(range)
+        let tracks = self.tracks()?;
+        self.subtract_stopped(&tracks, progress)?;
+        self.collect(range, tracks)
     }
 
-    /// The automatic range from the pilot samples (the only samples taken so far).
+    /// Dispatches `advance` with `header` over global steps [a, b) in chunks.
+    fn advance(
+        &self,
+        header: Header,
+        a: u32,
+        b: u32,
+        progress: &Progress,
+        bar: Option<&indicatif::ProgressBar>,
+    ) -> Result<()> {
+        let n_inst = self.sweep.instances() as u64;
+        let mut g = a;
+        while g < b {
+            progress.check()?;
+            let stop = b.min(g.saturating_add(self.chunk));
+            self.dispatch(&self.pipes.advance, self.lanes, header, g, stop)?;
+            if let Some(bar) = bar {
+                bar.inc(n_inst * (stop - g) as u64);
+            }
+            g = stop;
+        }
+        Ok(())
+    }
+
+    /// Samples of instances that stop are never drawn. Those that stopped before the pilot
+    /// samples were binned never reached the histogram; the others are run again from their
+    /// initial state (the same operations, so the same samples) in `MODE_SUBTRACT`, which
+    /// takes each of their samples back out. Every other instance is skipped.
+    fn subtract_stopped(&self, tracks: &[Track], progress: &Progress) -> Result<()> {
+        let s = self.measure.strobe;
+        let binned_from = s.transient_periods + self.measure.pilot();
+        let again =
+            |t: &Track| t.status != STATUS_RUNNING && t.taken > 0 && t.period >= binned_from;
+        if !tracks.iter().any(again) {
+            return Ok(());
+        }
+        let reset: Vec<Track> = tracks
+            .iter()
+            .map(|t| match again(t) {
+                true => Track::default(),
+                false => Track {
+                    status: STATUS_SKIP,
+                    ..*t
+                },
+            })
+            .collect();
+        let q = &self.ctx.queue;
+        q.write_buffer(
+            &self.bufs.per_instance[1].0,
+            0,
+            bytemuck::cast_slice(&reset),
+        );
+        q.write_buffer(&self.bufs.per_instance[0].0, 0, &self.initial_states());
+        let header = Header {
+            mode: MODE_SUBTRACT,
+            ..self.header
+        };
+        self.advance(
+            header,
+            0,
+            (s.transient_periods + s.samples) * s.steps_per_period,
+            progress,
+            None,
+        )
+    }
+
+    /// The automatic range from the pilot samples (the only samples taken so far) of the
+    /// instances still running.
     fn pilot_range(&self) -> Result<(f64, f64)> {
         let tracks = self.tracks()?;
         let ext = decode(self.precision, &self.read_per_instance(2)?);
@@ -540,13 +609,13 @@ impl<'a> Run<'a> {
             tracks
                 .iter()
                 .enumerate()
-                .filter(|(_, t)| t.taken > 0)
+                .filter(|(_, t)| t.taken > 0 && t.status == STATUS_RUNNING)
                 .map(|(i, _)| (ext[2 * i], ext[2 * i + 1])),
         ))
     }
 
-    fn collect(&self, y_range: (f64, f64)) -> Result<OrbitResult> {
-        let tracks = self.tracks()?;
+    /// The result, from `tracks` as they were before `subtract_stopped`.
+    fn collect(&self, y_range: (f64, f64), tracks: Vec<Track>) -> Result<OrbitResult> {
         let ext = decode(self.precision, &self.read_per_instance(2)?);
         let tails = decode(self.precision, &self.read_per_instance(4)?);
         let hist_len = self.measure.bins as u64 * self.sweep.x.steps as u64;
@@ -585,7 +654,13 @@ impl<'a> Run<'a> {
                 .sum(),
             status,
             samples_taken: tracks.iter().map(|t| t.taken).collect(),
-            out_of_range: tracks.iter().map(|t| t.out_of_range).collect(),
+            out_of_range: tracks
+                .iter()
+                .map(|t| match t.status {
+                    STATUS_RUNNING => t.out_of_range,
+                    _ => 0,
+                })
+                .collect(),
             extent: tracks
                 .iter()
                 .enumerate()

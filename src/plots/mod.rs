@@ -4,6 +4,7 @@
 
 pub mod amplitude_frequency;
 pub mod axis;
+pub mod bifurcation;
 pub mod chaos_map;
 pub mod phase_portrait;
 pub mod stability_map;
@@ -34,6 +35,8 @@ pub enum Plot {
     AmplitudeFrequency(amplitude_frequency::Spec),
     /// Largest Lyapunov exponent or period over a plane of two parameters.
     ChaosMap(chaos_map::Spec),
+    /// Stroboscopic orbit diagram over one parameter as a log-density histogram (figure 13).
+    Bifurcation(bifurcation::Spec),
 }
 
 impl Plot {
@@ -44,7 +47,7 @@ impl Plot {
             | Plot::PhasePortrait(_)
             | Plot::StabilityMap(_)
             | Plot::AmplitudeFrequency(_) => false,
-            Plot::ChaosMap(_) => true,
+            Plot::ChaosMap(_) | Plot::Bifurcation(_) => true,
         }
     }
 
@@ -56,6 +59,7 @@ impl Plot {
             Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
             Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
             Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(params, variant)?),
+            Plot::Bifurcation(s) => Plot::Bifurcation(s.validate(params, variant)?),
         })
     }
 }
@@ -132,5 +136,6 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
         Plot::StabilityMap(spec) => stability_map::build(scene, spec),
         Plot::AmplitudeFrequency(spec) => amplitude_frequency::build(scene, spec),
         Plot::ChaosMap(spec) => chaos_map::build(scene, spec, ctx),
+        Plot::Bifurcation(spec) => bifurcation::build(scene, spec, ctx),
     }
 }

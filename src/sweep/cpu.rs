@@ -76,15 +76,18 @@ impl Histogram {
         }
     }
 
-    /// Bins `y` into column `col`; false when outside the range.
-    fn add(&self, col: u32, y: f64) -> bool {
-        match bin_index(y, self.lo, self.hi, self.scale, self.bins) {
-            Some(b) => {
-                self.counts[(b * self.columns + col) as usize].fetch_add(1, Ordering::Relaxed);
-                true
+    /// Bins every value of `ys` into column `col`; returns how many lie outside the range.
+    fn add_all(&self, col: u32, ys: &[f64]) -> u32 {
+        let mut outside = 0;
+        for &y in ys {
+            match bin_index(y, self.lo, self.hi, self.scale, self.bins) {
+                Some(b) => {
+                    self.counts[(b * self.columns + col) as usize].fetch_add(1, Ordering::Relaxed);
+                }
+                None => outside += 1,
             }
-            None => false,
         }
+        outside
     }
 
     fn into_counts(self) -> Vec<u32> {
@@ -194,9 +197,16 @@ impl<'a> Job<'a> {
             .collect();
         self.progress.check()?;
         let pass_a: Vec<(Acc, Vec<f64>, State)> = pass_a.into_iter().flatten().collect();
-        let range = self.range(pass_a.iter().map(|(a, _, _)| a.extent));
+        // The range from the pilot samples of the instances still running after them.
+        let range = self.range(
+            pass_a
+                .iter()
+                .filter(|(a, _, _)| a.status.is_none())
+                .map(|(a, _, _)| a.extent),
+        );
         let hist = Histogram::new(range, self.measure.bins, self.sweep.x.steps);
-        // Pass B: bin the pilot samples, then the remaining samples.
+        // Pass B: the remaining samples; then the pilot and the remaining samples are binned
+        // if the instance completed (samples of stopped instances are never drawn).
         let accs: Vec<Option<Acc>> = pass_a
             .into_par_iter()
             .enumerate()
@@ -205,10 +215,11 @@ impl<'a> Job<'a> {
                     return None;
                 }
                 let col = (i / ics.len()) as u32;
-                for &y in &obs {
-                    acc.out_of_range += u32::from(!hist.add(col, y));
+                if acc.status.is_some() {
+                    return Some(acc);
                 }
-                if acc.status.is_some() || s.samples == pilot {
+                if s.samples == pilot {
+                    acc.out_of_range = hist.add_all(col, &obs);
                     return Some(acc);
                 }
                 let (m, c0) = self.model(col);
@@ -219,14 +230,15 @@ impl<'a> Job<'a> {
                 };
                 let (samples, outcome) =
                     strobe_samples(&m, start, &self.strobe(transient, s.samples - pilot));
-                for x in &samples {
-                    let y = self.measure.observable.value(c0, x);
-                    acc.push(y, self.tail_from);
-                    acc.out_of_range += u32::from(!hist.add(col, y));
-                }
+                let rest: Vec<f64> = samples
+                    .iter()
+                    .map(|x| self.measure.observable.value(c0, x))
+                    .collect();
+                rest.iter().for_each(|&y| acc.push(y, self.tail_from));
                 acc.status = self.status(&m, outcome, offset);
-                if let Some(st) = acc.status {
-                    acc.steps = self.stopped_steps(st);
+                match acc.status {
+                    Some(st) => acc.steps = self.stopped_steps(st),
+                    None => acc.out_of_range = hist.add_all(col, &obs) + hist.add_all(col, &rest),
                 }
                 bar.inc(self.n as u64 * (transient + s.samples - pilot) as u64);
                 Some(acc)
@@ -287,7 +299,16 @@ impl<'a> Job<'a> {
         );
         bar.finish_and_clear();
         self.progress.check()?;
-        let pilot = s.samples.min(super::PILOT_MAX) as usize;
+        // The same range rule as the independent runs: the pilot samples of the instances
+        // still running after them.
+        let pilot = self.pilot as usize;
+        let running_after_pilot = |a: &Acc| match a.status {
+            None => true,
+            Some(Status::Diverged { period } | Status::Contact { period }) => {
+                period >= s.transient_periods + self.pilot
+            }
+            Some(Status::Ok) => true,
+        };
         let pilot_extent = |obs: &Vec<f64>| {
             obs[..pilot.min(obs.len())]
                 .iter()
@@ -295,16 +316,21 @@ impl<'a> Job<'a> {
                     Some(e.map_or((y, y), |(a, b)| (a.min(y), b.max(y))))
                 })
         };
-        let range = self.range(up.iter().chain(&down).map(|(_, o)| pilot_extent(o)));
+        let range = self.range(
+            up.iter()
+                .chain(&down)
+                .filter(|(a, _)| running_after_pilot(a))
+                .map(|(_, o)| pilot_extent(o)),
+        );
         let hist = Histogram::new(range, self.measure.bins, cols);
         let mut dirs = Vec::new();
         let mut accs = vec![Acc::default(); 2 * cols as usize];
         for (d, runs) in [up, down].into_iter().enumerate() {
             let own = Histogram::new(range, self.measure.bins, cols);
             for (col, (mut acc, obs)) in runs.into_iter().enumerate() {
-                for &y in &obs {
-                    own.add(col as u32, y);
-                    acc.out_of_range += u32::from(!hist.add(col as u32, y));
+                if acc.status.is_none() {
+                    own.add_all(col as u32, &obs);
+                    acc.out_of_range = hist.add_all(col as u32, &obs);
                 }
                 accs[2 * col + d] = acc;
             }

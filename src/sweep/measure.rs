@@ -98,9 +98,10 @@ impl Observable {
 /// then `strobe.samples` samples of `observable` binned into `bins` rows over `y_range`.
 ///
 /// With `y_range = None` the range is found from the first `pilot()` samples of every
-/// instance (see [`auto_range`]); those samples are kept and binned once the range is known,
-/// so no extra integration is needed. Later samples outside the range are counted per
-/// instance (`OrbitResult::out_of_range`), never clamped into the edge bins.
+/// instance still running after them (see [`auto_range`]); those samples are kept and binned
+/// once the range is known, so no extra integration is needed. Later samples outside the
+/// range are counted per instance (`OrbitResult::out_of_range`), never clamped into the edge
+/// bins. Samples of instances that diverge or touch the rail are never binned.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrbitMeasure {
     /// Steps per period, transient and samples.
@@ -190,16 +191,29 @@ pub fn bin_index(y: f64, lo: f64, hi: f64, scale: f64, bins: u32) -> Option<u32>
     Some((((y - lo) * scale) as u32).min(bins - 1))
 }
 
-/// The automatic y range from the pilot extremes `(min, max)` of every instance that took a
-/// sample: the overall [min, max] widened on each side by 5 % of its span or 1 % of its
-/// largest magnitude, whichever is more (by 1 when both are 0). `(-1, 1)` when no instance
-/// took a sample.
+/// Instances whose pilot extremes are ignored on each side by [`auto_range`], per instance.
+pub const AUTO_RANGE_TRIM: f64 = 0.005;
+
+/// The automatic y range from the pilot extremes `(min, max)` of the instances that took a
+/// sample: from the smallest minimum to the largest maximum, except that with 200 or more
+/// instances the most extreme 0.5 % on each side are ignored (rare wild orbits near a
+/// divergence boundary would otherwise squash the diagram; their samples beyond the range
+/// are counted as outside). The range is then widened on each side by 5 % of its span or
+/// 1 % of its largest magnitude, whichever is more (by 1 when both are 0). `(-1, 1)` when no
+/// instance took a sample.
 pub fn auto_range(extents: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64) {
-    let (lo, hi) = extents
-        .into_iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (lo, hi)| {
-            (a.min(lo), b.max(hi))
-        });
+    let (mut mins, mut maxs): (Vec<f64>, Vec<f64>) = extents.into_iter().unzip();
+    if mins.is_empty() {
+        return (-1.0, 1.0);
+    }
+    mins.sort_by(f64::total_cmp);
+    maxs.sort_by(f64::total_cmp);
+    let skip = if mins.len() >= 200 {
+        (AUTO_RANGE_TRIM * mins.len() as f64) as usize
+    } else {
+        0
+    };
+    let (lo, hi) = (mins[skip], maxs[maxs.len() - 1 - skip]);
     if !(lo.is_finite() && hi.is_finite()) {
         return (-1.0, 1.0);
     }
@@ -233,5 +247,9 @@ mod tests {
         assert_eq!(auto_range([(100.0, 101.0)]), (98.99, 102.01));
         assert_eq!(auto_range([(0.0, 0.0)]), (-1.0, 1.0));
         assert_eq!(auto_range(std::iter::empty()), (-1.0, 1.0));
+        // 400 instances in [0, 1] and 2 wild ones: the 0.5 % (2) most extreme are ignored.
+        let mut many: Vec<(f64, f64)> = (0..400).map(|_| (0.0, 1.0)).collect();
+        many.extend([(-500.0, 1.0), (0.0, 900.0)]);
+        assert_eq!(auto_range(many), (-0.05, 1.05));
     }
 }

@@ -6,7 +6,7 @@ mod measure;
 mod progress;
 mod result;
 
-pub use measure::{auto_range, bin_index, Observable, OrbitMeasure, PILOT_MAX};
+pub use measure::{auto_range, bin_index, Observable, OrbitMeasure, AUTO_RANGE_TRIM, PILOT_MAX};
 pub use progress::Progress;
 pub use result::{distinct_points, ColumnSummary, OrbitResult, Status};
 

@@ -35,6 +35,7 @@ pub struct OrbitResult {
     /// Histogram rows.
     pub bins: u32,
     /// Counts, `bins` rows x `columns`, row-major, row 0 = lowest y: index `row * columns + col`.
+    /// Only samples of instances that completed are counted (stopped ones are never drawn).
     pub histogram: Vec<u32>,
     /// Continuation only: the histograms of the upward and downward sweeps.
     pub by_direction: Option<[Vec<u32>; 2]>,
@@ -44,9 +45,11 @@ pub struct OrbitResult {
     pub status: Vec<Status>,
     /// Per instance: samples recorded (all of them unless it stopped).
     pub samples_taken: Vec<u32>,
-    /// Per instance: samples outside the y range (recorded but not binned).
+    /// Per instance: samples outside the y range (recorded but not binned); 0 for stopped
+    /// instances, none of whose samples are binned.
     pub out_of_range: Vec<u32>,
-    /// Per instance: smallest and largest sample, `None` without samples.
+    /// Per instance: smallest and largest sample taken (before a stop too), `None` without
+    /// samples.
     pub extent: Vec<Option<(f64, f64)>>,
     /// Per instance: the last samples (up to the measure's `tail`), oldest first.
     pub tail: Vec<Vec<f64>>,
@@ -62,9 +65,9 @@ pub struct ColumnSummary {
     /// Distinct stroboscopic points in the tails of the column's unstopped instances, up to
     /// [`PERIOD_TOL`] of the y span (the apparent period for a single attractor).
     pub distinct: usize,
-    /// Smallest sample of the column.
+    /// Smallest sample of the column's completed instances.
     pub min: Option<f64>,
-    /// Largest sample of the column.
+    /// Largest sample of the column's completed instances.
     pub max: Option<f64>,
     /// Instances that completed.
     pub ok: usize,
@@ -132,13 +135,13 @@ impl OrbitResult {
                 Status::Ok => {
                     s.ok += 1;
                     pooled.extend_from_slice(&self.tail[i]);
+                    if let Some((lo, hi)) = self.extent[i] {
+                        s.min = Some(s.min.map_or(lo, |m: f64| m.min(lo)));
+                        s.max = Some(s.max.map_or(hi, |m: f64| m.max(hi)));
+                    }
                 }
                 Status::Diverged { .. } => s.diverged += 1,
                 Status::Contact { .. } => s.contact += 1,
-            }
-            if let Some((lo, hi)) = self.extent[i] {
-                s.min = Some(s.min.map_or(lo, |m: f64| m.min(lo)));
-                s.max = Some(s.max.map_or(hi, |m: f64| m.max(hi)));
             }
             s.out_of_range += self.out_of_range[i] as u64;
         }

@@ -1,0 +1,53 @@
+//! `maglev-bif devices` and `maglev-bif bench`: the GPU adapters, and the same sweep timed on
+//! the GPU and the CPU backends.
+
+use crate::bench::{run_bench, BenchSize};
+use crate::engine::Precision;
+use crate::error::{Error, Result};
+use crate::gpu::{list_adapters, Context};
+
+/// Arguments of `bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Instances of the benchmark sweep (kp 7700-13000 from rest, one per column), 1..=1e6.
+    #[arg(long, default_value_t = 4096)]
+    pub size: u32,
+    /// Forcing periods per instance, 200 RK4 steps each (the last 16 are samples), 17..=1e5.
+    #[arg(long, default_value_t = 50)]
+    pub periods: u32,
+    /// Precision of the GPU kernel (f64 needs an adapter with SHADER_F64).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Pick the GPU adapter whose name contains this text (also: env MAGLEV_ADAPTER).
+    #[arg(long, value_name = "NAME")]
+    pub adapter: Option<String>,
+    /// Skip the one-thread CPU run (the scalar reference; the slowest of the three).
+    #[arg(long)]
+    pub no_single_thread: bool,
+}
+
+/// Prints every adapter; fails with the remedy when there is none.
+pub fn devices() -> Result<()> {
+    let adapters = list_adapters();
+    if adapters.is_empty() {
+        return Err(Error::NoAdapter {
+            detail: String::new(),
+        });
+    }
+    for (i, a) in adapters.iter().enumerate() {
+        println!("[{i}] {a}");
+    }
+    Ok(())
+}
+
+/// Runs the benchmark and prints the report.
+pub fn run(args: &BenchArgs) -> Result<()> {
+    let ctx = Context::open(args.adapter.as_deref())?;
+    let size = BenchSize {
+        columns: args.size,
+        periods: args.periods,
+    };
+    let report = run_bench(&ctx, args.precision, size, !args.no_single_thread)?;
+    println!("{report}");
+    Ok(())
+}

@@ -1,0 +1,180 @@
+//! `kind = "bifurcation"` through the library and the real binary, and the `devices` and
+//! `bench` subcommands.
+
+use maglev_bif::plots::{build, RunContext};
+use maglev_bif::render::Layer;
+use maglev_bif::scene::Scene;
+use std::path::PathBuf;
+use std::process::Command;
+
+/// Exit code, stdout and stderr of the binary (Mesa quietened with a private runtime dir).
+fn run(args: &[&str]) -> (Option<i32>, String, String) {
+    crate::common::gpu();
+    let out = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
+        .args(args)
+        .output()
+        .expect("the binary starts");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("maglev-bif-bif-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// A small diagram across the divergence boundary near kp = 3750 (MODEL.md §7.3).
+const SCENE: &str = r#"
+title = "small"
+output = "small"
+[image]
+width = 320
+height = 200
+[plot]
+kind = "bifurcation"
+x = { param = "kp", range = [3000.0, 5000.0], steps = 12 }
+x0 = [[0.0, 0.0, 0.0, 0.0], [5.0, 0.0, -5.0, 0.0]]
+transient_periods = 1000
+samples = 20
+steps_per_period = 200
+bins = 40
+tail = 10
+"#;
+
+/// Oracle: MODEL.md §7.3 (kp <= 3750 diverges, slowly near the boundary; 4000-5500 stays
+/// bounded) and the table's own counts: the columns where every instance diverged are
+/// exactly the bands, never data; the raster holds every sample of the completed instances.
+#[test]
+fn diagram_marks_diverged_columns_and_draws_only_completed_instances() {
+    for backend in ["cpu", "gpu"] {
+        let scene = Scene::from_text("small", SCENE, &[format!("backend={backend}")]).unwrap();
+        let r = build(&scene, &RunContext::default()).unwrap();
+        let layers = &r.figure.panels[0].layers;
+        let bands: Vec<(f64, f64)> = layers
+            .iter()
+            .filter_map(|l| match l {
+                Layer::Band { x0, x1, label, .. }
+                    if label.as_deref().is_some_and(|l| l.contains("(all")) =>
+                {
+                    Some((*x0, *x1))
+                }
+                _ => None,
+            })
+            .collect();
+
+        let raster = layers
+            .iter()
+            .find_map(|l| match l {
+                Layer::Raster(r) => Some(r),
+                _ => None,
+            })
+            .unwrap();
+        let col = |name: &str| -> Vec<f64> {
+            let c = r.table.columns.iter().find(|c| c.name == name).unwrap();
+            c.values.clone()
+        };
+        let x = col("kp");
+        let half = 0.5 * (x[1] - x[0]);
+        let empty: Vec<bool> = col("ok").iter().map(|&k| k == 0.0).collect();
+        for (i, &xi) in x.iter().enumerate() {
+            let banded = bands.iter().any(|&(a, b)| a < xi && xi < b);
+            assert_eq!(banded, empty[i], "{backend}: column {xi}, bands {bands:?}");
+        }
+        assert!(
+            bands.iter().any(|&(a, b)| a < 3000.0 && b > 3545.0 + half),
+            "{bands:?}"
+        );
+        let ok: f64 = col("ok").iter().sum();
+        let outside: f64 = col("outside").iter().sum();
+        let drawn: f64 = raster.values.iter().sum();
+        assert_eq!(drawn + outside, ok * 20.0, "{backend}");
+        assert!(
+            col("diverged")[0] == 2.0 && col("ok")[11] == 2.0,
+            "{backend}"
+        );
+        assert!(raster.values.iter().all(|v| v.is_finite()));
+    }
+}
+
+/// Oracle: the files' own formats (npy header, CSV row counts) and the scene's sizes.
+#[test]
+fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
+    let dir = temp_dir("render");
+    let scene = dir.join("small.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = dir.join("out");
+    let (code, _, err) = run(&[
+        "render",
+        "--quiet",
+        "--points",
+        "--backend",
+        "gpu",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let npy = std::fs::read(out.join("small.npy")).unwrap();
+    let header = String::from_utf8_lossy(&npy[10..npy.len().min(128)]).into_owned();
+    assert!(
+        header.contains("'descr': '<u4'") && header.contains("(40, 12)"),
+        "{header}"
+    );
+    assert_eq!(npy.len() % 64, (40 * 12 * 4) % 64);
+    let points = std::fs::read_to_string(out.join("small.points.csv")).unwrap();
+    let rows = points.lines().filter(|l| !l.starts_with('#')).count();
+    // Header plus every sample of every instance (stopped ones have fewer).
+    assert!(rows > 1 && rows <= 1 + 12 * 2 * 20, "{rows} rows");
+    assert!(points.contains("kp [A/m],ic [-],n [-],u [-],du [-],v [-],dv [-]"));
+    let big = dir.join("big");
+    let (code, _, err) = run(&[
+        "render",
+        "--quiet",
+        "--points",
+        scene.to_str().unwrap(),
+        "--set",
+        "plot.x.steps=20000",
+        "--out",
+        big.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--points") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!big.join("small.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `devices` lists the adapter with its capabilities; `bench` prints both rates and ratios.
+#[test]
+fn devices_and_bench_report_the_adapter_and_the_rates() {
+    let (code, out, err) = run(&["devices"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        out.contains("f64 (SHADER_F64)") && out.contains("limits:"),
+        "{out}"
+    );
+    let (code, out, err) = run(&[
+        "bench",
+        "--size",
+        "256",
+        "--periods",
+        "17",
+        "--no-single-thread",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        out.contains("instance-steps/s") && out.contains("ratio gpu/cpu"),
+        "{out}"
+    );
+    assert!(out.contains(&crate::common::gpu().summary.name), "{out}");
+    let (code, _, err) = run(&["bench", "--size", "0"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--size"), "{err}");
+}
