@@ -23,7 +23,7 @@ pub struct BenchSize {
 impl Default for BenchSize {
     fn default() -> Self {
         BenchSize {
-            columns: 4096,
+            columns: 16384,
             periods: 50,
         }
     }

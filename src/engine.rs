@@ -94,9 +94,13 @@ impl Engine {
     pub fn describe(&self) -> String {
         match self {
             Engine::Cpu => "cpu (f64, rayon)".to_string(),
-            Engine::Gpu { ctx, precision, .. } => format!("gpu {} ({precision:?})", ctx.describe())
-                .replace("(F32)", "(f32)")
-                .replace("(F64)", "(f64)"),
+            Engine::Gpu { ctx, precision, .. } => {
+                let p = match precision {
+                    Precision::F32 => "f32",
+                    Precision::F64 => "f64",
+                };
+                format!("gpu {} ({p})", ctx.describe())
+            }
         }
     }
 

@@ -408,6 +408,32 @@ fn every_observable_matches_cpu_in_f64() {
     }
 }
 
+/// Oracle: the f64 CPU backend. Sweeping c0 with an explicit equilibrium current exercises
+/// the shader's `coeffs_from_params` on another parameter and on the i0 override.
+#[test]
+fn swept_c0_with_explicit_i0_matches_cpu_in_f64() {
+    let mut s = kp_sweep(0.0095, 0.0105, 3, X0::Rest);
+    s.x.param = param_index("c0").unwrap();
+    s.base.i0 = Some(30.5);
+    s.base.set("F0", 2e6, "F0").unwrap();
+    let m = measure(Observable::Gap, 200, 100, 6, 6);
+    let (g, c) = (
+        run(&engine(Precision::F64), &s, &m),
+        run(&Engine::Cpu, &s, &m),
+    );
+    for i in 0..3 {
+        assert_eq!(c.status[i], Status::Ok);
+        assert!(
+            tail_rel_diff(&g, &c, i) < 1e-10,
+            "{:?} vs {:?}",
+            g.tail[i],
+            c.tail[i]
+        );
+    }
+    // Not vacuous: the columns differ (c0 enters the coefficients and the gap).
+    assert!((c.tail[0][5] - c.tail[2][5]).abs() > 1e-4 * c.tail[0][5].abs());
+}
+
 /// Continuation is the CPU's: the GPU refuses it with an error that names the remedy.
 #[test]
 fn continuation_is_refused_on_the_gpu() {

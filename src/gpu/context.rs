@@ -315,3 +315,45 @@ impl Context {
         Ok(bytes)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Broken WGSL and a missing entry point become `Error::Shader` naming the file, and an
+    /// adapter filter that matches nothing becomes `Error::NoAdapter` naming the filter.
+    #[test]
+    fn shader_and_adapter_failures_are_typed_errors() {
+        let e = Context::open(Some("no-such-adapter-xyz")).unwrap_err();
+        assert!(
+            matches!(&e, Error::NoAdapter { detail } if detail.contains("no-such-adapter-xyz")),
+            "{e}"
+        );
+        let ctx = match Context::open(None) {
+            Ok(c) => c,
+            Err(e) => panic!("this test needs an adapter (lavapipe): {e}"),
+        };
+        let e = ctx.shader_module("broken.wgsl", "fn main( {").unwrap_err();
+        assert!(
+            matches!(&e, Error::Shader { file, .. } if file == "broken.wgsl"),
+            "{e}"
+        );
+        let module = ctx
+            .shader_module("empty.wgsl", "@compute @workgroup_size(1) fn main() {}")
+            .unwrap();
+        let layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: None,
+                bind_group_layouts: &[],
+                immediate_size: 0,
+            });
+        let e = ctx
+            .compute_pipeline("empty.wgsl", &module, &layout, "missing")
+            .unwrap_err();
+        assert!(
+            matches!(&e, Error::Shader { message, .. } if message.contains("missing")),
+            "{e}"
+        );
+    }
+}

@@ -326,7 +326,7 @@ impl<'a> Run<'a> {
             mode: MODE_RECORD,
         };
         let chunk = tuning.steps_per_dispatch.unwrap_or_else(|| {
-            ((1u64 << 27) / n_inst.max(1)).clamp(1024, MAX_STEPS_PER_DISPATCH as u64) as u32
+            ((1u64 << 27) / n_inst.max(1)).clamp(128, MAX_STEPS_PER_DISPATCH as u64) as u32
         });
         let mut run = Run {
             ctx,

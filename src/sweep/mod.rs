@@ -8,7 +8,7 @@ mod result;
 
 pub use measure::{auto_range, bin_index, Observable, OrbitMeasure, AUTO_RANGE_TRIM, PILOT_MAX};
 pub use progress::Progress;
-pub use result::{distinct_points, ColumnSummary, OrbitResult, Status};
+pub use result::{distinct_points, ColumnSummary, OrbitResult, Status, PERIOD_TOL};
 
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, State, Variant, NP, PARAMS};
