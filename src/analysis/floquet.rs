@@ -17,10 +17,7 @@ pub const MIN_STEPS: u32 = 8;
 /// fundamental matrix of the variational equations along it. The forcing table must have
 /// `2 * steps` entries (one period).
 fn flow(m: &Maglev, s0: &State, table: &[f64], h: f64) -> (State, Matrix4<f64>) {
-    let e = |c: f64| Excitation {
-        force: m.c.f * c,
-        ..Excitation::default()
-    };
+    let e = |c: f64| Excitation::force(m.c.f * c);
     let half = 0.5 * h;
     let mut s = *s0;
     let mut phi = Matrix4::identity();

@@ -194,10 +194,7 @@ pub fn rk4_step_tangent<const C: usize>(
     h: f64,
     cosines: [f64; 3],
 ) -> (State, SMatrix<f64, 4, C>) {
-    let e = |c: f64| Excitation {
-        force: m.c.f * c,
-        ..Excitation::default()
-    };
+    let e = |c: f64| Excitation::force(m.c.f * c);
     let (e0, e1, e2) = (e(cosines[0]), e(cosines[1]), e(cosines[2]));
     let half = 0.5 * h;
     let k1 = m.deriv(s, &e0);

@@ -54,10 +54,7 @@ pub fn integrate_rk4<S: System<N>, const N: usize>(
 /// with it to rounding.
 #[inline]
 pub fn rk4_step_table(m: &Maglev, s: &State, h: f64, cosines: [f64; 3]) -> State {
-    let e = |c: f64| Excitation {
-        force: m.c.f * c,
-        ..Excitation::default()
-    };
+    let e = |c: f64| Excitation::force(m.c.f * c);
     let (e0, e1, e2) = (e(cosines[0]), e(cosines[1]), e(cosines[2]));
     let half = 0.5 * h;
     let k1 = m.deriv(s, &e0);

@@ -46,6 +46,17 @@ pub struct Excitation {
     pub ddrho: f64,
 }
 
+impl Excitation {
+    /// The sinusoidal or shock force `x` alone (no track irregularity).
+    #[inline]
+    pub fn force(x: f64) -> Excitation {
+        Excitation {
+            force: x,
+            ..Excitation::default()
+        }
+    }
+}
+
 /// Why an integration stopped early.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
