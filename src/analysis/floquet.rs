@@ -1,43 +1,28 @@
 //! Floquet analysis of a forced orbit: monodromy matrix from the variational equations.
 //!
 //! The state and the fundamental matrix Phi (Phi' = J(s(tau)) Phi, Phi(0) = I) are advanced
-//! together by the RK4 of [`crate::integrate::rk4_step_table`], with the forcing cosines of
-//! [`cos_table`]. Differentiating the RK4 stages gives exactly these stages, so Phi is the
-//! exact Jacobian of the discrete one-period map (the map `advance_period` iterates).
+//! together by [`rk4_step_tangent`] (the state part is [`crate::integrate::rk4_step_table`]),
+//! with the forcing cosines of [`cos_table`]. Differentiating the RK4 stages gives exactly
+//! these stages, so Phi is the exact Jacobian of the discrete one-period map (the map
+//! `advance_period` iterates).
 
+use crate::analysis::lyapunov::rk4_step_tangent;
 use crate::analysis::orbit::{cos_table, step_cosines};
 use crate::error::{Error, Result};
-use crate::model::{Excitation, Maglev, State};
+use crate::model::{Maglev, State};
 use nalgebra::{Complex, Matrix4};
 
 /// Smallest number of RK4 steps per period accepted for a monodromy matrix.
 pub const MIN_STEPS: u32 = 8;
 
-/// The orbit's state after `steps` RK4 steps of size `h` from `s0` at tau = 0 and the
-/// fundamental matrix of the variational equations along it. The forcing table must have
-/// `2 * steps` entries (one period).
+/// The orbit's state after one period of RK4 steps of size `h` from `s0` at tau = 0 and the
+/// fundamental matrix along it: the tangent of the 4 unit vectors ([`rk4_step_tangent`]).
+/// `table` holds the forcing cosines of one period ([`cos_table`]).
 fn flow(m: &Maglev, s0: &State, table: &[f64], h: f64) -> (State, Matrix4<f64>) {
-    let e = |c: f64| Excitation::force(m.c.f * c);
-    let half = 0.5 * h;
     let mut s = *s0;
     let mut phi = Matrix4::identity();
     for k in 0..table.len() / 2 {
-        let c = step_cosines(table, k);
-        let (e0, e1, e2) = (e(c[0]), e(c[1]), e(c[2]));
-        // Same operations as `rk4_step_table` for the state.
-        let k1 = m.deriv(&s, &e0);
-        let p1 = m.jacobian(&s, &e0) * phi;
-        let s2 = s + k1 * half;
-        let k2 = m.deriv(&s2, &e1);
-        let p2 = m.jacobian(&s2, &e1) * (phi + p1 * half);
-        let s3 = s + k2 * half;
-        let k3 = m.deriv(&s3, &e1);
-        let p3 = m.jacobian(&s3, &e1) * (phi + p2 * half);
-        let s4 = s + k3 * h;
-        let k4 = m.deriv(&s4, &e2);
-        let p4 = m.jacobian(&s4, &e2) * (phi + p3 * h);
-        s += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-        phi += (p1 + p2 * 2.0 + p3 * 2.0 + p4) * (h / 6.0);
+        (s, phi) = rk4_step_tangent::<4>(m, &s, &phi, h, step_cosines(table, k));
     }
     (s, phi)
 }
@@ -110,7 +95,7 @@ pub fn is_stable(mult: &[Complex<f64>], tol: f64) -> bool {
 mod tests {
     use super::*;
     use crate::analysis::orbit::advance_period;
-    use crate::model::{Params, Variant};
+    use crate::model::{Excitation, Params, Variant};
 
     fn model(k3: f64) -> Maglev {
         let mut p = Params::default();
