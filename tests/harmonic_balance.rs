@@ -267,3 +267,25 @@ fn family_trends_of_model_md_7_5() {
     assert!((frame_lo - 8.71).abs() < 0.02 * 8.71, "{frame_lo}");
     assert!((frame_hi - 4.76).abs() < 0.02 * 4.76, "{frame_hi}");
 }
+
+/// Oracle: the fold geometry of the same branch continued from below both folds. A softening
+/// spring (k3 < 0) bends the resonance left, so a start between the two folds lies on the
+/// part that turns back at the right fold and leaves through the start of the range: that is
+/// an error naming the range, not a curve silently truncated at its start.
+#[test]
+fn branch_leaving_through_the_start_is_an_error() {
+    let p = params(&[("kd", 20.0), ("k3", -1e9)]);
+    let m = Maglev::new(Variant::Linearized, &p);
+    let co = ContinuationOptions::default();
+    let full = continue_branch(&m, (0.2, 1.5), &hb(3), &co).unwrap();
+    assert_eq!(full.folds.len(), 2, "folds {:?}", full.folds);
+    let (right, left) = (full.folds[0].omega, full.folds[1].omega);
+    assert!(left < 0.3 && 0.3 < right, "folds {:?}", full.folds);
+    match continue_branch(&m, (0.3, 1.5), &hb(3), &co) {
+        Err(Error::NoConvergence { omega, hint, .. }) => {
+            assert_eq!(omega, 0.3);
+            assert!(hint.contains("[0.3, 1.5]"), "{hint}");
+        }
+        other => panic!("expected NoConvergence, got {other:?}"),
+    }
+}

@@ -175,6 +175,11 @@ fn fold_omega(y0: &Point, t0: &Point, y1: &Point, t1: &Point) -> f64 {
 /// Continues the periodic response of `m` from `omega_range.0` to `omega_range.1`
 /// (normalised, increasing) through folds. Each point carries amplitudes and Floquet
 /// stability ([`HbSolution`]); the first and last points lie exactly on the range ends.
+///
+/// # Errors
+/// [`Error::NoConvergence`] when the step falls below `ds_min`, when `max_points` are used
+/// up, and when the branch folds back and leaves through `omega_range.0` (it would never
+/// reach the end of the range; the message names the range and the folds passed).
 pub fn continue_branch(
     m: &Maglev,
     omega_range: (f64, f64),
@@ -220,12 +225,12 @@ pub fn continue_branch(
             continue;
         };
         let (om0, om1) = (y[n], yn[n]);
-        if om1 >= hi || om1 <= lo {
-            // Leave the range: solve exactly at the end crossed, from the interpolated guess.
-            let end = if om1 >= hi { hi } else { lo };
-            let w = (end - om0) / (om1 - om0);
+        if om1 >= hi {
+            // Leave the range at its end: solve exactly at hi from the interpolated guess.
+            // A fold within this last step lies beyond hi (out of range) and is not kept.
+            let w = (hi - om0) / (om1 - om0);
             let guess = split(&(&y * (1.0 - w) + &yn * w)).0;
-            points.push(bal.finish(bal.newton(guess, end)?, end)?);
+            points.push(bal.finish(bal.newton(guess, hi)?, hi)?);
             return Ok(Branch { points, folds });
         }
         if (tn[n] > 0.0) != (t[n] > 0.0) {
@@ -233,6 +238,23 @@ pub fn continue_branch(
                 index: points.len() - 1,
                 omega: fold_omega(&y, &t, &yn, &tn),
             });
+        }
+        if om1 <= lo {
+            // The branch folded back and leaves through the start: it never reaches hi, and
+            // returning it would silently truncate the curve. (Scanning again from hi
+            // downward would give a second, disconnected branch; we report instead.)
+            let folds: Vec<String> = folds.iter().map(|f| format!("{:.4}", f.omega)).collect();
+            return Err(fail(
+                lo,
+                format!(
+                    "the branch from Omega = {lo} folded back (folds at Omega = [{}]) and left \
+                     the range [{lo}, {hi}] through its start after {} points, so it never \
+                     reached Omega = {hi}; lower the start of the range below the branch's \
+                     lowest Omega",
+                    folds.join(", "),
+                    points.len()
+                ),
+            ));
         }
         points.push(bal.finish(split(&yn).0, om1)?);
         ds = match it {
