@@ -87,6 +87,9 @@ fn amplitude_frequency_rejects_bad_input() {
     assert!(matches!(e, Error::OutOfRange { field, .. } if field == "plot.time_samples"));
     let e = load(SCENES[1], &["plot.vary.param=\"Omega\""]).unwrap_err();
     assert!(matches!(e, Error::Invalid { field, .. } if field == "plot.vary.param"));
+    // The Floquet cost grows as 1/Omega: the range starts at 0.05 at the lowest.
+    let e = err(&["plot.omega_range=[0.01, 1.0]"]);
+    assert!(matches!(e, Error::OutOfRange { field, .. } if field == "plot.omega_range[0]"));
     let e = err(&["plot.omega_range=[2.0, 1.0]"]);
     assert!(matches!(e, Error::Invalid { field, .. } if field == "plot.omega_range"));
 }

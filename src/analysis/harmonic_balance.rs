@@ -16,6 +16,11 @@ use crate::model::{Maglev, State, Variant};
 use nalgebra::{Complex, DMatrix, DVector};
 use std::f64::consts::PI;
 
+/// Most RK4 steps per period for one monodromy matrix. With the default step 0.01 this
+/// admits Omega >= 2 pi / 200 ~ 0.031 (the Jacobian's fastest eigenvalues have |lambda| ~ 5
+/// for the paper's parameter sets, so h = 0.01 resolves them with |lambda h| ~ 0.05).
+pub const MAX_FLOQUET_STEPS: u32 = 20_000;
+
 /// Settings of the balance and of the stability check of each solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HbOptions {
@@ -31,7 +36,9 @@ pub struct HbOptions {
     pub max_iter: usize,
     /// Smallest number of RK4 steps per period for the monodromy matrix.
     pub floquet_steps: u32,
-    /// Largest RK4 step (normalised time) for the monodromy matrix.
+    /// Largest RK4 step (normalised time) for the monodromy matrix. The step count
+    /// max(floquet_steps, T / floquet_max_step) grows as 1/Omega; beyond
+    /// [`MAX_FLOQUET_STEPS`] the solution is refused (an error naming the smallest Omega).
     pub floquet_max_step: f64,
     /// A solution is stable when every Floquet multiplier has |mu| < 1 + stability_tol.
     pub stability_tol: f64,
@@ -362,6 +369,25 @@ impl Balance {
         ))
     }
 
+    /// RK4 steps per period of the Floquet check at `omega`: enough for steps of at most
+    /// `floquet_max_step`, at least `floquet_steps`, at most [`MAX_FLOQUET_STEPS`].
+    fn floquet_steps(&self, omega: f64) -> Result<u32> {
+        let h = self.opts.floquet_max_step;
+        let need = (2.0 * PI / (omega * h)).ceil();
+        if need > MAX_FLOQUET_STEPS as f64 {
+            let min = 2.0 * PI / (h * MAX_FLOQUET_STEPS as f64);
+            return Err(Error::OutOfRange {
+                field: "omega".into(),
+                value: omega.to_string(),
+                allowed: format!(
+                    ">= {min:.4} for the Floquet check with hb.floquet_max_step = {h} (at most \
+                     {MAX_FLOQUET_STEPS} RK4 steps per period)"
+                ),
+            });
+        }
+        Ok((need as u32).max(self.opts.floquet_steps))
+    }
+
     /// Amplitudes and Floquet stability of the converged coefficients `a` at `omega`.
     pub(crate) fn finish(&self, a: DVector<f64>, omega: f64) -> Result<HbSolution> {
         let nb = self.nb;
@@ -370,8 +396,7 @@ impl Balance {
         let amplitude_v = half_range(&a.as_slice()[nb..], grid);
         let mut m = self.m;
         m.c.omega = omega;
-        let steps = (m.c.period() / self.opts.floquet_max_step).ceil() as u32;
-        let steps = steps.max(self.opts.floquet_steps);
+        let steps = self.floquet_steps(omega)?;
         let mut sol = HbSolution {
             omega,
             coeffs: a,
@@ -436,6 +461,20 @@ mod tests {
         assert!((half_range(&c, 16) - 2.0).abs() < 1e-14);
         let ((g, d2), d1) = trig_eval(&c, 0.123);
         assert!((g - 5.0).abs() < 1e-14 && d1.abs() < 1e-14 && (d2 + 2.0).abs() < 1e-14);
+    }
+
+    /// Oracle: the closed-form count ceil(2 pi / (Omega h)) within [floquet_steps, MAX].
+    #[test]
+    fn floquet_step_count_is_bounded() {
+        let m = Maglev::new(Variant::Linearized, &crate::model::Params::default());
+        let bal = Balance::new(&m, &HbOptions::default()).unwrap();
+        assert_eq!(bal.floquet_steps(1.0).unwrap(), 629);
+        assert_eq!(bal.floquet_steps(100.0).unwrap(), 400);
+        assert_eq!(bal.floquet_steps(0.0315).unwrap(), 19_947);
+        match bal.floquet_steps(1e-3) {
+            Err(Error::OutOfRange { field, .. }) => assert_eq!(field, "omega"),
+            other => panic!("expected OutOfRange, got {other:?}"),
+        }
     }
 
     /// Oracle: central finite differences of the residual.

@@ -91,7 +91,8 @@ impl Default for SweepSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Spec {
-    /// Normalised frequency range [start, end] of the continuation (0 < start < end <= 100).
+    /// Normalised frequency range [start, end] of the continuation
+    /// ([`OMEGA_MIN`] <= start < end <= [`OMEGA_MAX`]).
     pub omega_range: [f64; 2],
     /// Harmonics H of the balance (1..=64; DC is always included).
     pub harmonics: usize,
@@ -126,6 +127,12 @@ impl Default for Spec {
     }
 }
 
+/// Smallest normalised frequency of the plot: each point's Floquet check takes
+/// 2 pi / (Omega 0.01) RK4 steps (12 600 at 0.05; `harmonic_balance::MAX_FLOQUET_STEPS`).
+pub const OMEGA_MIN: f64 = 0.05;
+/// Largest normalised frequency of the plot.
+pub const OMEGA_MAX: f64 = 100.0;
+
 /// Curve colours (Okabe-Ito), explicit so that a curve's stable and unstable parts match.
 const COLORS: [Rgb; 8] = [
     Rgb(0, 114, 178),
@@ -150,8 +157,8 @@ impl Spec {
             ));
         }
         let [lo, hi] = self.omega_range;
-        check_range("plot.omega_range[0]", lo, 1e-3, 100.0)?;
-        check_range("plot.omega_range[1]", hi, 1e-3, 100.0)?;
+        check_range("plot.omega_range[0]", lo, OMEGA_MIN, OMEGA_MAX)?;
+        check_range("plot.omega_range[1]", hi, OMEGA_MIN, OMEGA_MAX)?;
         if lo >= hi {
             return Err(Error::invalid("plot.omega_range", "must be increasing"));
         }
@@ -181,8 +188,8 @@ impl Spec {
         if let Some(s) = &self.sweep {
             check_range("plot.sweep.points", s.points as f64, 2.0, 2000.0)?;
             let [a, b] = s.range.unwrap_or(self.omega_range);
-            check_range("plot.sweep.range[0]", a, 1e-3, 100.0)?;
-            check_range("plot.sweep.range[1]", b, 1e-3, 100.0)?;
+            check_range("plot.sweep.range[0]", a, OMEGA_MIN, OMEGA_MAX)?;
+            check_range("plot.sweep.range[1]", b, OMEGA_MIN, OMEGA_MAX)?;
             if a >= b {
                 return Err(Error::invalid("plot.sweep.range", "must be increasing"));
             }
