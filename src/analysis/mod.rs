@@ -11,3 +11,4 @@ pub mod orbit;
 pub mod period;
 pub mod spectrum;
 pub mod stability;
+pub mod trig;
