@@ -9,7 +9,7 @@
 use crate::analysis::lyapunov::rk4_step_tangent;
 use crate::analysis::orbit::{cos_table, step_cosines};
 use crate::error::{Error, Result};
-use crate::model::{Maglev, State};
+use crate::model::{Maglev, State, DIVERGENCE_BOUND};
 use nalgebra::{Complex, Matrix4};
 
 /// Smallest number of RK4 steps per period accepted for a monodromy matrix.
@@ -49,9 +49,10 @@ pub fn flow_with_monodromy(
         return Err(Error::invalid(
             "s0",
             format!(
-                "the orbit from {s0:?} diverges within one forcing period (Omega = {}); \
-                 start from a bounded periodic state",
-                m.c.omega
+                "the orbit from (u, u', v, v') = ({:.6}, {:.6}, {:.6}, {:.6}) diverges within \
+                 one forcing period (Omega = {}); allowed: a state whose orbit stays finite and \
+                 within |u|, |v| <= {DIVERGENCE_BOUND} for one period",
+                s0[0], s0[1], s0[2], s0[3], m.c.omega
             ),
         ));
     }

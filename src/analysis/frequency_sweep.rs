@@ -5,7 +5,7 @@
 use crate::analysis::orbit::{cos_table, step_cosines};
 use crate::error::{Error, Result};
 use crate::integrate::rk4_step_table;
-use crate::model::{param_index, Derived, Maglev, Params, State, Variant};
+use crate::model::{check_range, param_index, Derived, Maglev, Params, State, Stop, Variant};
 
 /// Integration settings of the sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +25,16 @@ impl Default for SweepOptions {
             transient_periods: 100,
             measure_periods: 5,
         }
+    }
+}
+
+impl SweepOptions {
+    /// Checks the fields; errors name `plot.sweep.<field>` (the scene's names).
+    pub fn validate(&self) -> Result<()> {
+        let spp = self.steps_per_period as f64;
+        check_range("plot.sweep.steps_per_period", spp, 8.0, f64::from(u32::MAX))?;
+        let mp = self.measure_periods as f64;
+        check_range("plot.sweep.measure_periods", mp, 1.0, f64::from(u32::MAX))
     }
 }
 
@@ -58,55 +68,58 @@ pub fn sweep_up_down(
     omegas: &[f64],
     opts: &SweepOptions,
 ) -> Result<UpDown> {
-    if opts.steps_per_period < 8 || opts.measure_periods == 0 {
-        return Err(Error::invalid(
-            "sweep",
-            format!(
-                "steps_per_period = {} must be >= 8 and measure_periods = {} >= 1",
-                opts.steps_per_period, opts.measure_periods
-            ),
-        ));
+    opts.validate()?;
+    if omegas.is_empty() {
+        return Err(Error::OutOfRange {
+            field: "plot.sweep.points (frequencies)".into(),
+            value: "0".into(),
+            allowed: ">= 1".into(),
+        });
     }
-    let increasing = omegas.windows(2).all(|w| w[1] > w[0]);
-    let positive = omegas.iter().all(|w| w.is_finite() && *w > 0.0);
-    if omegas.is_empty() || !increasing || !positive {
-        return Err(Error::invalid(
-            "omegas",
-            "give at least one positive frequency, strictly increasing",
-        ));
+    for (i, &om) in omegas.iter().enumerate() {
+        let prev = if i == 0 { 0.0 } else { omegas[i - 1] };
+        if !(om.is_finite() && om > prev) {
+            return Err(Error::OutOfRange {
+                field: format!("plot.sweep frequency [{i}] (Omega)"),
+                value: om.to_string(),
+                allowed: format!("finite and > {prev} (positive, strictly increasing)"),
+            });
+        }
     }
     let io = param_index("Omega")?;
     let w0 = Derived::new(params).w0;
     let table = cos_table(opts.steps_per_period);
     let mut s = State::zeros();
-    let run = |omega: f64, s: &mut State| -> Result<SweepPoint> {
+    let run = |omega: f64, dir: &str, s: &mut State| -> Result<SweepPoint> {
         let m = Maglev::new(variant, &params.with(io, omega));
-        steady_amplitudes(&m, s, &table, opts).map_err(|tau| Error::Trajectory {
-            what: format!("diverged or touched the rail (Omega = {omega})"),
+        steady_amplitudes(&m, s, &table, opts).map_err(|(stop, tau)| Error::Trajectory {
+            what: format!("of the sweep {dir} at Omega = {omega} {stop}"),
             t: tau / w0,
-            hint: "sweep a smaller forcing or a stable gain set".into(),
+            hint: "t counts from the start of that frequency (its state carried from the \
+                   previous one); sweep a smaller forcing or a stable gain set"
+                .into(),
         })
     };
     let up = omegas
         .iter()
-        .map(|&om| run(om, &mut s))
+        .map(|&om| run(om, "up", &mut s))
         .collect::<Result<Vec<_>>>()?;
     let down = omegas
         .iter()
         .rev()
-        .map(|&om| run(om, &mut s))
+        .map(|&om| run(om, "down", &mut s))
         .collect::<Result<Vec<_>>>()?;
     Ok(UpDown { up, down })
 }
 
 /// Integrates transient and measured periods from `s` (updated to the final state) and
-/// returns the amplitudes, or the normalised time (from this frequency's start) of a stop.
+/// returns the amplitudes, or the stop and its normalised time (from this frequency's start).
 fn steady_amplitudes(
     m: &Maglev,
     s: &mut State,
     table: &[f64],
     opts: &SweepOptions,
-) -> Result<SweepPoint, f64> {
+) -> Result<SweepPoint, (Stop, f64)> {
     let n = table.len() / 2;
     let h = m.c.period() / n as f64;
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -114,8 +127,8 @@ fn steady_amplitudes(
     for p in 0..periods {
         for k in 0..n {
             *s = rk4_step_table(m, s, h, step_cosines(table, k));
-            if m.stop(s, 0.0).is_some() {
-                return Err((p as usize * n + k + 1) as f64 * h);
+            if let Some(stop) = m.stop(s, 0.0) {
+                return Err((stop, (p as usize * n + k + 1) as f64 * h));
             }
             if p >= opts.transient_periods {
                 for (d, i) in [0, 2].into_iter().enumerate() {

@@ -29,8 +29,12 @@ impl Balance {
         if m.variant != Variant::Linearized {
             return Err(Error::invalid(
                 "variant",
-                "harmonic balance is implemented for the linearized model only (its only \
-                 nonlinearity is the cubic spring); use variant = \"linearized\"",
+                format!(
+                    "\"{}\" is not supported: harmonic balance is implemented for the \
+                     linearized model only (its only nonlinearity is the cubic spring); allowed: \
+                     \"linearized\"",
+                    m.variant.name()
+                ),
             ));
         }
         let (h, ns) = (opts.harmonics, opts.time_samples);
@@ -219,7 +223,20 @@ impl Balance {
             multiplier_max: 0.0,
             stable: false,
         };
-        sol.multipliers = floquet::floquet_multipliers(&m, &sol.initial_state(), steps)?;
+        let s0 = sol.initial_state();
+        sol.multipliers = floquet::floquet_multipliers(&m, &s0, steps).map_err(|e| {
+            Error::NoConvergence {
+                what: format!(
+                    "the Floquet check of the harmonic-balance solution (H = {})",
+                    self.opts.harmonics
+                ),
+                omega,
+                hint: format!(
+                    "{e}; the truncated balance is far from a true orbit here: raise the number \
+                     of harmonics"
+                ),
+            }
+        })?;
         sol.multiplier_max = floquet::max_modulus(&sol.multipliers);
         sol.stable = floquet::is_stable(&sol.multipliers, self.opts.stability_tol);
         Ok(sol)
