@@ -144,3 +144,48 @@ fn steady_amplitudes(
         amplitude_v: 0.5 * (hi[1] - lo[1]),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bad input names the scene field and the value; a diverging run (kd = -50, far
+    /// below kd_crit: the equilibrium is unstable, MODEL.md §5) names the direction and frequency.
+    #[test]
+    fn errors_name_the_field_and_the_frequency() {
+        let mut p = Params::default();
+        let opts = SweepOptions::default();
+        let lin = Variant::Linearized;
+        let bad = SweepOptions {
+            steps_per_period: 4,
+            ..opts
+        };
+        match sweep_up_down(lin, &p, &[1.0], &bad) {
+            Err(Error::OutOfRange { field, value, .. }) => {
+                assert_eq!(
+                    (field.as_str(), value.as_str()),
+                    ("plot.sweep.steps_per_period", "4")
+                )
+            }
+            other => panic!("expected OutOfRange, got {other:?}"),
+        }
+        match sweep_up_down(lin, &p, &[1.0, 0.5], &opts) {
+            Err(Error::OutOfRange { field, value, .. }) => {
+                assert_eq!(
+                    (field.as_str(), value.as_str()),
+                    ("plot.sweep frequency [1] (Omega)", "0.5")
+                )
+            }
+            other => panic!("expected OutOfRange, got {other:?}"),
+        }
+        p.set("kd", -50.0, "kd").unwrap();
+        match sweep_up_down(lin, &p, &[1.0], &opts) {
+            Err(e @ Error::Trajectory { .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains("sweep up at Omega = 1 diverged"), "{msg}");
+                assert!(msg.contains("from the start of that frequency"), "{msg}");
+            }
+            other => panic!("expected Trajectory, got {other:?}"),
+        }
+    }
+}

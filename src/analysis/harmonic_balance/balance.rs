@@ -224,8 +224,8 @@ impl Balance {
             stable: false,
         };
         let s0 = sol.initial_state();
-        sol.multipliers = floquet::floquet_multipliers(&m, &s0, steps).map_err(|e| {
-            Error::NoConvergence {
+        sol.multipliers =
+            floquet::floquet_multipliers(&m, &s0, steps).map_err(|e| Error::NoConvergence {
                 what: format!(
                     "the Floquet check of the harmonic-balance solution (H = {})",
                     self.opts.harmonics
@@ -235,8 +235,7 @@ impl Balance {
                     "{e}; the truncated balance is far from a true orbit here: raise the number \
                      of harmonics"
                 ),
-            }
-        })?;
+            })?;
         sol.multiplier_max = floquet::max_modulus(&sol.multipliers);
         sol.stable = floquet::is_stable(&sol.multipliers, self.opts.stability_tol);
         Ok(sol)
