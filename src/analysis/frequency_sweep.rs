@@ -149,8 +149,8 @@ fn steady_amplitudes(
 mod tests {
     use super::*;
 
-    /// Bad input names the scene field and the value; a diverging run (kd = -50, far
-    /// below kd_crit: the equilibrium is unstable, MODEL.md §5) names the direction and frequency.
+    /// Bad input names the scene field and the value; a diverging run (kd = -50, far below
+    /// kd_crit: the equilibrium is unstable, MODEL.md §5) names the direction and frequency.
     #[test]
     fn errors_name_the_field_and_the_frequency() {
         let mut p = Params::default();
