@@ -1,0 +1,162 @@
+//! `kind = "amplitude_frequency"`: body and frame amplitude against forcing frequency from
+//! incremental harmonic balance with arc-length continuation (stable branches solid,
+//! unstable dashed, folds marked), optionally overlaid with brute-force RK4 sweeps up and
+//! down in frequency, and one curve per value of a varied parameter (paper figures 5-10).
+//!
+//! "Body" is v = y/c0, the relative (spring) displacement of the body, as in MODEL.md §7.5;
+//! "frame" is u = x/c0. Amplitudes are (max - min)/2, normalised by the gap c0.
+
+mod layers;
+mod spec;
+mod table;
+
+pub use spec::{FrequencyUnit, Spec, SweepSpec, OMEGA_MAX, OMEGA_MIN, SWEEP_MAX_STEP};
+
+use super::vary::family;
+use super::Rendered;
+use crate::analysis::continuation::{continue_branch, Branch, ContinuationOptions};
+use crate::analysis::frequency_sweep::{sweep_up_down, SweepOptions, UpDown};
+use crate::error::{Error, Result};
+use crate::model::{Derived, Maglev, Params, Variant};
+use crate::render::{Axis, Figure, Panel};
+use crate::scene::Scene;
+
+/// A computed curve: its branch, optional sweep, and frequency factor.
+struct Curve {
+    label: Option<String>,
+    factor: f64,
+    branch: Branch,
+    sweep: Option<UpDown>,
+}
+
+/// Continues the curve of parameter set `p` (and sweeps it, if asked); errors name the
+/// curve when it has a label.
+fn compute(spec: &Spec, p: &Params, ci: usize, label: Option<String>) -> Result<Curve> {
+    let m = Maglev::new(Variant::Linearized, p);
+    let co = ContinuationOptions {
+        ds: ContinuationOptions::default().ds.min(spec.ds_max),
+        ds_max: spec.ds_max,
+        max_points: spec.max_points,
+        ..ContinuationOptions::default()
+    };
+    let [lo, hi] = spec.omega_range;
+    let named = |e| in_curve(e, ci, label.as_deref());
+    let branch = continue_branch(&m, (lo, hi), &spec.hb_options(), &co).map_err(named)?;
+    let sweep = match &spec.sweep {
+        None => None,
+        Some(s) => {
+            let [a, b] = s.range.unwrap_or(spec.omega_range);
+            let n = s.points as usize;
+            let omegas: Vec<f64> = (0..n)
+                .map(|j| a + (b - a) * j as f64 / (n - 1) as f64)
+                .collect();
+            let opts = SweepOptions {
+                steps_per_period: s.steps_per_period,
+                transient_periods: s.transient_periods,
+                measure_periods: s.measure_periods,
+            };
+            let sw = sweep_up_down(Variant::Linearized, p, &omegas, &opts).map_err(named)?;
+            Some(sw)
+        }
+    };
+    Ok(Curve {
+        label,
+        factor: spec.frequency_unit.factor(Derived::new(p).w0),
+        branch,
+        sweep,
+    })
+}
+
+/// Adds "(curve `ci`: `label`)" to what failed in a convergence or trajectory error, so
+/// that a family's message says which curve (and, in the error, at which Omega).
+fn in_curve(e: Error, ci: usize, label: Option<&str>) -> Error {
+    let Some(label) = label else { return e };
+    let tag = |what: String| format!("{what} (curve {ci}: {label})");
+    match e {
+        Error::NoConvergence { what, omega, hint } => Error::NoConvergence {
+            what: tag(what),
+            omega,
+            hint,
+        },
+        Error::Trajectory { what, t, hint } => Error::Trajectory {
+            what: tag(what),
+            t,
+            hint,
+        },
+        e => e,
+    }
+}
+
+/// Continues every curve (and sweeps, if asked) and builds the figure and tables.
+pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
+    let curves = family(spec.vary.as_ref(), &scene.params)?
+        .into_iter()
+        .enumerate()
+        .map(|(ci, (p, label))| compute(spec, &p, ci, label))
+        .collect::<Result<Vec<_>>>()?;
+    let unit = spec.frequency_unit;
+    let panel = |title: &str, dof: usize, ylabel: &str| Panel {
+        title: Some(title.into()),
+        x: Axis::auto(unit.label()),
+        y: Axis::auto(ylabel),
+        layers: layers::layers(&curves, dof),
+        legend: true,
+    };
+    let figure = Figure {
+        title: scene.title.clone(),
+        panels: vec![
+            panel("(a) body", 1, "body amplitude |v| = |y|/c0 [-]"),
+            panel("(b) frame", 0, "frame amplitude |u| = |x|/c0 [-]"),
+        ],
+        columns: 2,
+    };
+    let (curve_table, summary) = table::curve_table(&curves, spec);
+    let mut out = Rendered::new(figure, curve_table);
+    if spec.sweep.is_some() {
+        let csv = table::sweep_table(&curves).to_csv().into_bytes();
+        out.extra.push((".sweep.csv".into(), csv));
+    }
+    out.summary = summary;
+    out.provenance.push((
+        "harmonic_balance".into(),
+        format!(
+            "H = {}, AFT {} samples, Floquet RK4 >= 400 steps/period; sweeps on the CPU",
+            spec.harmonics, spec.time_samples
+        ),
+    ));
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the message written out by hand; unlabelled curves and other errors unchanged.
+    #[test]
+    fn errors_name_the_curve_and_omega() {
+        let e = Error::NoConvergence {
+            what: "arc-length continuation (H = 5)".into(),
+            omega: 0.75,
+            hint: "lower ds_min".into(),
+        };
+        let msg = in_curve(e, 1, Some("k1 = 2e6")).to_string();
+        assert_eq!(
+            msg,
+            "arc-length continuation (H = 5) (curve 1: k1 = 2e6) did not converge at \
+             Omega = 0.75; lower ds_min"
+        );
+        let plain = Error::invalid("plot.x", "bad");
+        assert_eq!(
+            in_curve(plain, 0, Some("k1 = 2e6")).to_string(),
+            "plot.x: bad"
+        );
+        let e = Error::Trajectory {
+            what: "of the sweep up at Omega = 1 diverged".into(),
+            t: 2.0,
+            hint: "h".into(),
+        };
+        assert!(in_curve(e, 0, None)
+            .to_string()
+            .starts_with("the trajectory of the sweep up"));
+    }
+}
