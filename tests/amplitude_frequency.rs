@@ -90,7 +90,7 @@ fn amplitude_frequency_rejects_bad_input() {
     // The Floquet cost grows as 1/Omega: the range starts at 0.05 at the lowest.
     let e = err(&["plot.omega_range=[0.01, 1.0]"]);
     assert!(matches!(e, Error::OutOfRange { field, .. } if field == "plot.omega_range[0]"));
-    // 200 steps per period at Omega = 0.05 would be steps of 0.63 (at most 0.25 allowed).
+    // 200 steps per period at Omega = 0.05 would be steps of 0.63 (at most 0.5 allowed).
     let e = err(&["plot.sweep.range=[0.05, 1.0]"]);
     assert!(matches!(e, Error::OutOfRange { field, .. } if field == "plot.sweep.steps_per_period"));
     let e = err(&["plot.omega_range=[2.0, 1.0]"]);

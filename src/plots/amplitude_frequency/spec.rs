@@ -16,9 +16,10 @@ pub const OMEGA_MIN: f64 = 0.05;
 pub const OMEGA_MAX: f64 = 100.0;
 
 /// Largest RK4 step (normalised time) of the brute-force sweep: the Jacobian's fastest
-/// eigenvalues have |lambda| ~ 5 for the paper's parameter sets, so |lambda h| <= 1.25 stays
-/// well inside RK4's stability region (|lambda h| < 2.8 on the imaginary axis).
-pub const SWEEP_MAX_STEP: f64 = 0.25;
+/// eigenvalues have |lambda| ~ 5 for the paper's parameter sets, so |lambda h| <= 2.5 keeps
+/// RK4 stable (its region reaches 2.8 on the imaginary axis). This is a stability bound, not
+/// an accuracy one: accurate sweeps need smaller steps (the scenes use h <= 0.16).
+pub const SWEEP_MAX_STEP: f64 = 0.5;
 
 /// Unit of the frequency axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
