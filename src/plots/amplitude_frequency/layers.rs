@@ -84,7 +84,7 @@ pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
     }
     if !fx.is_empty() {
         let mut s = Series::new(Some("fold".into()), fx, fy);
-        s.color = Some(Rgb(0, 0, 0));
+        s.color = Some(Rgb(200, 0, 0));
         s.size = 8.0;
         out.push(Layer::Points(s));
     }
