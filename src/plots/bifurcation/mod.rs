@@ -1,0 +1,113 @@
+//! `kind = "bifurcation"`: the stroboscopic orbit diagram over one swept model parameter
+//! (the paper's Fig. 13 over kp) as a log-density histogram of every column's samples, with
+//! diverged columns marked, on the GPU or the CPU backend.
+
+mod figure;
+mod spec;
+mod table;
+
+pub use spec::{GridStates, InitialStates, NamedStart, Spec};
+
+use super::{Rendered, RunContext};
+use crate::engine::{Backend, Engine, Precision};
+use crate::error::Result;
+use crate::output::npy_bytes_u32;
+use crate::scene::Scene;
+use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
+use figure::{figure, stopped};
+use table::{check_points, points, table};
+
+/// Runs the sweep and builds the figure, the per-column table, `<stem>.npy` (the u32
+/// histogram, rows x columns, row 0 = lowest y; `.up.npy` / `.down.npy` for continuation)
+/// and, with `--points`, `<stem>.points.csv`.
+pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
+    let (sweep, measure) = spec.sweep(&scene.params, scene.model);
+    let continuation = sweep.x0 == X0::Continue;
+    if ctx.points {
+        check_points(&sweep, &measure)?;
+    }
+    let backend = ctx.backend.unwrap_or(scene.backend);
+    let precision = ctx.precision.unwrap_or(scene.precision);
+    let engine = match (continuation, backend) {
+        (true, _) | (false, Backend::Cpu) => Engine::Cpu,
+        (false, Backend::Gpu) => Engine::open(backend, precision, ctx.adapter.as_deref())?,
+    };
+    let progress = Progress {
+        visible: ctx.progress,
+        cancel: Some(ctx.cancel.clone()),
+    };
+    let r = engine.run_orbits(&sweep, &measure, &progress)?;
+    let mut out = Rendered::new(
+        figure(scene, spec, &r, &engine),
+        table(spec, &sweep, &r, &engine),
+    );
+    let (rows, cols) = (spec.bins as usize, spec.x.steps as usize);
+    out.extra
+        .push((".npy".into(), npy_bytes_u32(rows, cols, &r.histogram)?));
+    if let Some([up, down]) = &r.by_direction {
+        out.extra
+            .push((".up.npy".into(), npy_bytes_u32(rows, cols, up)?));
+        out.extra
+            .push((".down.npy".into(), npy_bytes_u32(rows, cols, down)?));
+    }
+    if ctx.points {
+        out.extra.push((
+            ".points.csv".into(),
+            points(&sweep, &measure, ctx)?.to_csv().into_bytes(),
+        ));
+    }
+    let used = match &engine {
+        Engine::Gpu { precision, .. } => precision_name(*precision),
+        Engine::Cpu => "f64",
+    };
+    out.summary = summary(&sweep, &measure, &r, &engine);
+    if continuation && backend == Backend::Gpu {
+        out.summary
+            .push("x0 = continue runs on the CPU (each column after the previous one)".into());
+    }
+    out.provenance = vec![
+        ("backend_used".into(), engine.describe()),
+        ("precision_used".into(), used.into()),
+        (
+            "y_range".into(),
+            format!("[{}, {}]", r.y_range.0, r.y_range.1),
+        ),
+        (
+            "histogram".into(),
+            format!("{rows} rows (row 0 = lowest y) x {cols} columns, u32, in <output>.npy"),
+        ),
+    ];
+    Ok(out)
+}
+
+fn precision_name(p: Precision) -> &'static str {
+    match p {
+        Precision::F32 => "f32",
+        Precision::F64 => "f64",
+    }
+}
+
+fn summary(sweep: &Sweep, m: &OrbitMeasure, r: &OrbitResult, engine: &Engine) -> Vec<String> {
+    let count = |f: fn(&Status) -> bool| r.status.iter().filter(|s| f(s)).count();
+    let diverged = count(|s| matches!(s, Status::Diverged { .. }));
+    let contact = count(|s| matches!(s, Status::Contact { .. }));
+    let columns = (0..sweep.x.steps).filter(|&c| stopped(r, c) > 0).count();
+    let outside: u64 = r.out_of_range.iter().map(|&o| o as u64).sum();
+    vec![
+        format!(
+            "{}: {} columns x {} initial states, {} + {} periods of {} steps ({:.3e} instance-steps)",
+            engine.describe(),
+            sweep.x.steps,
+            r.ics,
+            m.strobe.transient_periods,
+            m.strobe.samples,
+            m.strobe.steps_per_period,
+            r.steps as f64
+        ),
+        format!(
+            "{diverged} instances diverged, {contact} touched the rail (in {columns} columns); \
+             {outside} samples outside the y range [{:.6}, {:.6}]",
+            r.y_range.0, r.y_range.1
+        ),
+    ]
+}

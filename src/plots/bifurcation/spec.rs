@@ -1,0 +1,237 @@
+//! The `[plot]` table of a bifurcation diagram, its validation and the sweep it describes.
+
+use crate::analysis::orbit::Strobe;
+use crate::error::{Error, Result};
+use crate::model::{check_range, Params, State, Variant};
+use crate::plots::axis::AxisSpec;
+use crate::scene::check_model;
+use crate::sweep::{Axis as SweepAxis, Observable, OrbitMeasure, Sweep, MAX_INSTANCES, X0};
+use serde::{Deserialize, Serialize};
+
+/// Most columns of a diagram.
+const MAX_COLUMNS: u32 = 20_000;
+/// Most rows `--points` writes (instances x samples).
+pub(super) const MAX_POINTS: u64 = 200_000;
+
+/// `x0 = "rest"` or `"continue"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NamedStart {
+    /// Every column from the equilibrium X = 0.
+    Rest,
+    /// Continuation on the CPU: sweep up, then down, each column from the last state of the
+    /// previous one (two colours in the figure: hysteresis, coexisting attractors).
+    Continue,
+}
+
+/// A grid of initial states over a box of normalised states.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridStates {
+    /// Lower corner (u, u', v, v').
+    pub lo: [f64; 4],
+    /// Upper corner.
+    pub hi: [f64; 4],
+    /// Values per component (lo + (hi - lo) j / (count - 1)).
+    pub counts: [u32; 4],
+}
+
+/// Initial states of every column.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "plot.x0 must be \"rest\", \"continue\", a list of normalised states \
+                 [[u, du, v, dv], ...] or a grid { lo = [...], hi = [...], counts = [...] }"
+)]
+pub enum InitialStates {
+    /// `"rest"` or `"continue"`.
+    Named(NamedStart),
+    /// Explicit states; several reveal coexisting attractors.
+    List(Vec<[f64; 4]>),
+    /// A grid over a box.
+    Grid(GridStates),
+}
+
+/// The `[plot]` table of a bifurcation diagram.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Spec {
+    /// The swept parameter (2..=20000 columns).
+    pub x: AxisSpec,
+    /// Initial states per column (default "rest"; lists up to 64 states, grids up to 1024).
+    #[serde(default = "defaults::x0")]
+    pub x0: InitialStates,
+    /// Forcing periods discarded first (0..=1e6).
+    #[serde(default = "defaults::transient_periods")]
+    pub transient_periods: u32,
+    /// Stroboscopic samples per instance (1..=1e5).
+    #[serde(default = "defaults::samples")]
+    pub samples: u32,
+    /// RK4 steps per forcing period (8..=2048; MODEL.md §7 uses 400).
+    #[serde(default = "defaults::steps_per_period")]
+    pub steps_per_period: u32,
+    /// Quantity on the y axis: u, du, v, dv (normalised), x, gap, z2 (m).
+    #[serde(default)]
+    pub observable: Observable,
+    /// Histogram rows (2..=4096).
+    #[serde(default = "defaults::bins")]
+    pub bins: u32,
+    /// y range [lo, hi] in the observable's unit; default: from the first 64 samples of the
+    /// instances still running after them, the 0.5 % most extreme ignored when there are 200
+    /// or more, widened by 5 % (samples outside are counted, not drawn).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_range: Option<[f64; 2]>,
+    /// Last samples per instance searched for distinct points (the apparent period),
+    /// 2..=min(samples, 1024).
+    #[serde(default = "defaults::tail")]
+    pub tail: u32,
+}
+
+mod defaults {
+    use super::{InitialStates, NamedStart};
+    pub fn x0() -> InitialStates {
+        InitialStates::Named(NamedStart::Rest)
+    }
+    pub fn transient_periods() -> u32 {
+        1000
+    }
+    pub fn samples() -> u32 {
+        300
+    }
+    pub fn steps_per_period() -> u32 {
+        400
+    }
+    pub fn bins() -> u32 {
+        600
+    }
+    pub fn tail() -> u32 {
+        64
+    }
+}
+
+fn check_state(field: &str, s: &[f64; 4]) -> Result<()> {
+    for (k, v) in s.iter().enumerate() {
+        check_range(&format!("{field}[{k}]"), *v, -1e3, 1e3)?;
+    }
+    Ok(())
+}
+
+impl Spec {
+    /// Checks every field and that every column is a valid model; errors name `plot.<field>`.
+    pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
+        crate::plots::reject_pulse_inputs(params, "bifurcation")?;
+        self.x.validate("plot.x", MAX_COLUMNS)?;
+        check_range("plot.x.steps", self.x.steps as f64, 2.0, MAX_COLUMNS as f64)?;
+        match &self.x0 {
+            InitialStates::Named(_) => {}
+            InitialStates::List(v) => {
+                check_range("plot.x0 (number of states)", v.len() as f64, 1.0, 64.0)?;
+                for (i, s) in v.iter().enumerate() {
+                    check_state(&format!("plot.x0[{i}]"), s)?;
+                }
+            }
+            InitialStates::Grid(g) => {
+                check_state("plot.x0.lo", &g.lo)?;
+                check_state("plot.x0.hi", &g.hi)?;
+                for (k, c) in g.counts.iter().enumerate() {
+                    check_range(&format!("plot.x0.counts[{k}]"), *c as f64, 1.0, 64.0)?;
+                }
+                let n: u32 = g.counts.iter().product();
+                check_range("plot.x0.counts (product)", n as f64, 1.0, 1024.0)?;
+            }
+        }
+        check_range(
+            "plot.transient_periods",
+            self.transient_periods as f64,
+            0.0,
+            1e6,
+        )?;
+        check_range("plot.samples", self.samples as f64, 1.0, 1e5)?;
+        let max_n = crate::gpu::layout::TABLE_LEN as f64;
+        check_range(
+            "plot.steps_per_period",
+            self.steps_per_period as f64,
+            8.0,
+            max_n,
+        )?;
+        check_range("plot.bins", self.bins as f64, 2.0, 4096.0)?;
+        let max_tail = self.samples.clamp(2, 1024) as f64;
+        if !(2.0..=max_tail).contains(&(self.tail as f64)) {
+            return Err(Error::OutOfRange {
+                field: "plot.tail".into(),
+                value: self.tail.to_string(),
+                allowed: format!("2..={max_tail}, at most plot.samples and 1024"),
+            });
+        }
+        if let Some([lo, hi]) = self.y_range {
+            check_range("plot.y_range[0]", lo, -1e9, 1e9)?;
+            check_range("plot.y_range[1]", hi, -1e9, 1e9)?;
+            if lo >= hi {
+                return Err(Error::invalid(
+                    "plot.y_range",
+                    format!("[{lo}, {hi}] must be increasing (lo < hi)"),
+                ));
+            }
+        }
+        let instances = self.x.steps as u64 * self.x0_states().per_column() as u64;
+        if instances > MAX_INSTANCES {
+            return Err(Error::OutOfRange {
+                field: "plot.x.steps".into(),
+                value: format!("{instances} instances (columns x initial states)"),
+                allowed: format!("at most {MAX_INSTANCES}"),
+            });
+        }
+        let ix = self.x.index();
+        for i in 0..self.x.steps {
+            check_model(&params.with(ix, self.x.value(i)), variant, "plot.x.range")?;
+        }
+        Ok(self)
+    }
+
+    fn x0_states(&self) -> X0 {
+        let st = |s: &[f64; 4]| State::from(*s);
+        match &self.x0 {
+            InitialStates::Named(NamedStart::Rest) => X0::Rest,
+            InitialStates::Named(NamedStart::Continue) => X0::Continue,
+            InitialStates::List(v) => X0::List(v.iter().map(st).collect()),
+            InitialStates::Grid(g) => X0::Grid {
+                lo: st(&g.lo),
+                hi: st(&g.hi),
+                counts: g.counts,
+            },
+        }
+    }
+
+    /// The sweep and the measure of this diagram.
+    pub fn sweep(&self, base: &Params, variant: Variant) -> (Sweep, OrbitMeasure) {
+        let sweep = Sweep {
+            variant,
+            base: base.clone(),
+            x: SweepAxis {
+                param: self.x.index(),
+                lo: self.x.range[0],
+                hi: self.x.range[1],
+                steps: self.x.steps,
+            },
+            x0: self.x0_states(),
+        };
+        let measure = OrbitMeasure {
+            strobe: Strobe {
+                steps_per_period: self.steps_per_period,
+                transient_periods: self.transient_periods,
+                samples: self.samples,
+            },
+            observable: self.observable,
+            bins: self.bins,
+            y_range: self.y_range.map(|[lo, hi]| (lo, hi)),
+            tail: self.tail,
+        };
+        (sweep, measure)
+    }
+
+    /// Column edges: half a step beyond the first and last value.
+    pub(super) fn edges(&self) -> (f64, f64) {
+        let half = 0.5 * (self.x.range[1] - self.x.range[0]) / (self.x.steps - 1) as f64;
+        (self.x.range[0] - half, self.x.range[1] + half)
+    }
+}

@@ -1,0 +1,141 @@
+//! The per-column table of a bifurcation diagram and the `--points` dump.
+
+use super::spec::{Spec, MAX_POINTS};
+use crate::analysis::orbit::strobe_samples;
+use crate::engine::Engine;
+use crate::error::{Error, Result};
+use crate::model::PARAMS;
+use crate::output::Table;
+use crate::plots::RunContext;
+use crate::sweep::{OrbitMeasure, OrbitResult, Sweep, X0};
+use rayon::prelude::*;
+
+pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, engine: &Engine) -> Table {
+    let s: Vec<_> = (0..spec.x.steps)
+        .map(|c| r.column_summary(&sweep.x, c))
+        .collect();
+    let unit = spec.observable.unit();
+    let num = |f: &dyn Fn(&crate::sweep::ColumnSummary) -> f64| s.iter().map(f).collect();
+    let mut t = Table::default()
+        .with(
+            &spec.x.param,
+            PARAMS[spec.x.index()].unit,
+            num(&|c| c.value),
+        )
+        .with(
+            "distinct",
+            "-",
+            num(&|c| {
+                if c.ok > 0 {
+                    c.distinct as f64
+                } else {
+                    f64::NAN
+                }
+            }),
+        )
+        .with("min", unit, num(&|c| c.min.unwrap_or(f64::NAN)))
+        .with("max", unit, num(&|c| c.max.unwrap_or(f64::NAN)))
+        .with("ok", "-", num(&|c| c.ok as f64))
+        .with("diverged", "-", num(&|c| c.diverged as f64))
+        .with("contact", "-", num(&|c| c.contact as f64))
+        .with("outside", "-", num(&|c| c.out_of_range as f64));
+    if r.by_direction.is_some() {
+        for (k, name) in [(0, "period_up"), (1, "period_down")] {
+            let p = (0..spec.x.steps)
+                .map(|c| {
+                    r.apparent_period(r.instance(c, k))
+                        .map_or(f64::NAN, |p| p as f64)
+                })
+                .collect();
+            t = t.with(name, "periods", p);
+        }
+    }
+    t.notes = vec![
+        format!(
+            "one row per column of {} = {}; {} initial states per column",
+            spec.x.param,
+            spec.observable.name(),
+            r.ics
+        ),
+        format!(
+            "distinct: stroboscopic points in the last {} samples of the column's bounded \
+             instances, merged closer than 1e-4 of the y range (the apparent period for a \
+             single attractor); empty when every instance stopped",
+            spec.tail
+        ),
+        "min, max: over all samples of the column; outside: samples beyond the y range (not \
+         drawn)"
+            .into(),
+        format!("engine: {}", engine.describe()),
+    ];
+    if r.by_direction.is_some() {
+        t.notes.push(
+            "period_up, period_down: apparent period of the upward / downward sweep (empty: \
+             stopped, or more than half the tail distinct)"
+                .into(),
+        );
+    }
+    t
+}
+
+pub(super) fn check_points(sweep: &Sweep, m: &OrbitMeasure) -> Result<()> {
+    if sweep.x0 == X0::Continue {
+        return Err(Error::invalid(
+            "--points",
+            "not available for x0 = \"continue\"; use rest, a list or a grid",
+        ));
+    }
+    let rows = sweep.instances() as u64 * m.strobe.samples as u64;
+    if rows > MAX_POINTS {
+        return Err(Error::invalid(
+            "--points",
+            format!(
+                "the sweep has {rows} stroboscopic points, more than {MAX_POINTS}; reduce \
+                 plot.x.steps, the initial states or plot.samples"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Every stroboscopic state of every instance, recomputed on the CPU in f64 (same protocol).
+pub(super) fn points(sweep: &Sweep, m: &OrbitMeasure, ctx: &RunContext) -> Result<Table> {
+    let ics = sweep.x0.states();
+    let rows: Vec<Vec<[f64; 7]>> = (0..sweep.instances())
+        .into_par_iter()
+        .map(|i| {
+            if ctx.cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                return Vec::new();
+            }
+            let (col, ic) = ((i / ics.len()) as u32, i % ics.len());
+            let model = crate::model::Maglev::new(sweep.variant, &sweep.params(col));
+            let (samples, _) = strobe_samples(&model, ics[ic], &m.strobe);
+            let x = sweep.x.value(col);
+            samples
+                .iter()
+                .enumerate()
+                .map(|(n, s)| [x, ic as f64, n as f64, s[0], s[1], s[2], s[3]])
+                .collect()
+        })
+        .collect();
+    if ctx.cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(Error::Interrupted);
+    }
+    let flat: Vec<[f64; 7]> = rows.into_iter().flatten().collect();
+    let col = |k: usize| flat.iter().map(|r| r[k]).collect();
+    let name = PARAMS[sweep.x.param].name;
+    let mut t = Table::default()
+        .with(name, PARAMS[sweep.x.param].unit, col(0))
+        .with("ic", "-", col(1))
+        .with("n", "-", col(2))
+        .with("u", "-", col(3))
+        .with("du", "-", col(4))
+        .with("v", "-", col(5))
+        .with("dv", "-", col(6));
+    t.notes = vec![
+        "stroboscopic states (normalised), sample n after the transient, recomputed on the \
+         CPU in f64 with the diagram's protocol"
+            .into(),
+    ];
+    Ok(t)
+}
