@@ -64,11 +64,12 @@ fn render_default_writes_png_csv_and_a_resolved_scene_that_renders_again() {
     let r = run(&["render", "--quiet", "--out", s(&out)]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
     let scene = Scene::load(None, &[]).expect("default scene");
+    let stem = &scene.output;
     assert_eq!(
-        png_size(&out.join("default.png")),
+        png_size(&out.join(format!("{stem}.png"))),
         (scene.image.width, scene.image.height)
     );
-    let header = csv_header(&out.join("default.csv"));
+    let header = csv_header(&out.join(format!("{stem}.csv")));
     let columns: Vec<&str> = header.split(',').collect();
     assert!(columns.len() >= 2, "header {header:?}");
     for c in &columns {
@@ -78,7 +79,7 @@ fn render_default_writes_png_csv_and_a_resolved_scene_that_renders_again() {
             "column {c:?} lacks a [unit]"
         );
     }
-    let resolved_path = out.join("default.scene.toml");
+    let resolved_path = out.join(format!("{stem}.scene.toml"));
     let resolved: toml::Table = std::fs::read_to_string(&resolved_path)
         .expect("resolved scene exists")
         .parse()
@@ -95,8 +96,8 @@ fn render_default_writes_png_csv_and_a_resolved_scene_that_renders_again() {
     let r = run(&["render", "--quiet", s(&resolved_path), "--out", s(&again)]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
     assert_eq!(
-        std::fs::read_to_string(again.join("default.csv")).unwrap(),
-        std::fs::read_to_string(out.join("default.csv")).unwrap(),
+        std::fs::read_to_string(again.join(format!("{stem}.csv"))).unwrap(),
+        std::fs::read_to_string(out.join(format!("{stem}.csv"))).unwrap(),
         "the resolved scene reproduces the data"
     );
     std::fs::remove_dir_all(&dir).unwrap();
@@ -115,9 +116,16 @@ fn set_overrides_the_image_size() {
         "image.width=320",
         "--set",
         "image.height=200",
+        "--set",
+        "plot.x.steps=40",
+        "--set",
+        "plot.transient_periods=50",
+        "--set",
+        "plot.samples=20",
     ]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
-    assert_eq!(png_size(&dir.join("default.png")), (320, 200));
+    let stem = Scene::load(None, &[]).expect("default scene").output;
+    assert_eq!(png_size(&dir.join(format!("{stem}.png"))), (320, 200));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -15,8 +15,9 @@ use crate::model::{Params, Variant};
 use crate::plots::Plot;
 use std::path::Path;
 
-/// The embedded default scene (`scenes/default.toml`), rendered by `render` with no argument.
-pub const DEFAULT_SCENE: &str = include_str!("../../scenes/default.toml");
+/// The embedded default scene, rendered by `render` with no argument: the seed paper's
+/// Figure 13 bifurcation diagram over kp (`scenes/fig13_bifurcation_kp.toml`).
+pub const DEFAULT_SCENE: &str = include_str!("../../scenes/fig13_bifurcation_kp.toml");
 
 /// A validated scene: every value checked against its allowed range.
 #[derive(Debug, Clone)]
