@@ -121,7 +121,7 @@ fn set_overrides_the_image_size() {
         "--set",
         "plot.transient_periods=50",
         "--set",
-        "plot.samples=20",
+        "plot.samples=64",
     ]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
     let stem = Scene::load(None, &[]).expect("default scene").output;
