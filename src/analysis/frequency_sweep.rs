@@ -2,9 +2,8 @@
 //! stepped up and then down with the final state carried to the next frequency, so that
 //! the jumps at folds of the amplitude-frequency curve appear (overlay for harmonic balance).
 
-use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::analysis::orbit::{cos_table, step_periods};
 use crate::error::{Error, Result};
-use crate::integrate::rk4_step_table;
 use crate::model::{check_range, param_index, Derived, Maglev, Params, State, Stop, Variant};
 
 /// Integration settings of the sweep.
@@ -120,24 +119,24 @@ fn steady_amplitudes(
     table: &[f64],
     opts: &SweepOptions,
 ) -> Result<SweepPoint, (Stop, f64)> {
-    let n = table.len() / 2;
-    let h = m.c.period() / n as f64;
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     let periods = opts.transient_periods + opts.measure_periods;
-    for p in 0..periods {
-        for k in 0..n {
-            *s = rk4_step_table(m, s, h, step_cosines(table, k));
-            if let Some(stop) = m.stop(s, 0.0) {
-                return Err((stop, (p as usize * n + k + 1) as f64 * h));
-            }
-            if p >= opts.transient_periods {
+    let p = std::cell::Cell::new(0);
+    step_periods(
+        m,
+        s,
+        table,
+        periods,
+        |x| {
+            if p.get() >= opts.transient_periods {
                 for (d, i) in [0, 2].into_iter().enumerate() {
-                    lo[d] = lo[d].min(s[i]);
-                    hi[d] = hi[d].max(s[i]);
+                    lo[d] = lo[d].min(x[i]);
+                    hi[d] = hi[d].max(x[i]);
                 }
             }
-        }
-    }
+        },
+        |_| p.set(p.get() + 1),
+    )?;
     Ok(SweepPoint {
         omega: m.c.omega,
         amplitude_u: 0.5 * (hi[0] - lo[0]),

@@ -6,7 +6,7 @@
 //! call per step (the GPU cannot evaluate f64 transcendentals reliably, GPU_NOTES.md).
 
 use crate::integrate::{rk4_step_table, Outcome};
-use crate::model::{Maglev, State};
+use crate::model::{Maglev, State, Stop};
 
 /// How a flow becomes stroboscopic samples; the same knobs in every scene kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,18 +34,39 @@ pub fn step_cosines(table: &[f64], k: usize) -> [f64; 3] {
     [table[2 * k], table[2 * k + 1], table[(2 * k + 2) % n2]]
 }
 
-/// Advances `s` by one forcing period of `table.len() / 2` RK4 steps. Returns `None` at the
-/// first step whose state diverges (or touches the rail), with the step index in the period.
-pub fn advance_period(m: &Maglev, s: &State, table: &[f64]) -> Result<State, usize> {
+/// Integrates `periods` forcing periods of `table.len() / 2` RK4 steps from `s` (updated in
+/// place), calling `on_step` after every step and `on_period` after every period. Stops at the
+/// first step whose state meets the model's stop condition (divergence, rail contact) and
+/// returns it with its normalised time counted from the start of this call; `s` then holds
+/// the last good state.
+pub fn step_periods(
+    m: &Maglev,
+    s: &mut State,
+    table: &[f64],
+    periods: u32,
+    mut on_step: impl FnMut(&State),
+    mut on_period: impl FnMut(&State),
+) -> Result<(), (Stop, f64)> {
     let n = table.len() / 2;
     let h = m.c.period() / n as f64;
-    let mut x = *s;
-    for k in 0..n {
-        x = rk4_step_table(m, &x, h, step_cosines(table, k));
-        if m.stop(&x, 0.0).is_some() {
-            return Err(k);
+    for p in 0..periods as usize {
+        for k in 0..n {
+            let next = rk4_step_table(m, s, h, step_cosines(table, k));
+            if let Some(stop) = m.stop(&next, 0.0) {
+                return Err((stop, (p * n + k + 1) as f64 * h));
+            }
+            *s = next;
+            on_step(s);
         }
+        on_period(s);
     }
+    Ok(())
+}
+
+/// The state one forcing period after `s`, or the stop and its normalised time.
+pub fn advance_period(m: &Maglev, s: &State, table: &[f64]) -> Result<State, (Stop, f64)> {
+    let mut x = *s;
+    step_periods(m, &mut x, table, 1, |_| {}, |_| {})?;
     Ok(x)
 }
 
@@ -53,32 +74,25 @@ pub fn advance_period(m: &Maglev, s: &State, table: &[f64]) -> Result<State, usi
 /// the samples taken so far and the outcome with the normalised time of the event.
 pub fn strobe_samples(m: &Maglev, s0: State, spec: &Strobe) -> (Vec<State>, Outcome) {
     let table = cos_table(spec.steps_per_period);
-    let period = m.c.period();
-    let h = period / spec.steps_per_period as f64;
     let mut s = s0;
     let mut out = Vec::with_capacity(spec.samples as usize);
-    for p in 0..(spec.transient_periods + spec.samples) {
-        match advance_period(m, &s, &table) {
-            Ok(next) => s = next,
-            Err(k) => {
-                let t = p as f64 * period + (k + 1) as f64 * h;
-                let stop = m.stop(&s, 0.0).unwrap_or(crate::model::Stop::Diverged);
-                let stop = if m.variant == crate::model::Variant::Full {
-                    // Re-evaluate the failing step to tell contact from divergence.
-                    let mut x = s;
-                    for j in 0..=k {
-                        x = rk4_step_table(m, &x, h, step_cosines(&table, j));
-                    }
-                    m.stop(&x, 0.0).unwrap_or(stop)
-                } else {
-                    crate::model::Stop::Diverged
-                };
-                return (out, Outcome::Stopped { stop, t });
+    let mut done = 0u32;
+    let periods = spec.transient_periods.saturating_add(spec.samples);
+    let end = step_periods(
+        m,
+        &mut s,
+        &table,
+        periods,
+        |_| {},
+        |x| {
+            if done >= spec.transient_periods {
+                out.push(*x);
             }
-        }
-        if p >= spec.transient_periods {
-            out.push(s);
-        }
+            done += 1;
+        },
+    );
+    match end {
+        Ok(()) => (out, Outcome::Completed),
+        Err((stop, t)) => (out, Outcome::Stopped { stop, t }),
     }
-    (out, Outcome::Completed)
 }

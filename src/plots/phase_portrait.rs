@@ -3,10 +3,9 @@
 //! panel with the Poincare section alone over many more periods (paper figures 14-16).
 
 use super::Rendered;
-use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::analysis::orbit::{cos_table, step_periods};
 use crate::analysis::period::detect_period;
 use crate::error::{Error, Result};
-use crate::integrate::rk4_step_table;
 use crate::model::{check_range, Derived, Maglev, Params, State, Variant};
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
@@ -114,37 +113,24 @@ impl Spec {
     }
 }
 
-/// Integrates `periods` periods from `s`, calling `each_step` after every step and
-/// `each_period` after every period; a divergence or contact becomes an error with its time.
+/// [`step_periods`] with a divergence or contact turned into an error with its time in s
+/// (counted from the start of this stretch of integration).
 fn run_periods(
     m: &Maglev,
     s: &mut State,
     table: &[f64],
     periods: u32,
     w0: f64,
-    mut each_step: impl FnMut(&State),
-    mut each_period: impl FnMut(&State),
+    each_step: impl FnMut(&State),
+    each_period: impl FnMut(&State),
 ) -> Result<()> {
-    let n = table.len() / 2;
-    let h = m.c.period() / n as f64;
-    for p in 0..periods {
-        for k in 0..n {
-            *s = rk4_step_table(m, s, h, step_cosines(table, k));
-            if let Some(stop) = m.stop(s, 0.0) {
-                let t = (p as f64 * m.c.period() + (k + 1) as f64 * h) / w0;
-                let what = stop.to_string();
-                return Err(Error::Trajectory {
-                    what,
-                    t,
-                    hint: "choose parameters with a bounded response (see the bifurcation diagram)"
-                        .into(),
-                });
-            }
-            each_step(s);
+    step_periods(m, s, table, periods, each_step, each_period).map_err(|(stop, tau)| {
+        Error::Trajectory {
+            what: stop.to_string(),
+            t: tau / w0,
+            hint: "choose parameters with a bounded response (see the bifurcation diagram)".into(),
         }
-        each_period(s);
-    }
-    Ok(())
+    })
 }
 
 /// Integrates and builds the figure, the trajectory table and the Poincare points file.
