@@ -18,17 +18,23 @@ pub struct AxisSpec {
     pub steps: u32,
 }
 
+/// Index of parameter `name` given in `{field}.param`; an unknown name is reported as
+/// `{field}.param = NAME` with the list of known parameters.
+pub fn param_at(field: &str, name: &str) -> Result<usize> {
+    param_index(name).map_err(|e| match e {
+        Error::UnknownParam { known, .. } => Error::UnknownParam {
+            name: format!("{field}.param = {name}"),
+            known,
+        },
+        e => e,
+    })
+}
+
 impl AxisSpec {
     /// Checks the parameter name, the range against the parameter's allowed range, and
     /// `1 <= steps <= max_steps`; `field` is the path used in errors (e.g. "plot.x").
     pub fn validate(&self, field: &str, max_steps: u32) -> Result<()> {
-        let i = param_index(&self.param).map_err(|e| match e {
-            Error::UnknownParam { known, .. } => Error::UnknownParam {
-                name: format!("{field}.param = {}", self.param),
-                known,
-            },
-            e => e,
-        })?;
+        let i = param_at(field, &self.param)?;
         let spec = &PARAMS[i];
         for (k, v) in self.range.iter().enumerate() {
             check_range(&format!("{field}.range[{k}]"), *v, spec.min, spec.max)?;
