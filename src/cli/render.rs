@@ -12,8 +12,16 @@ use std::sync::Arc;
 pub fn run(args: &RenderArgs) -> Result<()> {
     let cancel = Arc::new(AtomicBool::new(false));
     let flag = cancel.clone();
-    // A second handler cannot be installed (tests call run twice in one process): ignore.
-    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    // The first Ctrl-C asks sweeps to stop between chunks (nothing is written); a second one
+    // exits at once, for the kinds that do not poll the flag. Nothing is on disk before the
+    // final atomic write either way. A second handler cannot be installed (tests call run
+    // twice in one process): ignore that error.
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("interrupting (Ctrl-C again to quit at once); no output will be written");
+    });
     let ctx = RunContext {
         backend: args.backend,
         precision: args.precision,
