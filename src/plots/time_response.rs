@@ -95,8 +95,8 @@ pub struct Spec {
     pub dt: f64,
     /// Quantities to draw.
     pub quantities: Vec<Quantity>,
-    /// Initial state [x (m), x' (m/s), y (m), y' (m/s)].
-    pub x0: [f64; 4],
+    /// Initial state in SI units [x (m), x' (m/s), y (m), y' (m/s)] (the sweep kinds' `x0` is normalised).
+    pub x0_si: [f64; 4],
     /// Panel arrangement.
     pub layout: Layout,
     /// Optional parameter variation, one series per value.
@@ -110,7 +110,7 @@ impl Default for Spec {
             t_start: 0.0,
             dt: 1e-4,
             quantities: vec![Quantity::Frame, Quantity::Body],
-            x0: [0.0; 4],
+            x0_si: [0.0; 4],
             layout: Layout::PerQuantity,
             vary: None,
         }
@@ -138,8 +138,8 @@ impl Spec {
                 "list at least one quantity",
             ));
         }
-        for (i, v) in self.x0.iter().enumerate() {
-            check_range(&format!("plot.x0[{i}]"), *v, -10.0, 10.0)?;
+        for (i, v) in self.x0_si.iter().enumerate() {
+            check_range(&format!("plot.x0_si[{i}]"), *v, -10.0, 10.0)?;
         }
         if self.layout != Layout::PerQuantity {
             let unit = self.quantities[0].column().1;
@@ -171,7 +171,7 @@ fn integrate(spec: &Spec, p: &Params, variant: Variant) -> Run {
     let steps = (spec.t_end / spec.dt).round() as usize;
     let keep = (steps / MAX_ROWS).max(1);
     let h = spec.dt * d.w0;
-    let x = spec.x0;
+    let x = spec.x0_si;
     let s0 = State::new(x[0] / c0, x[1] / (c0 * d.w0), x[2] / c0, x[3] / (c0 * d.w0));
     let mut run = Run {
         t: vec![],
