@@ -39,6 +39,24 @@ pub enum Plot {
     Bifurcation(bifurcation::Spec),
 }
 
+/// Re-reads a `[plot]` table that failed to deserialise directly as its kind's spec, whose
+/// error then keeps the position of the bad value (the tagged enum loses it). `text` is the
+/// table without its `kind` key, as TOML. `None` for an unknown kind or a table that reads.
+pub fn spec_error(kind: &str, text: &str) -> Option<toml::de::Error> {
+    fn err<T: serde::de::DeserializeOwned>(text: &str) -> Option<toml::de::Error> {
+        toml::from_str::<T>(text).err()
+    }
+    match kind {
+        "time_response" => err::<time_response::Spec>(text),
+        "phase_portrait" => err::<phase_portrait::Spec>(text),
+        "stability_map" => err::<stability_map::Spec>(text),
+        "amplitude_frequency" => err::<amplitude_frequency::Spec>(text),
+        "chaos_map" => err::<chaos_map::Spec>(text),
+        "bifurcation" => err::<bifurcation::Spec>(text),
+        _ => None,
+    }
+}
+
 impl Plot {
     /// Whether the kind runs a parameter sweep (and so uses the backend).
     pub fn uses_sweep(&self) -> bool {

@@ -65,7 +65,7 @@ impl Default for Image {
 pub fn parse(origin: &str, text: &str, overrides: &[String]) -> Result<SceneFile> {
     if overrides.is_empty() {
         // Straight from the file, so that error positions are the file's own lines.
-        return toml::from_str(text).map_err(|e| toml_error(origin, text, &e));
+        return deserialize(origin, text);
     }
     let mut table: toml::Table = text.parse().map_err(|e| toml_error(origin, text, &e))?;
     for o in overrides {
@@ -76,7 +76,32 @@ pub fn parse(origin: &str, text: &str, overrides: &[String]) -> Result<SceneFile
         path: origin.to_string(),
         message: e.to_string(),
     })?;
-    toml::from_str(&merged).map_err(|e| toml_error(origin, &merged, &e))
+    deserialize(origin, &merged)
+}
+
+/// Deserialises scene text; an error inside `[plot]` is re-read through the kind's own spec
+/// so that the message names the field.
+fn deserialize(origin: &str, text: &str) -> Result<SceneFile> {
+    toml::from_str(text)
+        .map_err(|e| plot_error(origin, text).unwrap_or_else(|| toml_error(origin, text, &e)))
+}
+
+/// The error of the `[plot]` table read alone as its kind's spec, naming `plot.<field>`.
+fn plot_error(origin: &str, text: &str) -> Option<Error> {
+    let table: toml::Table = text.parse().ok()?;
+    let mut plot = table.get("plot")?.as_table()?.clone();
+    let kind = plot.remove("kind")?.as_str()?.to_string();
+    let sub = toml::to_string(&plot).ok()?;
+    let e = crate::plots::spec_error(&kind, &sub)?;
+    let field = e
+        .span()
+        .and_then(|s| field_at(&sub, s.start.min(sub.len())));
+    let field = field.map_or("plot".to_string(), |f| format!("plot.{f}"));
+    let message = e.message().trim().replace('\n', " ");
+    Some(Error::Scene {
+        path: origin.to_string(),
+        message: format!("{field}: {message}"),
+    })
 }
 
 /// One line naming the problem: "line N: [field: ]message".
@@ -227,5 +252,21 @@ mod tests {
             e.to_string().contains(": image.height: invalid type"),
             "{e}"
         );
+    }
+
+    /// Oracle: the field written in the scene text (wrong-typed values inside `[plot]`).
+    #[test]
+    fn wrong_types_inside_plot_name_the_field() {
+        let text = "title = 't'\noutput = 'o'\n[plot]\nkind = 'time_response'\nt_end = 'x'\n";
+        let e = parse("s.toml", text, &[]).unwrap_err().to_string();
+        assert!(e.contains("plot.t_end"), "{e}");
+        let text = "title = 't'\noutput = 'o'\n[plot]\nkind = 'bifurcation'\n\
+                    x = { param = 'kp', range = [1.0, 'a'], steps = 3 }\n";
+        let e = parse("s.toml", text, &[]).unwrap_err().to_string();
+        assert!(e.contains("plot.x.range"), "{e}");
+        let e = parse("s.toml", text, &["plot.samples=abc".into()])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("plot."), "{e}");
     }
 }
