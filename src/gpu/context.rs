@@ -97,7 +97,7 @@ pub fn list_adapters() -> Vec<AdapterSummary> {
 }
 
 /// Compiled pipelines by configuration key.
-pub(crate) type PipelineCache = Vec<(String, Arc<super::orbit::OrbitPipelines>)>;
+pub(crate) type PipelineCache = Vec<(String, Arc<super::kernel::Pipelines>)>;
 
 /// An opened GPU: instance, adapter, device and queue, created once per process and shared
 /// (cheap to clone). Every wgpu call of the crate goes through `src/gpu/`.

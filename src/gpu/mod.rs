@@ -1,10 +1,13 @@
 //! GPU compute through wgpu: the context (adapter, device, queue), the shared record layouts,
-//! shader assembly and the orbit-sweep kernel. Every wgpu call of the crate lives here.
+//! shader assembly, the host machinery shared by the kernels, the orbit-sweep kernel and the
+//! Lyapunov kernel. Every wgpu call of the crate lives here.
 
 mod context;
+mod kernel;
 pub mod layout;
 pub mod orbit;
 pub mod shader;
 
 pub use context::{list_adapters, AdapterSummary, Context, ADAPTER_ENV};
-pub use orbit::{run_orbits, Tuning, MAX_STEPS_PER_DISPATCH};
+pub use kernel::Tuning;
+pub use orbit::{run_orbits, MAX_STEPS_PER_DISPATCH};

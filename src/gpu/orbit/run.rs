@@ -1,9 +1,10 @@
 //! Executing a GPU orbit run: chunked dispatches, the pilot range, the subtraction of
 //! stopped instances and the readback into an `OrbitResult`.
 
-use super::plan::Run;
-use super::{decode, WORKGROUP};
+use super::plan::{Run, EXTENT, STATE, TAIL, TRACK};
+use super::{ADVANCE, BIN_PILOT};
 use crate::error::Result;
+use crate::gpu::kernel::{decode, Batch};
 use crate::gpu::layout::{
     Header, Track, MODE_SUBTRACT, STATUS_CONTACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
 };
@@ -20,38 +21,19 @@ impl Run<'_> {
         begin: u32,
         end: u32,
     ) -> Result<()> {
-        let ctx = self.ctx;
-        let max_dim = self.max_dim.max(1);
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        for (first, count, uniform, group) in &self.batches {
-            let h = Header {
-                instances: *count,
-                first: *first,
-                step_begin: begin,
-                step_end: end,
-                ..header
-            };
-            ctx.queue.write_buffer(uniform, 0, bytemuck::bytes_of(&h));
-            let groups = count.div_ceil(lanes).div_ceil(WORKGROUP);
-            let y = groups.div_ceil(max_dim);
-            let x = groups.div_ceil(y);
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, group, &[]);
-            pass.dispatch_workgroups(x, y, 1);
-        }
-        ctx.queue.submit([enc.finish()]);
-        ctx.wait()
+        self.batches.dispatch(self.ctx, pipeline, lanes, |b| {
+            with_batch(header, b, begin, end)
+        })
     }
 
     fn read_per_instance(&self, k: usize) -> Result<Vec<u8>> {
-        let (buf, stride) = &self.bufs.per_instance[k];
-        self.ctx
-            .read(buf, 0, stride * self.sweep.instances() as u64)
+        self.batches.read(self.ctx, k)
     }
 
     fn tracks(&self) -> Result<Vec<Track>> {
-        Ok(bytemuck::pod_collect_to_vec(&self.read_per_instance(1)?))
+        Ok(bytemuck::pod_collect_to_vec(
+            &self.read_per_instance(TRACK)?,
+        ))
     }
 
     pub(super) fn execute(self, progress: &Progress) -> Result<OrbitResult> {
@@ -73,7 +55,7 @@ impl Run<'_> {
             if i == 1 {
                 range = self.pilot_range()?;
                 self.write_range(range);
-                self.dispatch(&self.pipes.bin_pilot, 1, self.header, 0, 0)?;
+                self.dispatch(&self.pipes.entries[BIN_PILOT], 1, self.header, 0, 0)?;
             }
             self.advance(self.header, a, b, progress, Some(&bar))?;
         }
@@ -92,18 +74,16 @@ impl Run<'_> {
         progress: &Progress,
         bar: Option<&indicatif::ProgressBar>,
     ) -> Result<()> {
-        let n_inst = self.sweep.instances() as u64;
-        let mut g = a;
-        while g < b {
-            progress.check()?;
-            let stop = b.min(g.saturating_add(self.chunk));
-            self.dispatch(&self.pipes.advance, self.lanes, header, g, stop)?;
-            if let Some(bar) = bar {
-                bar.inc(n_inst * (stop - g) as u64);
-            }
-            g = stop;
-        }
-        Ok(())
+        self.batches.advance(
+            self.ctx,
+            &self.pipes.entries[ADVANCE],
+            self.lanes,
+            (a, b),
+            self.chunk,
+            progress,
+            bar,
+            |batch, begin, end| with_batch(header, batch, begin, end),
+        )
     }
 
     /// Samples of instances that stop are never drawn. Those that stopped before the pilot
@@ -129,12 +109,9 @@ impl Run<'_> {
             })
             .collect();
         let q = &self.ctx.queue;
-        q.write_buffer(
-            &self.bufs.per_instance[1].0,
-            0,
-            bytemuck::cast_slice(&reset),
-        );
-        q.write_buffer(&self.bufs.per_instance[0].0, 0, &self.initial_states());
+        let bufs = &self.batches.buffers;
+        q.write_buffer(&bufs[TRACK].buffer, 0, bytemuck::cast_slice(&reset));
+        q.write_buffer(&bufs[STATE].buffer, 0, &self.initial_states());
         let header = Header {
             mode: MODE_SUBTRACT,
             ..self.header
@@ -152,7 +129,7 @@ impl Run<'_> {
     /// instances still running.
     fn pilot_range(&self) -> Result<(f64, f64)> {
         let tracks = self.tracks()?;
-        let ext = decode(self.precision, &self.read_per_instance(2)?);
+        let ext = decode(self.precision, &self.read_per_instance(EXTENT)?);
         Ok(auto_range(
             tracks
                 .iter()
@@ -164,8 +141,8 @@ impl Run<'_> {
 
     /// The result, from `tracks` as they were before `subtract_stopped`.
     fn collect(&self, y_range: (f64, f64), tracks: Vec<Track>) -> Result<OrbitResult> {
-        let ext = decode(self.precision, &self.read_per_instance(2)?);
-        let tails = decode(self.precision, &self.read_per_instance(4)?);
+        let ext = decode(self.precision, &self.read_per_instance(EXTENT)?);
+        let tails = decode(self.precision, &self.read_per_instance(TAIL)?);
         let hist_len = self.measure.bins as u64 * self.sweep.x.steps as u64;
         let hist: Vec<u32> =
             bytemuck::pod_collect_to_vec(&self.ctx.read(&self.bufs.hist, 0, hist_len * 4)?);
@@ -223,5 +200,16 @@ impl Run<'_> {
                 })
                 .collect(),
         })
+    }
+}
+
+/// `header` for `batch` and global steps [begin, end).
+fn with_batch(header: Header, batch: &Batch, begin: u32, end: u32) -> Header {
+    Header {
+        instances: batch.count,
+        first: batch.first,
+        step_begin: begin,
+        step_end: end,
+        ..header
     }
 }
