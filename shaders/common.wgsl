@@ -1,5 +1,6 @@
 // requires: real (precision prelude); provides: Header, Track, the consts-buffer
-// offsets R_*, status and observable codes, Coeffs, coeffs_from_params, axis_value;
+// offsets R_*, status and observable codes, Coeffs, coeffs_from_params, axis_value,
+// step_size, WORKGROUP, batch_index;
 // twin of src/gpu/layout.rs (Header, Track, R_*, codes) and src/model/derived.rs
 // (coeffs_from_params = Derived::new + Coeffs::from_derived, same operation order).
 //
@@ -35,7 +36,7 @@ struct Track {
     out_of_range: u32,
 }
 
-// Offsets into the `consts` storage array (SI parameters, constants, axis and y range).
+// Offsets into the `consts` storage array (SI parameters, constants, axis and y range, 1).
 const NP: u32 = 21u;
 const R_I0: u32 = 21u;
 const R_MU0: u32 = 22u;
@@ -45,7 +46,8 @@ const R_X_HI: u32 = 25u;
 const R_Y_LO: u32 = 26u;
 const R_Y_HI: u32 = 27u;
 const R_Y_SCALE: u32 = 28u;
-const R_LEN: u32 = 29u;
+const R_ONE: u32 = 29u;
+const R_LEN: u32 = 30u;
 
 // Entries of the uniform forcing table (one vec4 per step of a period).
 const TABLE_LEN: u32 = 2048u;
@@ -156,4 +158,18 @@ fn coeffs_from_params(v: array<real, NP>, i0_given: bool, i0_value: real, mu0: r
     c.inv_gam = 1.0 / c.gam;
     c.inv_mu = 1.0 / c.mu;
     return c;
+}
+
+// The RK4 step T / N of a period of the forcing: 2 pi / Omega / N (Coeffs::period() / N in
+// src/analysis/orbit.rs, same operations).
+fn step_size(c: Coeffs, two_pi: real, n: u32) -> real {
+    return two_pi / c.omega / real(n);
+}
+
+// Invocations per workgroup (WORKGROUP in src/gpu/kernel.rs).
+const WORKGROUP: u32 = 64u;
+
+// Index of this invocation within the batch; dispatches above 65 535 workgroups fold into y.
+fn batch_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
+    return (wid.y * nwg.x + wid.x) * WORKGROUP + lid;
 }

@@ -28,13 +28,6 @@
 // invocations read the same entry; ~20 % faster than a storage array on lavapipe).
 @group(0) @binding(8) var<uniform> table: array<vec4<real>, TABLE_LEN>;
 
-const WORKGROUP: u32 = 64u;
-
-// Index of this invocation within the batch; dispatches above 65 535 workgroups fold into y.
-fn batch_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
-    return (wid.y * nwg.x + wid.x) * WORKGROUP + lid;
-}
-
 // Coefficients of a column: the SI parameters with the swept one replaced.
 fn column_coeffs(col: u32) -> Coeffs {
     var v: array<real, NP>;
@@ -108,9 +101,9 @@ fn load_lane(li: u32) -> Lane {
     return l;
 }
 
-// The RK4 step T / N of a column (Coeffs::period() / N in src/analysis/orbit.rs).
+// The RK4 step T / N of a column.
 fn step_dt(c: Coeffs) -> real {
-    return consts[R_TWO_PI] / c.omega / real(hd.steps_per_period);
+    return step_size(c, consts[R_TWO_PI], hd.steps_per_period);
 }
 
 // One RK4 step of a lane with the step's cosines cs. Branch-free (a stopped lane is computed

@@ -1,9 +1,12 @@
 //! Chaos maps (`kind = "chaos_map"`) through `plots::build`: classes at known points
 //! (MODEL.md §7.3, §7.4), agreement with the single-point CPU function, table and `.npy`
-//! shapes, the GPU fallback note, cancellation and field-naming validation errors.
+//! shapes, the backend in the provenance, cancellation and field-naming validation errors.
+//! The GPU kernel against the CPU: tests/gpu_lyapunov.rs.
 
+use crate::common::gpu;
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
+use maglev_bif::engine::Backend;
 use maglev_bif::model::{Derived, Maglev, State, Variant};
 use maglev_bif::plots::{build, Plot, Rendered, RunContext};
 use maglev_bif::render::{Layer, Scale};
@@ -79,7 +82,11 @@ fn raster(r: &Rendered) -> &maglev_bif::render::Raster {
 #[test]
 fn kp_kd_map_has_the_known_classes_and_matches_single_points() {
     let s = scene(KP_KD, &[]).unwrap();
-    let r = build(&s, &RunContext::default()).unwrap();
+    let cpu = RunContext {
+        backend: Some(Backend::Cpu),
+        ..RunContext::default()
+    };
+    let r = build(&s, &cpu).unwrap();
     let (nx, ny) = (7, 4);
     let status = column(&r, "status");
     let period = column(&r, "period");
@@ -151,18 +158,29 @@ fn kp_kd_map_has_the_known_classes_and_matches_single_points() {
     }
     assert_eq!(ras.label, "largest Lyapunov exponent [1/s]");
 
-    // The scene's default backend is gpu: the CPU ran and says so.
-    let used = r
-        .provenance
-        .iter()
-        .find(|(k, _)| k == "backend_used")
-        .unwrap();
-    assert_eq!(used.1, "cpu (no GPU Lyapunov kernel yet)");
-    assert!(r
-        .summary
-        .iter()
-        .any(|l| l.contains("no GPU Lyapunov kernel")));
+    // The backend asked for ran and says so.
+    let prov = |r: &Rendered, key: &str| {
+        let kv = r.provenance.iter().find(|(k, _)| k == key).unwrap();
+        kv.1.clone()
+    };
+    assert_eq!(prov(&r, "backend_used"), "cpu (f64, rayon)");
+    assert_eq!(prov(&r, "precision_used"), "f64");
+    assert!(r.summary.iter().any(|l| l == "backend: cpu (f64, rayon)"));
     assert!(s.plot.uses_sweep());
+
+    // The scene's default backend is the GPU (f32): it names the adapter and the precision.
+    let g = build(
+        &scene(KP_KD, &["plot.y.steps=2"]).unwrap(),
+        &RunContext::default(),
+    )
+    .unwrap();
+    let used = prov(&g, "backend_used");
+    assert!(
+        used.starts_with("gpu ") && used.ends_with("(f32)"),
+        "{used}"
+    );
+    assert!(used.contains(&gpu().summary.name), "{used}");
+    assert_eq!(prov(&g, "precision_used"), "f32");
 }
 
 /// Oracle: the period map's categories (P1..Pn, longer, chaotic, quasi-periodic, diverged,
@@ -230,7 +248,7 @@ max_period = 64
     assert!(r
         .provenance
         .iter()
-        .any(|(k, v)| k == "backend_used" && v == "cpu"));
+        .any(|(k, v)| k == "backend_used" && v == "cpu (f64, rayon)"));
 }
 
 /// Oracle: a cancel flag set before the run stops it with `Error::Interrupted`.

@@ -2,8 +2,8 @@
 //! f32 arithmetic, and the records and constants match their Rust twins.
 
 use maglev_bif::engine::Precision;
-use maglev_bif::gpu::layout::{self, Header, Track};
-use maglev_bif::gpu::shader::{all_sources, orbit_source};
+use maglev_bif::gpu::layout::{self, Header, LyapHeader, TangentTrack, Track};
+use maglev_bif::gpu::shader::{all_sources, lyapunov_source, orbit_source};
 use maglev_bif::model::{Variant, DIVERGENCE_BOUND, NP};
 use maglev_bif::sweep::Observable;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
@@ -60,16 +60,66 @@ fn float_widths(module: &naga::Module) -> Vec<u8> {
 #[test]
 fn each_precision_uses_only_its_own_float_type() {
     for variant in [Variant::Linearized, Variant::Full] {
-        let w32 = float_widths(&parse(&orbit_source(Precision::F32, variant, 4)));
-        let w64 = float_widths(&parse(&orbit_source(Precision::F64, variant, 4)));
-        assert!(
-            !w32.is_empty() && w32.iter().all(|&w| w == 4),
-            "f32 build: {w32:?}"
-        );
-        assert!(
-            !w64.is_empty() && w64.iter().all(|&w| w == 8),
-            "f64 build: {w64:?}"
-        );
+        for source in [orbit_source, lyapunov_source] {
+            let w32 = float_widths(&parse(&source(Precision::F32, variant, 4)));
+            let w64 = float_widths(&parse(&source(Precision::F64, variant, 4)));
+            assert!(
+                !w32.is_empty() && w32.iter().all(|&w| w == 4),
+                "f32 build: {w32:?}"
+            );
+            assert!(
+                !w64.is_empty() && w64.iter().all(|&w| w == 8),
+                "f64 build: {w64:?}"
+            );
+        }
+    }
+}
+
+/// Oracle: naga's typed IR and GPU_NOTES.md (lavapipe's f64 cos, sin, exp, log, pow return
+/// garbage): no f64 build calls a transcendental function, and the detector sees the ones
+/// an f32 build of a test snippet calls.
+#[test]
+fn f64_builds_call_no_transcendental() {
+    use naga::MathFunction as M;
+    fn transcendentals(module: &naga::Module) -> Vec<naga::MathFunction> {
+        let mut found = Vec::new();
+        let mut scan = |f: &naga::Function| {
+            for (_, e) in f.expressions.iter() {
+                if let naga::Expression::Math { fun, .. } = e {
+                    let bad = !matches!(
+                        fun,
+                        M::Abs
+                            | M::Min
+                            | M::Max
+                            | M::Sqrt
+                            | M::InverseSqrt
+                            | M::Dot
+                            | M::Fma
+                            | M::Floor
+                            | M::Ceil
+                            | M::Round
+                            | M::Trunc
+                            | M::Clamp
+                    );
+                    if bad {
+                        found.push(*fun);
+                    }
+                }
+            }
+        };
+        module.functions.iter().for_each(|(_, f)| scan(f));
+        module.entry_points.iter().for_each(|ep| scan(&ep.function));
+        found
+    }
+    let probe = "fn f(x: f32) -> f32 { return cos(x) + exp(x) + sqrt(x); }";
+    assert_eq!(transcendentals(&parse(probe)), vec![M::Cos, M::Exp]);
+    for variant in [Variant::Linearized, Variant::Full] {
+        for lanes in [1, 4] {
+            for source in [orbit_source, lyapunov_source] {
+                let m = parse(&source(Precision::F64, variant, lanes));
+                assert_eq!(transcendentals(&m), vec![], "{variant:?} lanes {lanes}");
+            }
+        }
     }
 }
 
@@ -144,6 +194,57 @@ fn header_and_track_layouts_match_rust() {
     );
 }
 
+/// Oracle: naga's layout of the Lyapunov kernel's structs against `#[repr(C)]` Rust.
+#[test]
+fn lyapunov_records_match_rust() {
+    let module = parse(&lyapunov_source(Precision::F64, Variant::Full, 4));
+    let names = |members: Vec<(String, u32)>| -> Vec<(String, usize)> {
+        members.into_iter().map(|(n, o)| (n, o as usize)).collect()
+    };
+    let (span, members) = struct_layout(&module, "LyapHeader");
+    assert_eq!(span as usize, std::mem::size_of::<LyapHeader>());
+    let want: Vec<(String, usize)> = [
+        ("ics", std::mem::offset_of!(LyapHeader, ics)),
+        ("instances", std::mem::offset_of!(LyapHeader, instances)),
+        ("first", std::mem::offset_of!(LyapHeader, first)),
+        (
+            "steps_per_period",
+            std::mem::offset_of!(LyapHeader, steps_per_period),
+        ),
+        (
+            "transient_periods",
+            std::mem::offset_of!(LyapHeader, transient_periods),
+        ),
+        ("samples", std::mem::offset_of!(LyapHeader, samples)),
+        ("ring", std::mem::offset_of!(LyapHeader, ring)),
+        ("step_begin", std::mem::offset_of!(LyapHeader, step_begin)),
+        ("step_end", std::mem::offset_of!(LyapHeader, step_end)),
+        ("pad0", std::mem::offset_of!(LyapHeader, pad)),
+        ("pad1", std::mem::offset_of!(LyapHeader, pad) + 4),
+        ("pad2", std::mem::offset_of!(LyapHeader, pad) + 8),
+    ]
+    .map(|(n, o)| (n.to_string(), o))
+    .into();
+    assert_eq!(names(members), want);
+    let (span, members) = struct_layout(&module, "TangentTrack");
+    assert_eq!(span as usize, std::mem::size_of::<TangentTrack>());
+    let want: Vec<(String, usize)> = [
+        ("status", std::mem::offset_of!(TangentTrack, status)),
+        ("steps", std::mem::offset_of!(TangentTrack, steps)),
+        ("exponent", std::mem::offset_of!(TangentTrack, exponent)),
+        ("pad", std::mem::offset_of!(TangentTrack, pad)),
+    ]
+    .map(|(n, o)| (n.to_string(), o))
+    .into();
+    assert_eq!(names(members), want);
+    for (name, want) in [("CELL_LEN", layout::CELL_LEN), ("REC_LEN", layout::REC_LEN)] {
+        match constant(&module, name) {
+            naga::Literal::U32(v) => assert_eq!(v as usize, want, "{name}"),
+            l => panic!("{name}: {l:?}"),
+        }
+    }
+}
+
 fn constant(module: &naga::Module, name: &str) -> naga::Literal {
     let c = module
         .constants
@@ -174,6 +275,7 @@ fn shared_constants_match_rust() {
     assert_eq!(u("R_Y_LO"), layout::R_Y_LO);
     assert_eq!(u("R_Y_HI"), layout::R_Y_HI);
     assert_eq!(u("R_Y_SCALE"), layout::R_Y_SCALE);
+    assert_eq!(u("R_ONE"), layout::R_ONE);
     assert_eq!(u("R_LEN"), layout::R_LEN);
     assert_eq!(u("TABLE_LEN"), layout::TABLE_LEN);
     assert_eq!(u("MODE_RECORD") as u32, layout::MODE_RECORD);

@@ -72,8 +72,11 @@ pub const R_Y_LO: usize = NP + 5;
 pub const R_Y_HI: usize = NP + 6;
 /// Offset of bins / (hi - lo).
 pub const R_Y_SCALE: usize = NP + 7;
+/// Offset of 1.0, a value the compiler cannot see (for compensated sums that algebraic
+/// simplification would otherwise remove, `shaders/lyapunov.wgsl`).
+pub const R_ONE: usize = NP + 8;
 /// Length of the consts array.
-pub const R_LEN: usize = NP + 8;
+pub const R_LEN: usize = NP + 9;
 
 /// Entries of the forcing table (uniform `table` in `shaders/orbit.wgsl`): entry k holds
 /// cos(Omega tau) at the start, middle and end of step k of a period (the values of
@@ -93,3 +96,53 @@ pub const STATUS_DIVERGED: u32 = 1;
 pub const STATUS_CONTACT: u32 = 2;
 /// Instance left out of a `MODE_SUBTRACT` run.
 pub const STATUS_SKIP: u32 = 3;
+
+/// Per-batch uniform record of the Lyapunov kernel (`struct LyapHeader` in
+/// `shaders/lyapunov.wgsl`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LyapHeader {
+    /// Initial states per cell.
+    pub ics: u32,
+    /// Instances in this batch.
+    pub instances: u32,
+    /// Global index of the batch's first instance.
+    pub first: u32,
+    /// RK4 steps per forcing period N.
+    pub steps_per_period: u32,
+    /// Periods before the averaging window.
+    pub transient_periods: u32,
+    /// Periods of the averaging window (stroboscopic samples).
+    pub samples: u32,
+    /// Periods compared for period detection: min(max_period, samples / 2).
+    pub ring: u32,
+    /// First global step of this dispatch.
+    pub step_begin: u32,
+    /// One past the last global step of this dispatch.
+    pub step_end: u32,
+    /// Padding to a multiple of 16 bytes.
+    pub pad: [u32; 3],
+}
+
+/// Per-instance progress of the Lyapunov kernel (`struct TangentTrack`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct TangentTrack {
+    /// `STATUS_RUNNING`, `STATUS_DIVERGED` or `STATUS_CONTACT`.
+    pub status: u32,
+    /// Steps integrated when the instance stopped.
+    pub steps: u32,
+    /// Binary exponent of the product of the tangent norms over the window.
+    pub exponent: i32,
+    /// Padding.
+    pub pad: u32,
+}
+
+/// Reals per cell in the Lyapunov kernel's `cells` buffer: the NP SI parameters, the explicit
+/// equilibrium current and 1 when it is given (else 0, 0).
+pub const CELL_LEN: usize = NP + 2;
+
+/// vec4 records per instance in the Lyapunov kernel's `rec` buffer: state, tangent, lower and
+/// upper corner of the window's samples, (norm product, 0, 0, 0), the compensation of the
+/// state's sum (f32).
+pub const REC_LEN: usize = 6;

@@ -5,9 +5,11 @@
 mod context;
 mod kernel;
 pub mod layout;
+pub mod lyapunov;
 pub mod orbit;
 pub mod shader;
 
 pub use context::{list_adapters, AdapterSummary, Context, ADAPTER_ENV};
 pub use kernel::Tuning;
+pub use lyapunov::{run_lyapunov, LyapunovRun, TangentInstance};
 pub use orbit::{run_orbits, MAX_STEPS_PER_DISPATCH};

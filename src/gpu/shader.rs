@@ -4,15 +4,20 @@
 use crate::engine::Precision;
 use crate::model::Variant;
 
-/// The shader files in assembly order, with their text.
-pub const FILES: [(&str, &str); 4] = [
+/// The shared shader files in assembly order, with their text.
+pub const LIBRARY: [(&str, &str); 3] = [
     ("common.wgsl", include_str!("../../shaders/common.wgsl")),
     ("maglev.wgsl", include_str!("../../shaders/maglev.wgsl")),
     ("rk4.wgsl", include_str!("../../shaders/rk4.wgsl")),
-    ("orbit.wgsl", include_str!("../../shaders/orbit.wgsl")),
 ];
 
-/// Instances per invocation the orbit kernel supports.
+/// The orbit kernel's own file.
+pub const ORBIT: (&str, &str) = ("orbit.wgsl", include_str!("../../shaders/orbit.wgsl"));
+
+/// The Lyapunov kernel's own file.
+pub const LYAPUNOV: (&str, &str) = ("lyapunov.wgsl", include_str!("../../shaders/lyapunov.wgsl"));
+
+/// Instances per invocation the kernels support.
 pub const LANES: [u32; 3] = [1, 2, 4];
 
 /// The generated first lines: `alias real`, its largest finite value, `EXACT_DIV` and the
@@ -34,14 +39,24 @@ pub fn prelude(precision: Precision, variant: Variant, lanes: u32) -> String {
     )
 }
 
-/// The complete orbit shader: prelude, then every file of [`FILES`] in order.
-pub fn orbit_source(precision: Precision, variant: Variant, lanes: u32) -> String {
+/// Prelude, the [`LIBRARY`] files and `kernel`, in order.
+fn assemble(precision: Precision, variant: Variant, lanes: u32, kernel: (&str, &str)) -> String {
     let mut s = prelude(precision, variant, lanes);
-    for (name, text) in FILES {
+    for (name, text) in LIBRARY.into_iter().chain([kernel]) {
         s.push_str(&format!("\n// ---- {name} ----\n"));
         s.push_str(text);
     }
     s
+}
+
+/// The complete orbit shader.
+pub fn orbit_source(precision: Precision, variant: Variant, lanes: u32) -> String {
+    assemble(precision, variant, lanes, ORBIT)
+}
+
+/// The complete Lyapunov shader.
+pub fn lyapunov_source(precision: Precision, variant: Variant, lanes: u32) -> String {
+    assemble(precision, variant, lanes, LYAPUNOV)
 }
 
 /// Every assembly the crate builds (for validation tests), labelled.
@@ -53,6 +68,10 @@ pub fn all_sources() -> Vec<(String, String)> {
                 out.push((
                     format!("orbit {precision:?} {} lanes {lanes}", variant.name()),
                     orbit_source(precision, variant, lanes),
+                ));
+                out.push((
+                    format!("lyapunov {precision:?} {} lanes {lanes}", variant.name()),
+                    lyapunov_source(precision, variant, lanes),
                 ));
             }
         }

@@ -8,8 +8,8 @@ use crate::gpu::kernel::{
     encode, forcing_table, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
 use crate::gpu::layout::{
-    Header, Track, MODE_RECORD, R_I0, R_LEN, R_MU0, R_TWO_PI, R_X_HI, R_X_LO, R_Y_HI, R_Y_LO,
-    R_Y_SCALE,
+    Header, Track, MODE_RECORD, R_I0, R_LEN, R_MU0, R_ONE, R_TWO_PI, R_X_HI, R_X_LO, R_Y_HI,
+    R_Y_LO, R_Y_SCALE,
 };
 use crate::gpu::Context;
 use crate::model::{MU0, NP};
@@ -160,6 +160,7 @@ impl<'a> Run<'a> {
         c[R_I0] = sw.base.i0.unwrap_or(0.0);
         c[R_MU0] = MU0;
         c[R_TWO_PI] = 2.0 * std::f64::consts::PI;
+        c[R_ONE] = 1.0;
         c[R_X_LO] = sw.x.lo;
         c[R_X_HI] = sw.x.hi;
         let q = &self.ctx.queue;

@@ -1,13 +1,16 @@
 //! Per-cell work of a chaos map: the largest exponent, period and class from every initial
 //! state of every cell, merged into one result per cell. [`compute_cells`] is the one entry
-//! point; a backend reports one [`Instance`] per (cell, initial state) and [`merge`] turns
-//! them into [`CellResult`]s, so a GPU kernel plugs in beside the CPU path.
+//! point; a backend (the CPU's `largest_lyapunov_samples` or the GPU's `run_lyapunov`)
+//! reports one [`Instance`] per (cell, initial state) and [`merge`] turns them into
+//! [`CellResult`]s.
 
 use crate::analysis::lyapunov::{largest_lyapunov_samples, Class, Lyapunov, LyapunovSpec};
-use crate::engine::Backend;
+use crate::engine::{Engine, Precision};
 use crate::error::{Error, Result};
+use crate::gpu::{run_lyapunov, LyapunovRun};
 use crate::model::{Derived, Maglev, Params, State, Variant};
 use crate::plots::RunContext;
+use crate::sweep::Progress;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
@@ -70,33 +73,87 @@ impl CellResult {
 pub struct CellRun {
     /// One result per cell, in the order of the cells given.
     pub results: Vec<CellResult>,
-    /// What ran, for provenance, e.g. "cpu" or "cpu (no GPU Lyapunov kernel yet)".
+    /// What ran, for provenance (`Engine::describe`), e.g. "cpu (f64, rayon)".
     pub backend_used: String,
+    /// Floating-point precision of the run: "f32" or "f64".
+    pub precision_used: &'static str,
 }
 
-/// Computes every cell (`cells[i]` is the full parameter set of cell i) with `backend`.
+/// Computes every cell (`cells[i]` is the full parameter set of cell i) on `engine`.
 ///
-/// There is no GPU Lyapunov kernel yet: `Backend::Gpu` runs the CPU path and says so in
-/// `backend_used`. The CPU path is f64, rayon over cells, with a progress bar when
-/// `ctx.progress` and `ctx.cancel` checked before every cell.
+/// The CPU path is f64, rayon over cells, with a progress bar when `ctx.progress` and
+/// `ctx.cancel` checked before every cell. The GPU path runs every instance in the engine's
+/// precision (`gpu::run_lyapunov`), with a progress bar over instance-steps and `ctx.cancel`
+/// checked between dispatches.
 ///
 /// # Errors
 /// [`Error::Interrupted`] when `ctx.cancel` is set; [`Error::OutOfRange`] for an invalid
-/// `job.spec`.
+/// `job.spec` or, on the GPU, for what its kernel cannot do (the field named `plot.<field>`);
+/// GPU failures.
 pub fn compute_cells(
     cells: &[Params],
     job: &CellJob,
-    backend: Backend,
+    engine: &Engine,
     ctx: &RunContext,
 ) -> Result<CellRun> {
-    let backend_used = match backend {
-        Backend::Cpu => "cpu",
-        Backend::Gpu => "cpu (no GPU Lyapunov kernel yet)",
+    let (results, precision_used) = match engine {
+        Engine::Cpu => (cpu_cells(cells, job, ctx)?, "f64"),
+        Engine::Gpu {
+            ctx: gpu,
+            precision,
+            tuning,
+        } => {
+            let run = LyapunovRun {
+                variant: job.model,
+                cells,
+                x0: &job.x0,
+                spec: &job.spec,
+            };
+            let progress = Progress {
+                visible: ctx.progress,
+                cancel: Some(ctx.cancel.clone()),
+            };
+            let out = run_lyapunov(gpu, *precision, tuning, &run, &progress).map_err(in_plot)?;
+            let n = job.x0.len();
+            let results = cells
+                .iter()
+                .zip(out.chunks(n))
+                .map(|(p, inst)| {
+                    let instances: Vec<Instance> = inst
+                        .iter()
+                        .map(|i| instance_of(i.lyapunov, i.lo, i.hi))
+                        .collect();
+                    merge(&instances, Derived::new(p).w0, job.attractor_tol)
+                })
+                .collect();
+            let name = match precision {
+                Precision::F32 => "f32",
+                Precision::F64 => "f64",
+            };
+            (results, name)
+        }
     };
     Ok(CellRun {
-        results: cpu_cells(cells, job, ctx)?,
-        backend_used: backend_used.to_string(),
+        results,
+        backend_used: engine.describe(),
+        precision_used,
     })
+}
+
+/// A field named in an error of the GPU kernel, as the scene calls it (`plot.<field>`).
+fn in_plot(e: Error) -> Error {
+    match e {
+        Error::OutOfRange {
+            field,
+            value,
+            allowed,
+        } if !field.starts_with("tuning.") => Error::OutOfRange {
+            field: format!("plot.{field}"),
+            value,
+            allowed,
+        },
+        e => e,
+    }
 }
 
 /// The CPU backend: every instance by [`largest_lyapunov_samples`], cells in parallel.
@@ -144,7 +201,12 @@ fn cpu_instance(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<I
     let hi = samples
         .iter()
         .fold(State::repeat(f64::NEG_INFINITY), |a, s| a.sup(s));
-    Ok(match run {
+    Ok(instance_of(run, lo, hi))
+}
+
+/// An instance from its outcome and the box [lo, hi] of its window's samples.
+fn instance_of(run: Lyapunov, lo: State, hi: State) -> Instance {
+    match run {
         Lyapunov::Bounded(r) => Instance {
             lle: r.lle,
             class: r.class,
@@ -157,7 +219,7 @@ fn cpu_instance(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<I
             lo: State::zeros(),
             hi: State::zeros(),
         },
-    })
+    }
 }
 
 /// Merges the instances of one cell (`w0` in 1/s converts the exponent): the largest

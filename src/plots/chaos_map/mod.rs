@@ -9,6 +9,7 @@ use super::axis::AxisSpec;
 use super::{Rendered, RunContext};
 use crate::analysis::lyapunov::{Class, LyapunovSpec};
 use crate::analysis::orbit::Strobe;
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, State, Variant, PARAMS};
 use crate::output::{npy_bytes_f64, Table};
@@ -333,7 +334,9 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         attractor_tol: spec.attractor_tol,
     };
     let backend = ctx.backend.unwrap_or(scene.backend);
-    let run = compute_cells(&spec.cells(&scene.params), &job, backend, ctx)?;
+    let precision = ctx.precision.unwrap_or(scene.precision);
+    let engine = Engine::open(backend, precision, ctx.adapter.as_deref())?;
+    let run = compute_cells(&spec.cells(&scene.params), &job, &engine, ctx)?;
     let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
     let r = &run.results;
     let lle: Vec<f64> = r.iter().map(|c| c.lle_per_s).collect();
@@ -442,10 +445,10 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         .push((".lle.npy".into(), npy_bytes_f64(ny, nx, &lle)?));
     out.extra
         .push((".period.npy".into(), npy_bytes_f64(ny, nx, &period)?));
-    out.summary = summary(r, &run.backend_used, backend);
+    out.summary = summary(r, &run.backend_used);
     out.provenance = vec![
         ("backend_used".into(), run.backend_used.clone()),
-        ("precision_used".into(), "f64".into()),
+        ("precision_used".into(), run.precision_used.into()),
         (
             "lyapunov_method".into(),
             "tangent equations with RK4, renormalised every forcing period (Benettin)".into(),
@@ -455,12 +458,9 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
 }
 
 /// Counts per class and the backend, printed after rendering.
-fn summary(r: &[CellResult], used: &str, asked: crate::engine::Backend) -> Vec<String> {
+fn summary(r: &[CellResult], used: &str) -> Vec<String> {
     let count = |f: &dyn Fn(&CellResult) -> bool| r.iter().filter(|c| f(c)).count();
     let mut lines = vec![format!("backend: {used}")];
-    if asked == crate::engine::Backend::Gpu {
-        lines[0].push_str("; the GPU was asked for, the CPU ran");
-    }
     lines.push(format!(
         "{} cells: {} periodic, {} chaotic, {} quasi-periodic, {} long period, {} diverged, {} rail contact",
         r.len(),

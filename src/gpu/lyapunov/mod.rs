@@ -1,0 +1,194 @@
+//! GPU backend of largest Lyapunov exponents: every (cell, initial state) instance runs
+//! `shaders/lyapunov.wgsl` (state and one tangent vector by RK4, renormalised every forcing
+//! period, Benettin) and is classified on the host as the CPU's
+//! [`largest_lyapunov`](crate::analysis::lyapunov::largest_lyapunov) does it.
+
+mod run;
+
+use super::kernel::{self, Pipelines, Tuning};
+use super::shader::lyapunov_source;
+use super::Context;
+use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
+use crate::engine::Precision;
+use crate::error::{Error, Result};
+use crate::gpu::layout::TABLE_LEN;
+use crate::model::{Params, State, Variant};
+use crate::sweep::{Progress, MAX_INSTANCES};
+use std::sync::Arc;
+
+/// Largest `max_period` (periods compared per sample) the GPU kernel accepts.
+pub const MAX_RING: u32 = 4096;
+
+/// Loop iterations one invocation may run per dispatch: lavapipe silently ends every loop
+/// after 65 535 in total (GPU_NOTES.md); the count is in `shaders/lyapunov.wgsl`.
+const LOOP_BUDGET: u64 = 30_000;
+
+/// Levels of the kernel's power-of-two split (`SPLIT_LEVELS`, at most 10).
+const SPLIT_LEVELS: u64 = 10;
+
+/// What one GPU Lyapunov run computes: instance i is cell `i / x0.len()` started from
+/// `x0[i % x0.len()]` at tau = 0, under the sinusoidal force of its cell.
+#[derive(Debug, Clone, Copy)]
+pub struct LyapunovRun<'a> {
+    /// Magnet model.
+    pub variant: Variant,
+    /// Full parameter set of every cell.
+    pub cells: &'a [Params],
+    /// Initial states (normalised), the same for every cell.
+    pub x0: &'a [State],
+    /// Step, transient, window, period search and dead band.
+    pub spec: &'a LyapunovSpec,
+}
+
+/// One instance's outcome on the GPU.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TangentInstance {
+    /// Exponent, period and class as the CPU's `largest_lyapunov` reports them, or the stop
+    /// (its time from the step count: the end of the failing step, or of the period whose
+    /// tangent norm was zero or not finite).
+    pub lyapunov: Lyapunov,
+    /// Component-wise minimum of the window's stroboscopic samples (zeros when stopped).
+    pub lo: State,
+    /// Component-wise maximum of the same samples (zeros when stopped).
+    pub hi: State,
+}
+
+/// Periods compared per sample: min(max_period, samples / 2), as `detect_period` searches.
+fn ring(spec: &LyapunovSpec) -> u32 {
+    (spec.max_period as u64).min(spec.strobe.samples as u64 / 2) as u32
+}
+
+/// Most RK4 steps per dispatch for `ring` and N steps per period so that an invocation stays
+/// within [`LOOP_BUDGET`] loop iterations (counted in `shaders/lyapunov.wgsl`): at most
+/// `steps + (steps / N + 2) * per_period + setup`, capped at the orbit kernel's maximum.
+pub fn max_steps_per_dispatch(ring: u32, steps_per_period: u32) -> u32 {
+    let lanes = 4;
+    let per_period = 1 + ring as u64 + lanes * (2 * SPLIT_LEVELS + 1);
+    let setup = lanes * crate::model::NP as u64 + SPLIT_LEVELS;
+    let n = steps_per_period.max(1) as u64;
+    let room = LOOP_BUDGET.saturating_sub(setup + 2 * per_period);
+    let steps = room * n / (n + per_period);
+    steps.clamp(1, super::MAX_STEPS_PER_DISPATCH as u64) as u32
+}
+
+fn pipelines(
+    ctx: &Context,
+    precision: Precision,
+    variant: Variant,
+    lanes: u32,
+) -> Result<Arc<Pipelines>> {
+    use wgpu::BufferBindingType::{Storage, Uniform};
+    let mut bindings = vec![
+        Uniform,
+        Storage { read_only: true },
+        Storage { read_only: true },
+    ];
+    bindings.extend([Storage { read_only: false }; 4]);
+    bindings.push(Uniform);
+    kernel::pipelines(
+        ctx,
+        &format!("lyapunov {precision:?} {} {lanes}", variant.name()),
+        "lyapunov.wgsl (with common, maglev, rk4)",
+        || lyapunov_source(precision, variant, lanes),
+        &bindings,
+        &["advance"],
+    )
+}
+
+/// Runs every instance of `job` on the GPU in `precision` and classifies it.
+///
+/// The exponent is the mean log-growth per unit normalised time of one tangent vector
+/// (started along u) over the `spec.strobe.samples` periods after the transient; the period
+/// is `detect_period`'s over the same window, applied to streamed differences (the same
+/// comparisons), and the class `Class::of`. f64 runs the CPU's operations (forcing from the
+/// same table; the full model's Jacobian analytic where the CPU differentiates numerically)
+/// and agrees with it to rounding on non-chaotic orbits.
+///
+/// # Errors
+/// [`Error::OutOfRange`] for an invalid `spec` and for what the kernel cannot do
+/// (`steps_per_period` above 2048, `max_period` above [`MAX_RING`], more than 2^32 - 1 steps
+/// per instance, too many instances), naming the field; [`Error::Unsupported`] for f64
+/// without `SHADER_F64` or buffers above the adapter's limits; [`Error::Shader`],
+/// [`Error::Gpu`]; [`Error::Interrupted`] when cancelled (checked between dispatches).
+pub fn run_lyapunov(
+    ctx: &Context,
+    precision: Precision,
+    tuning: &Tuning,
+    job: &LyapunovRun,
+    progress: &Progress,
+) -> Result<Vec<TangentInstance>> {
+    let spec = job.spec;
+    spec.validate()?;
+    let s = &spec.strobe;
+    let on_gpu = |allowed: String| format!("{allowed} on the GPU backend (the CPU has no limit)");
+    crate::model::check_range(
+        "steps_per_period",
+        s.steps_per_period as f64,
+        1.0,
+        TABLE_LEN as f64,
+    )
+    .map_err(|e| with_allowed(e, &on_gpu))?;
+    if ring(spec) > MAX_RING {
+        return Err(Error::OutOfRange {
+            field: "max_period".into(),
+            value: spec.max_period.to_string(),
+            allowed: on_gpu(format!("at most {MAX_RING}")),
+        });
+    }
+    let total = (s.transient_periods as u64 + s.samples as u64) * s.steps_per_period as u64;
+    if total > u32::MAX as u64 {
+        return Err(Error::OutOfRange {
+            field: "periods".into(),
+            value: format!("{} + {} transient", s.samples, s.transient_periods),
+            allowed: on_gpu(format!(
+                "(transient_periods + periods) * steps_per_period <= {}",
+                u32::MAX
+            )),
+        });
+    }
+    if job.x0.is_empty() {
+        return Err(Error::invalid("x0", "give at least one initial state"));
+    }
+    let n = job.cells.len() as u64 * job.x0.len() as u64;
+    if n > MAX_INSTANCES {
+        return Err(Error::OutOfRange {
+            field: "cells".into(),
+            value: format!(
+                "{} cells x {} initial states",
+                job.cells.len(),
+                job.x0.len()
+            ),
+            allowed: format!("at most {MAX_INSTANCES} instances"),
+        });
+    }
+    if precision == Precision::F64 && !ctx.summary.f64 {
+        return Err(Error::Unsupported(format!(
+            "--precision f64 needs SHADER_F64, which adapter '{}' lacks; use --precision f32 \
+             or --backend cpu",
+            ctx.summary.name
+        )));
+    }
+    let max_steps = max_steps_per_dispatch(ring(spec), s.steps_per_period);
+    let lanes = tuning.check(ctx, max_steps)?;
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let pipes = pipelines(ctx, precision, job.variant, lanes)?;
+    run::Run::new(ctx, precision, tuning, job, pipes, lanes, max_steps)?.execute(progress)
+}
+
+/// `e` with its allowed range reworded by `f`.
+fn with_allowed(e: Error, f: &dyn Fn(String) -> String) -> Error {
+    match e {
+        Error::OutOfRange {
+            field,
+            value,
+            allowed,
+        } => Error::OutOfRange {
+            field,
+            value,
+            allowed: f(allowed),
+        },
+        e => e,
+    }
+}
