@@ -151,7 +151,8 @@ fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// `devices` lists the adapter with its capabilities; `bench` prints both rates and ratios.
+/// `devices` lists the adapter with its capabilities; `bench` prints both rates and ratios,
+/// for the sweep and for the Lyapunov map.
 #[test]
 fn devices_and_bench_report_the_adapter_and_the_rates() {
     let (code, out, err) = run(&["devices"]);
@@ -167,14 +168,26 @@ fn devices_and_bench_report_the_adapter_and_the_rates() {
         "--periods",
         "17",
         "--no-single-thread",
+        "--map-side",
+        "4",
+        "--map-periods",
+        "10",
     ]);
     assert_eq!(code, Some(0), "{err}");
     assert!(
         out.contains("instance-steps/s") && out.contains("ratio gpu/cpu"),
         "{out}"
     );
+    assert!(
+        out.contains("lyapunov map: 4 x 4 cells") && out.contains("cells/s"),
+        "{out}"
+    );
+    assert!(out.contains("map ratio gpu/cpu"), "{out}");
     assert!(out.contains(&crate::common::gpu().summary.name), "{out}");
     let (code, _, err) = run(&["bench", "--size", "0"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--size"), "{err}");
+    let (code, _, err) = run(&["bench", "--map-side", "0"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("--map-side"), "{err}");
 }

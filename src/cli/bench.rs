@@ -1,7 +1,7 @@
-//! `maglev-bif devices` and `maglev-bif bench`: the GPU adapters, and the same sweep timed on
-//! the GPU and the CPU backends.
+//! `maglev-bif devices` and `maglev-bif bench`: the GPU adapters, and the same sweep and the
+//! same Lyapunov map timed on the GPU and the CPU backends.
 
-use crate::bench::{run_bench, BenchSize};
+use crate::bench::{run_bench, run_map_bench, BenchSize, MapBenchSize};
 use crate::engine::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::{list_adapters, Context};
@@ -24,6 +24,16 @@ pub struct BenchArgs {
     /// Skip the one-thread CPU run (the scalar reference; the slowest of the three).
     #[arg(long)]
     pub no_single_thread: bool,
+    /// Cells per axis of the Lyapunov-map case (kp x kd from rest, 100 RK4 steps per
+    /// period with the tangent), 1..=2000.
+    #[arg(long, default_value_t = 64)]
+    pub map_side: u32,
+    /// Transient periods, and averaged periods, of the Lyapunov-map case, 2..=1e5.
+    #[arg(long, default_value_t = 200)]
+    pub map_periods: u32,
+    /// Skip the Lyapunov-map case.
+    #[arg(long)]
+    pub no_map: bool,
 }
 
 /// Prints every adapter; fails with the remedy when there is none.
@@ -47,7 +57,17 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         columns: args.size,
         periods: args.periods,
     };
+    let map = MapBenchSize {
+        side: args.map_side,
+        periods: args.map_periods,
+    };
+    if !args.no_map {
+        map.map()?;
+    }
     let report = run_bench(&ctx, args.precision, size, !args.no_single_thread)?;
     println!("{report}");
+    if !args.no_map {
+        println!("{}", run_map_bench(&ctx, args.precision, map)?);
+    }
     Ok(())
 }

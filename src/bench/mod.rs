@@ -1,5 +1,9 @@
-//! Throughput benchmark: the same orbit sweep on the GPU backend and on the CPU backend
-//! (all cores, and one thread), in one process.
+//! Throughput benchmarks: the same orbit sweep on the GPU backend and on the CPU backend
+//! (all cores, and one thread), in one process; the Lyapunov map in `map`.
+
+mod map;
+
+pub use map::{run_map_bench, MapBenchReport, MapBenchSize};
 
 use crate::analysis::orbit::Strobe;
 use crate::engine::{Engine, Precision};
