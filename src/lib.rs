@@ -13,7 +13,8 @@
 //! - [`integrate`]: RK4 and Dormand-Prince 5(4) on nalgebra vectors, typed stop outcomes.
 //! - [`analysis`]: stroboscopic orbits, periods, stability, Lyapunov, harmonic balance.
 //! - [`sweep`]: parameter sweeps (axis x initial states), orbit measures and results, the
-//!   CPU backend; [`gpu`]: the wgpu context and the WGSL orbit kernel (`shaders/`);
+//!   CPU backend; [`gpu`]: the wgpu context and the WGSL orbit and Lyapunov kernels
+//!   (`shaders/`);
 //!   [`engine`]: the opened backend that runs a sweep; [`bench`](mod@bench): GPU vs CPU throughput.
 //! - [`render`]: a `Figure` (panels, axes, layers) drawn into an RGBA `Canvas`.
 //! - [`output`]: PNG and NumPy encoding, CSV tables, atomic writes of a run's files.

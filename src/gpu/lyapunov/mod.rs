@@ -59,7 +59,7 @@ fn ring(spec: &LyapunovSpec) -> u32 {
 }
 
 /// Most RK4 steps per dispatch for `ring` and N steps per period so that an invocation stays
-/// within [`LOOP_BUDGET`] loop iterations (counted in `shaders/lyapunov.wgsl`): at most
+/// within 30 000 loop iterations (counted in `shaders/lyapunov.wgsl`): at most
 /// `steps + (steps / N + 2) * per_period + setup`, capped at the orbit kernel's maximum.
 pub fn max_steps_per_dispatch(ring: u32, steps_per_period: u32) -> u32 {
     let lanes = 4;
