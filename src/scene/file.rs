@@ -82,12 +82,29 @@ pub fn parse(origin: &str, text: &str, overrides: &[String]) -> Result<SceneFile
 /// Deserialises scene text; an error inside `[plot]` is re-read through the kind's own spec
 /// so that the message names the field.
 fn deserialize(origin: &str, text: &str) -> Result<SceneFile> {
-    toml::from_str(text)
-        .map_err(|e| plot_error(origin, text).unwrap_or_else(|| toml_error(origin, text, &e)))
+    toml::from_str(text).map_err(|e| {
+        let generic = toml_error(origin, text, &e);
+        let (Some(detail), Error::Scene { message, .. }) = (plot_error(text), &generic) else {
+            return generic;
+        };
+        // Keep the "line N" of the generic message (the [plot] table's position).
+        let line = message
+            .split_once(": ")
+            .map(|(l, _)| l)
+            .filter(|l| l.starts_with("line "));
+        let message = match line {
+            Some(l) => format!("{l}: {detail}"),
+            None => detail,
+        };
+        Error::Scene {
+            path: origin.to_string(),
+            message,
+        }
+    })
 }
 
 /// The error of the `[plot]` table read alone as its kind's spec, naming `plot.<field>`.
-fn plot_error(origin: &str, text: &str) -> Option<Error> {
+fn plot_error(text: &str) -> Option<String> {
     let table: toml::Table = text.parse().ok()?;
     let mut plot = table.get("plot")?.as_table()?.clone();
     let kind = plot.remove("kind")?.as_str()?.to_string();
@@ -98,10 +115,7 @@ fn plot_error(origin: &str, text: &str) -> Option<Error> {
         .and_then(|s| field_at(&sub, s.start.min(sub.len())));
     let field = field.map_or("plot".to_string(), |f| format!("plot.{f}"));
     let message = e.message().trim().replace('\n', " ");
-    Some(Error::Scene {
-        path: origin.to_string(),
-        message: format!("{field}: {message}"),
-    })
+    Some(format!("{field}: {message}"))
 }
 
 /// One line naming the problem: "line N: [field: ]message".
@@ -231,8 +245,11 @@ mod tests {
                 format!("\n# c\n[params]\nF0 = 0.0\n\n[image]\nheight = 1.5\n{plot}"),
                 "line 9: image.height: ",
             ),
-            // Inside the tagged [plot] table only the table is known.
-            (format!("{plot}t_end = 'x'\n"), "line 3: plot: invalid type"),
+            // Inside [plot] the value is re-read through the kind's spec, which names it.
+            (
+                format!("{plot}t_end = 'x'\n"),
+                "line 3: plot.t_end: invalid type",
+            ),
             (
                 format!("{plot}\n\nt_stop = 1\n"),
                 "line 3: plot: unknown field `t_stop`",
