@@ -35,6 +35,8 @@ impl LyapunovSpec {
         let s = &self.strobe;
         check_range("steps_per_period", s.steps_per_period as f64, 1.0, 1e6)?;
         check_range("samples", s.samples as f64, 1.0, 1e9)?;
+        // With both at most 1e9 their sum stays inside u32.
+        check_range("transient_periods", s.transient_periods as f64, 0.0, 1e9)?;
         check_range("max_period", self.max_period as f64, 1.0, 1e5)?;
         check_range("period_tol", self.period_tol, f64::MIN_POSITIVE, 1.0)?;
         check_range("dead_band", self.dead_band, 0.0, 1e3)
