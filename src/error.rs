@@ -111,6 +111,23 @@ impl Error {
         }
     }
 
+    /// The same error with the allowed range of an `OutOfRange` reworded by `f` (other
+    /// variants unchanged), e.g. to add a limit that only one backend has.
+    pub fn map_allowed(self, f: impl FnOnce(String) -> String) -> Error {
+        match self {
+            Error::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => Error::OutOfRange {
+                field,
+                value,
+                allowed: f(allowed),
+            },
+            e => e,
+        }
+    }
+
     /// Process exit code: 2 for input the user can fix (scene, flags, files), 130 for an
     /// interruption, 1 for environment or GPU failures.
     pub fn exit_code(&self) -> i32 {

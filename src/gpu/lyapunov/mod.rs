@@ -127,7 +127,7 @@ pub fn run_lyapunov(
         1.0,
         TABLE_LEN as f64,
     )
-    .map_err(|e| with_allowed(e, &on_gpu))?;
+    .map_err(|e| e.map_allowed(on_gpu))?;
     if ring(spec) > MAX_RING {
         return Err(Error::OutOfRange {
             field: "max_period".into(),
@@ -175,20 +175,4 @@ pub fn run_lyapunov(
     }
     let pipes = pipelines(ctx, precision, job.variant, lanes)?;
     run::Run::new(ctx, precision, tuning, job, pipes, lanes, max_steps)?.execute(progress)
-}
-
-/// `e` with its allowed range reworded by `f`.
-fn with_allowed(e: Error, f: &dyn Fn(String) -> String) -> Error {
-    match e {
-        Error::OutOfRange {
-            field,
-            value,
-            allowed,
-        } => Error::OutOfRange {
-            field,
-            value,
-            allowed: f(allowed),
-        },
-        e => e,
-    }
 }

@@ -168,10 +168,10 @@ impl Spec {
         check_range("plot.steps_per_period", steps, 16.0, 1e4)?;
         let max_p = (self.periods / 2).min(1000) as f64;
         check_range("plot.max_period", self.max_period as f64, 1.0, max_p)
-            .map_err(|e| with_note(e, "and at most plot.periods / 2"))?;
+            .map_err(|e| e.map_allowed(|a| format!("{a}, and at most plot.periods / 2")))?;
         let shown = (self.max_period.min(12)) as f64;
         check_range("plot.shown_periods", self.shown_periods as f64, 1.0, shown)
-            .map_err(|e| with_note(e, "and at most plot.max_period"))?;
+            .map_err(|e| e.map_allowed(|a| format!("{a}, and at most plot.max_period")))?;
         check_range("plot.dead_band", self.dead_band, 0.0, 1.0)?;
         check_range("plot.period_tol", self.period_tol, 1e-12, 0.1)?;
         check_range("plot.attractor_tol", self.attractor_tol, 1e-9, 1.0)?;
@@ -232,21 +232,6 @@ impl Spec {
                     .map(move |i| base.with(ix, self.x.value(i)).with(iy, self.y.value(j)))
             })
             .collect()
-    }
-}
-
-fn with_note(e: Error, note: &str) -> Error {
-    match e {
-        Error::OutOfRange {
-            field,
-            value,
-            allowed,
-        } => Error::OutOfRange {
-            field,
-            value,
-            allowed: format!("{allowed}, {note}"),
-        },
-        e => e,
     }
 }
 
