@@ -1,6 +1,7 @@
 //! Shared helpers of the integration tests: one GPU context for the whole binary.
 
 use maglev_bif::gpu::Context;
+use maglev_bif::model::Params;
 use std::sync::OnceLock;
 
 /// The process-wide GPU context (lavapipe on machines without a GPU). Sets
@@ -16,4 +17,13 @@ pub fn gpu() -> &'static Context {
         }
         Context::open(None).unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
     })
+}
+
+/// The default parameter set (MODEL.md §6) with `(name, value)` overrides.
+pub fn params(set: &[(&str, f64)]) -> Params {
+    let mut p = Params::default();
+    for &(name, value) in set {
+        p.set(name, value, name).unwrap();
+    }
+    p
 }

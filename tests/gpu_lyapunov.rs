@@ -3,6 +3,7 @@
 //! map's per-cell function (`compute_cells`).
 
 use crate::common::gpu;
+use crate::common::params;
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::stability::max_real_eigenvalue;
@@ -15,15 +16,6 @@ use maglev_bif::sweep::Progress;
 use maglev_bif::Error;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-
-/// Defaults (kd = -0.9, ka = 0.5, Omega = 3.4, F0 = 11000 kN) with overrides.
-fn params(set: &[(&str, f64)]) -> Params {
-    let mut p = Params::default();
-    for &(name, value) in set {
-        p.set(name, value, name).unwrap();
-    }
-    p
-}
 
 fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
     LyapunovSpec {

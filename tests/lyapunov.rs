@@ -1,20 +1,12 @@
 //! Lyapunov exponents and spectra (CPU, f64) against independent oracles: equilibrium
 //! eigenvalues, the divergence of the field, Floquet multipliers, MODEL.md §7.3-7.9.
 
+use crate::common::params;
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
 use maglev_bif::analysis::spectrum::lyapunov_spectrum;
 use maglev_bif::model::{Derived, Maglev, Params, State, Stop, Variant};
 use nalgebra::{Complex, Matrix4};
-
-/// Parameter set: defaults (kd = -0.9, ka = 0.5, Omega = 3.4, F0 = 11000 kN) with overrides.
-fn params(set: &[(&str, f64)]) -> Params {
-    let mut p = Params::default();
-    for &(name, value) in set {
-        p.set(name, value, name).unwrap();
-    }
-    p
-}
 
 fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
     LyapunovSpec {

@@ -13,6 +13,7 @@
 //! in the z-up convention of MODEL.md §2.6 that the model uses); toward the rail they are not.
 //! The linearised model is odd-symmetric, so its numbers hold for either sign.
 
+use crate::common::params;
 use maglev_bif::integrate::{integrate_rk4, Driven, Outcome};
 use maglev_bif::model::{bump, Derived, Maglev, Params, State, Stop, Variant};
 
@@ -67,14 +68,6 @@ impl Response {
         let (lo, hi) = self.range(&self.x, a, b);
         lo.abs().max(hi.abs())
     }
-}
-
-fn params(set: &[(&str, f64)]) -> Params {
-    let mut p = Params::default();
-    for &(name, value) in set {
-        p.set(name, value, name).unwrap();
-    }
-    p
 }
 
 /// Frame displaced by `x0_mm` with the spring unstretched (y = 0) and at rest.

@@ -1,20 +1,13 @@
 //! Linear stability (MODEL.md §5) against the published values of MODEL.md §7.1, closed forms
 //! and the eigenvalues of the normalised Jacobian.
 
+use crate::common::params;
 use maglev_bif::analysis::stability::{
     analyze, coefficients, hurwitz, kd_crit, max_real_eigenvalue, StabilityReport,
 };
 use maglev_bif::model::{param_index, Derived, Excitation, Maglev, Params, State, Variant};
 use maglev_bif::Error;
 use nalgebra::Complex;
-
-fn params(pairs: &[(&str, f64)]) -> Params {
-    let mut p = Params::default();
-    for &(name, value) in pairs {
-        p.set(name, value, name).unwrap();
-    }
-    p
-}
 
 fn report(pairs: &[(&str, f64)]) -> StabilityReport {
     analyze(&params(pairs)).unwrap()
