@@ -27,6 +27,7 @@ pub mod error;
 pub mod gpu;
 pub mod integrate;
 pub mod model;
+pub mod number;
 pub mod output;
 pub mod plots;
 pub mod render;

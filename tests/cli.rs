@@ -259,8 +259,8 @@ fn params_lists_every_parameter_with_unit_and_range() {
         );
         let words: Vec<&str> = line.split_whitespace().collect();
         for bound in [p.min, p.max] {
-            let want = bound.to_string();
-            assert!(words.contains(&want.as_str()), "{line:?} lacks {want}");
+            let shown = words.iter().any(|w| w.parse::<f64>().ok() == Some(bound));
+            assert!(shown, "{line:?} lacks {bound}");
         }
     }
 }

@@ -1,20 +1,25 @@
 //! `maglev-bif params`: the parameter table with defaults, units, ranges and provenance.
 
 use crate::model::{Derived, Params, PARAMS};
+use crate::number::shortest;
 
 /// The table as text, followed by the derived quantities of the default set.
 pub fn table() -> String {
     let mut out = format!(
-        "{:<15} {:>12} {:<8} {:>25}  {:<4} {}\n",
+        "{:<15} {:>12} {:<8} {:>18}  {:<4} {}\n",
         "name", "default", "unit", "allowed range", "src", "meaning"
     );
     for p in PARAMS {
         out.push_str(&format!(
-            "{:<15} {:>12} {:<8} {:>25}  {:<4} {}\n",
+            "{:<15} {:>12} {:<8} {:>18}  {:<4} {}\n",
             p.name,
-            format!("{}", p.default),
+            shortest(p.default, 1e-4..1e6),
             p.unit,
-            format!("{} ..= {}", p.min, p.max),
+            format!(
+                "{} ..= {}",
+                shortest(p.min, 1e-4..1e6),
+                shortest(p.max, 1e-4..1e6)
+            ),
             p.source.tag(),
             p.doc
         ));

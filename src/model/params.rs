@@ -298,6 +298,11 @@ impl Params {
     }
 }
 
+/// A bound as people read it (1e7 rather than 10000000).
+fn human(v: f64) -> String {
+    crate::number::shortest(v, 1e-4..1e6)
+}
+
 /// Checks that `value` lies in `[min, max]` and is finite; the error names `field`.
 pub fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), Error> {
     if value.is_finite() && value >= min && value <= max {
@@ -306,7 +311,7 @@ pub fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), Er
         Err(Error::OutOfRange {
             field: field.to_string(),
             value: value.to_string(),
-            allowed: format!("{min}..={max}"),
+            allowed: format!("{}..={}", human(min), human(max)),
         })
     }
 }

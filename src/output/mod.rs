@@ -9,4 +9,4 @@ mod table;
 pub use atomic::write_atomic;
 pub use image::png_bytes;
 pub use npy::{npy_bytes_f64, npy_bytes_u32};
-pub use table::{shortest, Column, Table};
+pub use table::{Column, Table};

@@ -72,18 +72,7 @@ impl Table {
 
 /// Shortest round-trip text of `v`, in exponent form for very large or small magnitudes.
 fn number(v: f64) -> String {
-    shortest(v, 1e-6..1e16)
-}
-
-/// Shortest round-trip text of `v`: plain where |v| lies in `plain` (or v = 0), exponent
-/// form otherwise (1.5e6 rather than 1500000).
-pub fn shortest(v: f64, plain: std::ops::Range<f64>) -> String {
-    let a = v.abs();
-    if a != 0.0 && !plain.contains(&a) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
+    crate::number::shortest(v, 1e-6..1e16)
 }
 
 #[cfg(test)]

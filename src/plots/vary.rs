@@ -113,7 +113,7 @@ pub fn family(vary: Option<&Vary>, base: &Params) -> Result<Vec<(Params, Option<
 
 /// A short legend number: exponent form for large or tiny magnitudes (1.5e6, not 1500000).
 fn short(v: f64) -> String {
-    crate::output::shortest(v, 1e-3..1e5)
+    crate::number::shortest(v, 1e-3..1e5)
 }
 
 #[cfg(test)]
