@@ -14,10 +14,13 @@
 //! - [`analysis`]: stroboscopic orbits, periods, stability, Lyapunov, harmonic balance.
 //! - [`sweep`]: parameter sweeps (axis x initial states), orbit measures and results, the
 //!   CPU backend; [`gpu`]: the wgpu context and the WGSL orbit and Lyapunov kernels
-//!   (`shaders/`);
-//!   [`engine`]: the opened backend that runs a sweep; [`bench`](mod@bench): GPU vs CPU throughput.
+//!   (`shaders/`); [`engine`]: the opened backend that runs a sweep;
+//!   [`bench`](mod@bench): GPU vs CPU throughput.
+//! - [`scene`]: scene files, `--set` overrides, validation, resolved scenes; [`plots`]: one
+//!   builder per scene kind; [`cli`]: the commands.
 //! - [`render`]: a `Figure` (panels, axes, layers) drawn into an RGBA `Canvas`.
-//! - [`output`]: PNG and NumPy encoding, CSV tables, atomic writes of a run's files.
+//! - [`output`]: PNG and NumPy encoding, CSV tables, atomic writes of a run's files;
+//!   [`number`]: numbers as people read them.
 
 pub mod analysis;
 pub mod bench;
