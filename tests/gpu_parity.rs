@@ -448,6 +448,23 @@ fn continuation_is_refused_on_the_gpu() {
     );
 }
 
+/// Oracle: the GPU forcing table's capacity (`gpu::layout::TABLE_LEN` half-step pairs); a
+/// longer period is refused with the field named, and the context still works afterwards.
+#[test]
+fn steps_per_period_beyond_the_forcing_table_is_refused_on_the_gpu() {
+    let s = kp_sweep(9000.0, 12000.0, 3, X0::Rest);
+    let n = maglev_bif::gpu::layout::TABLE_LEN as u32 + 1;
+    let e = engine(Precision::F32)
+        .run_orbits(&s, &measure(Observable::U, n, 2, 6, 6), &Progress::hidden())
+        .unwrap_err();
+    assert!(e.to_string().contains("measure.steps_per_period"), "{e}");
+    run(
+        &engine(Precision::F32),
+        &s,
+        &measure(Observable::U, 100, 2, 6, 6),
+    );
+}
+
 /// A run whose cancel flag is set stops with `Interrupted` on both backends.
 #[test]
 fn cancelled_runs_are_interrupted() {

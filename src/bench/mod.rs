@@ -36,7 +36,8 @@ impl Default for BenchSize {
 impl BenchSize {
     /// The benchmark sweep and measure of this size.
     pub fn sweep(&self) -> Result<(Sweep, OrbitMeasure)> {
-        crate::model::check_range("--size", self.columns as f64, 1.0, 1e6)?;
+        let most = crate::sweep::MAX_COLUMNS as f64;
+        crate::model::check_range("--size", self.columns as f64, 1.0, most)?;
         crate::model::check_range("--periods", self.periods as f64, 17.0, 1e5)?;
         let sweep = Sweep {
             variant: Variant::Linearized,
@@ -126,12 +127,12 @@ pub fn run_bench(
         tuning: Tuning::default(),
     };
     // Warm-up: compiles the pipelines outside the timed run.
-    let (small, _) = BenchSize {
+    let (small, small_measure) = BenchSize {
         columns: 1,
         periods: 17,
     }
     .sweep()?;
-    gpu.run_orbits(&small, &measure, &Progress::hidden())?;
+    gpu.run_orbits(&small, &small_measure, &Progress::hidden())?;
     let gpu_t = time(&gpu, &sweep, &measure)?;
     let cpu_t = time(&Engine::Cpu, &sweep, &measure)?;
     let cpu_single = if single_thread {

@@ -146,6 +146,20 @@ pub fn run_lyapunov(
             )),
         });
     }
+    // The log-growth is kept as a mantissa times 2^exponent with an i32 exponent; each
+    // averaged period adds at most the precision's exponent range to it.
+    let per_period: u64 = if precision == Precision::F64 {
+        1075
+    } else {
+        150
+    };
+    if s.samples as u64 * per_period > i32::MAX as u64 {
+        return Err(Error::OutOfRange {
+            field: "periods".into(),
+            value: s.samples.to_string(),
+            allowed: on_gpu(format!("at most {}", i32::MAX as u64 / per_period)),
+        });
+    }
     if job.x0.is_empty() {
         return Err(Error::invalid("x0", "give at least one initial state"));
     }

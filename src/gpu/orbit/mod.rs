@@ -65,6 +65,14 @@ pub fn run_orbits(
 ) -> Result<OrbitResult> {
     sweep.validate("sweep")?;
     measure.validate("measure", sweep.x.steps)?;
+    // The forcing table holds 2 N half-step values in a fixed-size uniform buffer.
+    crate::model::check_range(
+        "measure.steps_per_period",
+        measure.strobe.steps_per_period as f64,
+        4.0,
+        crate::gpu::layout::TABLE_LEN as f64,
+    )
+    .map_err(|e| e.map_allowed(|a| format!("{a} on the GPU backend (the CPU has no limit)")))?;
     if sweep.x0 == X0::Continue {
         return Err(Error::Unsupported(
             "x0 = continue (continuation) runs on the CPU only; pass --backend cpu".into(),
