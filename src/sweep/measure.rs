@@ -218,7 +218,8 @@ pub fn auto_range(extents: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let pad = (0.05 * (hi - lo)).max(0.01 * lo.abs().max(hi.abs()));
-    let pad = if pad > 0.0 { pad } else { 1.0 };
+    // A floor keeps bins / span finite in f32 for near-constant, tiny observables.
+    let pad = if pad > 0.0 { pad.max(1e-9) } else { 1.0 };
     (lo - pad, hi + pad)
 }
 
@@ -246,6 +247,7 @@ mod tests {
         assert_eq!(auto_range([(200.0, 200.0)]), (198.0, 202.0));
         assert_eq!(auto_range([(100.0, 101.0)]), (98.99, 102.01));
         assert_eq!(auto_range([(0.0, 0.0)]), (-1.0, 1.0));
+        assert_eq!(auto_range([(1e-36, 1e-36)]), (1e-36 - 1e-9, 1e-36 + 1e-9));
         assert_eq!(auto_range(std::iter::empty()), (-1.0, 1.0));
         // 400 instances in [0, 1] and 2 wild ones: the 0.5 % (2) most extreme are ignored.
         let mut many: Vec<(f64, f64)> = (0..400).map(|_| (0.0, 1.0)).collect();
