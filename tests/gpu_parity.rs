@@ -73,8 +73,24 @@ fn tail_rel_diff(a: &OrbitResult, b: &OrbitResult, i: usize) -> f64 {
     d / scale
 }
 
+/// Scale of each stroboscopic observable (u, u', v, v') at a fixed point `w`: the displacement
+/// for u and v, Omega times it for the velocities. f32 rounds a velocity relative to its size
+/// over the orbit (about Omega times the displacement), not to its value at the strobe phase,
+/// which can pass near zero (v' = -0.4555 at kp = 9000 while |v| Omega = 63).
+fn observable_scales(w: &[f64; 4]) -> [f64; 4] {
+    let omega = Params::default().get("Omega").unwrap();
+    [
+        w[0].abs(),
+        omega * w[0].abs(),
+        w[2].abs(),
+        omega * w[2].abs(),
+    ]
+}
+
 /// Oracle: MODEL.md §7.9 (kp = 9000 and 12000 are P1 with the given stroboscopic points)
-/// and the f64 CPU backend; f32 on the GPU must agree with both to 1e-3 relative.
+/// and the f64 CPU backend. f32 on the GPU agrees with the CPU to 1e-5 of each observable's
+/// own scale (measured: at most 2.4e-6), and with MODEL.md to its printed precision (half a
+/// unit of the 4th decimal) plus that same f32 allowance.
 #[test]
 fn gpu_f32_matches_cpu_and_model_md_at_p1_points() {
     let want: [[f64; 4]; 2] = [
@@ -89,28 +105,31 @@ fn gpu_f32_matches_cpu_and_model_md_at_p1_points() {
         let g = run(&engine(Precision::F32), &s, &m);
         let c = run(&Engine::Cpu, &s, &m);
         for (col, w) in want.iter().enumerate() {
-            let scale = w.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            let f32_tol = 1e-5 * observable_scales(w)[k];
             assert_eq!(g.status[col], Status::Ok);
             assert_eq!(g.apparent_period(col), Some(1), "{obs:?} {:?}", g.tail[col]);
             let (gv, cv) = (*g.tail[col].last().unwrap(), *c.tail[col].last().unwrap());
             assert!(
-                (gv - cv).abs() < 1e-3 * scale,
+                (gv - cv).abs() < f32_tol,
                 "{obs:?} col {col}: gpu {gv} cpu {cv}"
             );
             assert!(
-                (gv - w[k]).abs() < 1e-3 * scale,
+                (gv - w[k]).abs() < 0.5e-4 + f32_tol,
                 "{obs:?} col {col}: gpu {gv}"
             );
         }
     }
 }
 
-/// Oracle: MODEL.md §7.9, the P2 alternation u_P = 27.0194 / 1.0384 at kp = 7640.
+/// Oracle: MODEL.md §7.9, the P2 alternation u_P = 27.0194 / 1.0384 at kp = 7640: the CPU
+/// (f64) rounds to the printed values (half a unit of the 4th decimal), f32 on the GPU is
+/// allowed 1e-5 of |u| more (its samples scatter by 6e-5 around the CPU's).
 #[test]
 fn period_two_alternation_at_kp_7640_on_gpu_and_cpu() {
     let s = kp_sweep(7640.0, 7640.0, 1, X0::Rest);
     let m = measure(Observable::U, 400, 1000, 8, 8);
-    for (e, tol) in [(engine(Precision::F32), 1e-3), (Engine::Cpu, 1e-4)] {
+    for (e, f32_allowance) in [(engine(Precision::F32), 1e-5 * 27.0194), (Engine::Cpu, 0.0)] {
+        let tol = 0.5e-4 + f32_allowance;
         let r = run(&e, &s, &m);
         assert_eq!(
             r.apparent_period(0),
@@ -121,17 +140,10 @@ fn period_two_alternation_at_kp_7640_on_gpu_and_cpu() {
         );
         let t = &r.tail[0];
         let (hi, lo) = (t[7].max(t[6]), t[7].min(t[6]));
-        assert!(
-            (hi - 27.0194).abs() < tol * 27.0194,
-            "{}: high {hi}",
-            e.describe()
-        );
-        assert!(
-            (lo - 1.0384).abs() < tol * 27.0194,
-            "{}: low {lo}",
-            e.describe()
-        );
-        assert!((t[5] - t[7]).abs() < tol * 27.0194, "alternation: {t:?}");
+        assert!((hi - 27.0194).abs() <= tol, "{}: high {hi}", e.describe());
+        assert!((lo - 1.0384).abs() <= tol, "{}: low {lo}", e.describe());
+        let settled = 2.0 * f32_allowance + 1e-9 * 27.0194;
+        assert!((t[5] - t[7]).abs() <= settled, "alternation: {t:?}");
     }
 }
 
@@ -348,13 +360,14 @@ fn full_sweep(f0: f64) -> Sweep {
 }
 
 /// Oracle: the f64 CPU backend at a small amplitude (F0 = 30 kN, MODEL.md §7.6: steady, far
-/// from the rail): f32 to 1e-3, f64 to 1e-10 relative, for the frame displacement in metres.
+/// from the rail): f32 to 1e-5 (its samples scatter by 2e-6 of |x| around the CPU's), f64
+/// to 1e-10 relative, for the frame displacement in metres.
 #[test]
 fn full_model_on_gpu_matches_cpu_at_30_kn() {
     let s = full_sweep(3e4);
     let m = measure(Observable::X, 400, 300, 8, 8);
     let c = run(&Engine::Cpu, &s, &m);
-    for (p, tol) in [(Precision::F32, 1e-3), (Precision::F64, 1e-10)] {
+    for (p, tol) in [(Precision::F32, 1e-5), (Precision::F64, 1e-10)] {
         let g = run(&engine(p), &s, &m);
         for i in 0..2 {
             assert_eq!(c.apparent_period(i), Some(1));

@@ -197,9 +197,12 @@ impl System<1> for Blowup {
     }
 }
 
-/// Oracle: the analytic blow-up time. Both integrators stop with `Diverged` within 1e-3 of
-/// t = 1 - 1e-6 and return the last finite state; without a stop condition DOPRI5 fails with
-/// a step-size underflow located at the singularity.
+/// Oracle: the analytic blow-up time t_hit = 1 - 1e-6 (|x| = 1e6). Both integrators stop with
+/// `Diverged` at their resolution and return the last finite state: RK4 (h = 1e-5) within two
+/// steps after t_hit (its iterate lags the exact solution near the pole, so the grid point
+/// t = 1 may still read 8e5), DOPRI5 within 1e-7 after it (its steps there are ~1e-8, forced
+/// by rtol against a solution that changes on the scale 1 - t = 1e-6). Without a stop
+/// condition DOPRI5 fails with a step-size underflow located at the singularity.
 #[test]
 fn blow_up_is_reported_with_its_time() {
     let sys = Blowup { bound: Some(1e6) };
@@ -209,7 +212,7 @@ fn blow_up_is_reported_with_its_time() {
     match out {
         Outcome::Stopped { stop, t } => {
             assert_eq!(stop, Stop::Diverged);
-            assert!((t - t_hit).abs() < 1e-3, "rk4 stopped at {t}");
+            assert!(t > t_hit && t <= t_hit + 2e-5, "rk4 stopped at {t}");
         }
         Outcome::Completed => panic!("rk4 did not stop"),
     }
@@ -222,13 +225,16 @@ fn blow_up_is_reported_with_its_time() {
     match out {
         Outcome::Stopped { stop, t } => {
             assert_eq!(stop, Stop::Diverged);
-            assert!((t - t_hit).abs() < 1e-3, "dopri5 stopped at {t} ({stats})");
+            assert!(
+                t >= t_hit && t < t_hit + 1e-7,
+                "dopri5 stopped at {t} ({stats})"
+            );
         }
         Outcome::Completed => panic!("dopri5 did not stop"),
     }
     assert!(s[0].is_finite() && s[0] <= 1e6);
     match d.integrate(&Blowup { bound: None }, 0.0, s0, 2.0, &[], |_, _| {}) {
-        Err(Error::IntegrationFailed { t, .. }) => assert!((t - 1.0).abs() < 1e-3, "t = {t}"),
+        Err(Error::IntegrationFailed { t, .. }) => assert!((t - 1.0).abs() < 1e-6, "t = {t}"),
         other => panic!("expected a step-size underflow, got {other:?}"),
     }
 }

@@ -7,11 +7,11 @@
 //! h = 1e-3 in tau (55 us; relative error far below 1e-6 here, see tests/integrate.rs), and
 //! every step is sampled.
 //!
-//! Sign convention found while writing these tests (see the free-response and shock tests):
-//! the table's full-model numbers for "x0 = 0.5 mm" and "1000 kN shock" are reproduced with
-//! the displacement and the force pointing AWAY from the rail (x0 = -0.5 mm, shock -1000 kN
-//! in the z-up convention of MODEL.md §2.6 that the model uses); toward the rail they are not.
-//! The linearised model is odd-symmetric, so its numbers hold for either sign.
+//! Sign convention: MODEL.md §7.6 states that the numbers of §7.6 and §7.7 were computed with
+//! x positive away from the rail; in the z-up form of §2.6 that the model uses, its initial
+//! displacement is x0 = -0.5 mm and its shock force points away from the rail (-1000 kN).
+//! The tests follow that stated convention. The linearised model is odd-symmetric, so its
+//! numbers hold for either sign.
 
 use crate::common::params;
 use maglev_bif::integrate::{integrate_rk4, Driven, Outcome};
@@ -84,10 +84,8 @@ fn assert_table(what: &str, got: f64, want: f64, unit: f64) {
     );
 }
 
-/// Oracle: MODEL.md §7.6, free responses from 0.5 mm, |x| max over [9, 10] s (full /
-/// linear). The full-model column is matched from 0.5 mm away from the rail (x0 = -0.5 mm);
-/// from +0.5 mm the full model gives 0.4934 / 0.03002 / 1.8065e-6 mm instead of 0.489 /
-/// 0.0298 / 1.790e-6, outside the table's rounding.
+/// Oracle: MODEL.md §7.6, free responses from 0.5 mm away from the rail (x0 = -0.5 mm in
+/// the z-up form, as §7.6 states), |x| max over [9, 10] s (full / linear).
 #[test]
 fn free_responses_of_full_and_linear_models_match_table_7_6() {
     let cases = [
@@ -215,11 +213,11 @@ fn hopf_point_is_kd_zero_without_secondary_damping() {
 
 /// Oracle: MODEL.md §7.7, peak |x| after a 1000 kN rectangular shock at 1 s (F0 = 0), linear /
 /// full: kd = -0.9: 5 ms 4.0 / 3.3, 10 ms 7.9 / 6.9 mm; kd = 1: 3.9 / 3.2, 7.7 / 6.7;
-/// kd = 20: 3.2 / 2.6, 6.2 / 5.3; no contact. Matched with the force pointing away from the
-/// rail (shock_force = -1000 kN). Pushed toward the rail for 10 ms (+1000 kN) the full model
-/// reaches 9.97 mm and touches the rail 4 ms after the pulse: physical, since the magnet can
-/// at most switch off (restoring force <= W) while the gap shrinks, so §7.7's "no contact"
-/// holds only for a downward shock.
+/// kd = 20: 3.2 / 2.6, 6.2 / 5.3; no contact. The force points away from the rail
+/// (shock_force = -1000 kN), as §7.6 states for these numbers. The peaks must round to the
+/// printed 0.1 mm (within 0.05 mm): every step is sampled (55 us, against a rise time of
+/// several ms), so the table's rounding is all the difference allowed. And as §7.6 says, the
+/// same shock toward the rail (+1000 kN, 10 ms) makes the full model reach the rail.
 #[test]
 fn shock_peaks_match_table_7_7() {
     let cases = [
@@ -230,6 +228,12 @@ fn shock_peaks_match_table_7_7() {
         (20.0, 0.005, 3.2, 2.6),
         (20.0, 0.010, 6.2, 5.3),
     ];
+    let rounds_to = |what: String, got: f64, want: f64| {
+        assert!(
+            (got - want).abs() <= 0.05,
+            "{what}: got {got} mm, table {want} mm"
+        );
+    };
     for (kd, duration, linear, full) in cases {
         let p = params(&[
             ("kd", kd),
@@ -241,14 +245,22 @@ fn shock_peaks_match_table_7_7() {
         let f = Response::simulate(Variant::Full, &p, State::zeros(), 3.0);
         assert_eq!(f.outcome, Outcome::Completed, "kd {kd}, {duration} s");
         let what = format!("kd {kd}, {duration} s");
-        assert_table(
-            &format!("linear, {what}"),
-            l.max_abs_x(0.0, 3.0),
-            linear,
-            0.1,
-        );
-        assert_table(&format!("full, {what}"), f.max_abs_x(0.0, 3.0), full, 0.1);
+        rounds_to(format!("linear, {what}"), l.max_abs_x(0.0, 3.0), linear);
+        rounds_to(format!("full, {what}"), f.max_abs_x(0.0, 3.0), full);
     }
+    let p = params(&[("F0", 0.0), ("shock_force", 1e6), ("shock_duration", 0.010)]);
+    let f = Response::simulate(Variant::Full, &p, State::zeros(), 3.0);
+    assert!(
+        matches!(
+            f.outcome,
+            Outcome::Stopped {
+                stop: Stop::Contact,
+                ..
+            }
+        ),
+        "shock toward the rail: {:?}",
+        f.outcome
+    );
 }
 
 /// Oracle: MODEL.md §7.7, the 2 mm, 0.2 s track bump at 1 s (kd = 20, F0 = 0): the frame

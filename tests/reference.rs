@@ -20,11 +20,13 @@ fn strobe(kp: f64, f0: f64, kd: f64) -> Vec<State> {
     samples
 }
 
-fn assert_close(got: &State, want: [f64; 4], rel: f64) {
-    let scale = want.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+/// Asserts that every component of `got` rounds to the printed `want`: |got - want| is at
+/// most half a unit (`unit`) of the last printed decimal. Our side is the same RK4 (h = T/400)
+/// in f64, so the only difference left is MODEL.md's rounding.
+fn assert_rounds_to(got: &State, want: [f64; 4], unit: f64) {
     for i in 0..4 {
         assert!(
-            (got[i] - want[i]).abs() <= rel * scale,
+            (got[i] - want[i]).abs() <= 0.5 * unit,
             "component {i}: got {} want {} (state {got:?})",
             got[i],
             want[i]
@@ -32,21 +34,23 @@ fn assert_close(got: &State, want: [f64; 4], rel: f64) {
     }
 }
 
-/// Oracle: MODEL.md §7.9 (RK4 h = T/400 checked against adaptive 8th order there).
+/// Oracle: MODEL.md §7.9 (RK4 h = T/400 checked against adaptive 8th order there), to its
+/// printed precision.
 #[test]
 fn stroboscopic_fixed_points_match_model_md() {
     let s = strobe(9000.0, 1.1e7, -0.9);
     assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
-    assert_close(&s[63], [16.8263, 2.9437, -18.5548, -0.4555], 1e-4);
+    assert_rounds_to(&s[63], [16.8263, 2.9437, -18.5548, -0.4555], 1e-4);
     let s = strobe(12000.0, 1.1e7, -0.9);
     assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
-    assert_close(&s[63], [9.2533, 0.7634, -9.6425, 0.5834], 1e-4);
+    assert_rounds_to(&s[63], [9.2533, 0.7634, -9.6425, 0.5834], 1e-4);
     let s = strobe(7600.0, 2e6, -0.9);
     assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
-    assert_close(&s[63], [6.23960, 1.90904, -6.44781, -1.06082], 1e-4);
+    assert_rounds_to(&s[63], [6.23960, 1.90904, -6.44781, -1.06082], 1e-5);
 }
 
-/// Oracle: MODEL.md §7.9, the P2 alternation u_P = 27.0194 / 1.0384 at kp = 7640.
+/// Oracle: MODEL.md §7.9, the P2 alternation u_P = 27.0194 / 1.0384 at kp = 7640, to its
+/// printed precision (half a unit of the 4th decimal).
 #[test]
 fn period_two_alternation_at_kp_7640() {
     let s = strobe(7640.0, 1.1e7, -0.9);
@@ -56,6 +60,6 @@ fn period_two_alternation_at_kp_7640() {
     } else {
         (s[62][0], s[63][0])
     };
-    assert!((hi - 27.0194).abs() < 27.0194 * 1e-4, "high branch {hi}");
-    assert!((lo - 1.0384).abs() < 27.0194 * 1e-4, "low branch {lo}");
+    assert!((hi - 27.0194).abs() <= 0.5e-4, "high branch {hi}");
+    assert!((lo - 1.0384).abs() <= 0.5e-4, "low branch {lo}");
 }
