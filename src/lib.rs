@@ -27,6 +27,7 @@ pub mod bench;
 pub mod cli;
 pub mod engine;
 pub mod error;
+pub mod expr;
 pub mod gpu;
 pub mod integrate;
 pub mod model;
