@@ -24,6 +24,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod cancel;
 pub mod cli;
 pub mod engine;
 pub mod error;

@@ -7,7 +7,7 @@ fn main() {
     let cli = maglev_bif::cli::Cli::parse();
     if let Err(e) = maglev_bif::cli::run(cli) {
         eprintln!("error: {e}");
-        std::process::exit(e.exit_code());
+        std::process::exit(maglev_bif::cli::exit_code(&e));
     }
 }
 

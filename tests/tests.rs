@@ -12,6 +12,7 @@ mod integrate;
 mod lyapunov;
 mod model;
 mod reference;
+mod reliability;
 mod render;
 mod scenes;
 mod shaders;

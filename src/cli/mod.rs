@@ -5,12 +5,13 @@ mod bench;
 mod lyapunov;
 mod params;
 mod render;
+mod signals;
 
 pub use bench::BenchArgs;
 pub use lyapunov::{LyapunovArgs, ModelArg};
 
 use crate::engine::{Backend, Precision};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -87,6 +88,15 @@ pub struct StabilityArgs {
     /// Print one JSON object (fields a, hurwitz, eigenvalues, stable, kd_crit, hopf_omega ...).
     #[arg(long)]
     pub json: bool,
+}
+
+/// The process exit code for `e`: [`Error::exit_code`], except that an interruption reports
+/// the signal (130 for SIGINT, 143 for SIGTERM).
+pub fn exit_code(e: &Error) -> i32 {
+    match e {
+        Error::Interrupted => signals::exit_code(),
+        e => e.exit_code(),
+    }
 }
 
 /// Runs a parsed command line.

@@ -1,36 +1,30 @@
-//! `maglev-bif render`: scene -> figure -> PNG + CSV + resolved scene, written atomically.
+//! `maglev-bif render`: scene -> figure -> PNG + CSV + resolved scene, written as one output set.
 
 use super::RenderArgs;
+use crate::cancel::checkpoint;
 use crate::error::{Error, Result};
 use crate::plots::{build, RunContext};
 use crate::scene::{resolved_toml, Scene};
+use std::collections::HashMap;
 use std::io::IsTerminal;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::path::Path;
 
 /// Renders every scene of `args` (or the embedded default).
+///
+/// Every scene is loaded and validated, output stems checked for duplicates and the output
+/// folder checked for writing before any scene runs. Scenes then run in order, each
+/// written as one output set; an interruption stops at the next checkpoint, so the scene in
+/// progress writes nothing and later scenes do not run (sets committed before stay).
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let cancel = Arc::new(AtomicBool::new(false));
-    let flag = cancel.clone();
-    // The first Ctrl-C asks sweeps to stop between chunks (nothing is written); a second one
-    // exits at once, for the kinds that do not poll the flag. Nothing is on disk before the
-    // final atomic write either way. A second handler cannot be installed (tests call run
-    // twice in one process): ignore that error.
-    let _ = ctrlc::set_handler(move || {
-        if flag.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("interrupting (Ctrl-C again to quit at once); no output will be written");
-    });
     let ctx = RunContext {
         backend: args.backend,
         precision: args.precision,
         adapter: args.adapter.clone(),
         progress: !args.quiet && std::io::stderr().is_terminal(),
         points: args.points,
-        cancel,
+        cancel: super::signals::cancel_flag(),
     };
-    let paths: Vec<Option<&std::path::Path>> = if args.scenes.is_empty() {
+    let paths: Vec<Option<&Path>> = if args.scenes.is_empty() {
         vec![None]
     } else {
         args.scenes.iter().map(|p| Some(p.as_path())).collect()
@@ -40,7 +34,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .iter()
         .map(|p| Scene::load(*p, &args.set))
         .collect::<Result<_>>()?;
+    check_unique_stems(&scenes, &paths)?;
+    check_out_folder(&args.out)?;
+    crate::output::sweep_stale(&args.out);
     for mut scene in scenes {
+        checkpoint(&ctx.cancel, "scene")?;
         if let Some(b) = ctx.backend {
             scene.backend = b;
         }
@@ -55,16 +53,57 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-/// Builds, draws and writes one scene; returns the written paths.
+/// Two scenes of one invocation may not share an output stem (their sets would replace
+/// each other).
+fn check_unique_stems(scenes: &[Scene], paths: &[Option<&Path>]) -> Result<()> {
+    let name = |p: &Option<&Path>| p.map_or("<default scene>".into(), |p| p.display().to_string());
+    let mut seen: HashMap<&str, usize> = HashMap::new();
+    for (i, scene) in scenes.iter().enumerate() {
+        if let Some(&j) = seen.get(scene.output.as_str()) {
+            return Err(Error::invalid(
+                "output",
+                format!(
+                    "\"{}\" is the output stem of both {} and {}; give each scene its own `output`",
+                    scene.output,
+                    name(&paths[j]),
+                    name(&paths[i])
+                ),
+            ));
+        }
+        seen.insert(&scene.output, i);
+    }
+    Ok(())
+}
+
+/// `--out` must be a folder this process can write into (created if missing); checked
+/// before any compute.
+fn check_out_folder(out: &Path) -> Result<()> {
+    let field = |message: String| Error::invalid("--out", message);
+    if out.exists() && !out.is_dir() {
+        return Err(field(format!(
+            "'{}' is a file, not a folder",
+            out.display()
+        )));
+    }
+    std::fs::create_dir_all(out)
+        .map_err(|e| field(format!("cannot create the folder '{}': {e}", out.display())))?;
+    let probe = out.join(format!(".maglev-bif-probe-{}", std::process::id()));
+    std::fs::File::create(&probe)
+        .map_err(|e| field(format!("cannot write into '{}': {e}", out.display())))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Builds, draws and writes one scene; returns the written paths. The cancel flag is
+/// checked after each phase and before each file is written.
 fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Vec<String>> {
     let rendered = build(scene, ctx)?;
-    if ctx.cancel.load(Ordering::SeqCst) {
-        return Err(Error::Interrupted);
-    }
+    checkpoint(&ctx.cancel, "sweep")?;
     let mut provenance = vec![("backend_used".to_string(), describe_backend(scene))];
     provenance.extend(rendered.provenance.iter().cloned());
     let resolved = resolved_toml(scene, &provenance)?;
     let canvas = crate::render::draw(&rendered.figure, scene.image.width, scene.image.height);
+    checkpoint(&ctx.cancel, "drawing")?;
     let software = concat!("maglev-bif ", env!("CARGO_PKG_VERSION"));
     let png = crate::output::png_bytes(
         &canvas,
@@ -74,6 +113,7 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
             ("maglev-bif.scene", &resolved),
         ],
     );
+    checkpoint(&ctx.cancel, "encoding")?;
     let stem = &scene.output;
     let mut files = vec![
         (format!("{stem}.png"), png),
@@ -86,7 +126,7 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
             .iter()
             .map(|(suffix, b)| (format!("{stem}{suffix}"), b.clone())),
     );
-    let paths = crate::output::write_atomic(&args.out, &files)?;
+    let paths = crate::output::write_set(&args.out, stem, &files, &ctx.cancel)?;
     if !args.quiet {
         for line in &rendered.summary {
             eprintln!("{stem}: {line}");

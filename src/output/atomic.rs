@@ -1,79 +1,287 @@
-//! Writing a run's files all or nothing: each goes to a temp file in the target directory,
-//! is synced, and only when all are written are they renamed into place.
+//! Output sets as transactions: the files of one run (any list of file name and bytes)
+//! replace the previous set of the same stem whole, or not at all.
+//!
+//! A set `<stem>` is its files plus a hidden manifest `.<stem>.set` naming them. Writing a
+//! set: every file goes to a temp file `.<name>.tmp-<pid>-<n>` in the target folder and is
+//! synced; then, under one lock, each existing file of the old set (the names of the new set
+//! and those of the old manifest) is moved aside to `.<name>.bak-<pid>-<n>`, the temp files
+//! are renamed into place and the folder is synced; only then are the moved-aside files
+//! removed. Any failure or an interruption before the commit restores the old set exactly.
+//! Leftovers of a process that died (SIGKILL) are swept by [`sweep_stale`].
 
-use std::collections::HashSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{self, File};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
 
+use crate::cancel::checkpoint;
 use crate::{Error, Result};
 
 /// Distinguishes temp files of concurrent calls within one process.
 static CALLS: AtomicU64 = AtomicU64::new(0);
 
-/// Writes `files` (file name, bytes) into `dir` (created if needed) and returns their paths.
-///
-/// Every file is first written to `.<name>.tmp-<pid>-<n>` in `dir` and synced; then all are
-/// renamed to their names (replacing existing files) and the directory is synced. If any
-/// step fails, the temp files and the files already renamed by this call are removed, so a
-/// failed call leaves none of its files behind (an existing file it had replaced is gone).
+/// Files of this process that are not (yet) part of a committed set, by transaction: temp
+/// files to remove and moved-aside originals to restore. The commit holds the lock, so an
+/// abandon waits for a commit in progress to finish.
+static PENDING: Mutex<BTreeMap<u64, Vec<Pending>>> = Mutex::new(BTreeMap::new());
+
+/// A file on disk that a transaction in progress owns.
+#[derive(Debug, Clone)]
+enum Pending {
+    /// A written temp file.
+    Temp(PathBuf),
+    /// An original moved aside to `backup`, to go back to `target` on failure.
+    Moved { backup: PathBuf, target: PathBuf },
+}
+
+/// Longest file name most file systems accept, in bytes.
+const NAME_MAX: usize = 255;
+
+/// Room the temp and backup names need beyond the file name: `.` + `.tmp-` + pid (at most 10
+/// digits) + `-` + counter (at most 20 digits).
+pub const NAME_DECORATION: usize = 1 + 5 + 10 + 1 + 20;
+
+/// Longest file name of a set member, so that its temp and backup names still fit.
+pub const MAX_FILE_NAME: usize = NAME_MAX - NAME_DECORATION;
+
+/// The manifest of set `stem`.
+fn manifest_name(stem: &str) -> String {
+    format!(".{stem}.set")
+}
+
+/// Writes the output set `stem` into `dir` (created if needed) and returns the paths of its
+/// files. `files` are (file name, bytes); the set replaces the previous set of `stem` whole:
+/// files the old manifest names and the new set does not produce are removed. `cancel` is
+/// checked before each file is written and before the commit.
 ///
 /// # Errors
-/// [`Error::Invalid`] for a name that is empty, `.`/`..`, contains a path separator, or
-/// appears twice; [`Error::Io`] with the path involved for any file-system failure.
-pub fn write_atomic(dir: &Path, files: &[(String, Vec<u8>)]) -> Result<Vec<PathBuf>> {
-    let mut seen = HashSet::new();
+/// [`Error::Invalid`] for a name that is empty, `.`/`..`, hidden, contains a path separator,
+/// is longer than [`MAX_FILE_NAME`] bytes or appears twice, and for a target that is a
+/// folder; [`Error::Interrupted`] when `cancel` is set; [`Error::Io`] with the path involved
+/// for any file-system failure. On every error the folder holds the old set unchanged.
+pub fn write_set(
+    dir: &Path,
+    stem: &str,
+    files: &[(String, Vec<u8>)],
+    cancel: &AtomicBool,
+) -> Result<Vec<PathBuf>> {
+    let mut seen = BTreeSet::new();
     for (name, _) in files {
-        let bad =
-            name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\', '\0']);
-        if bad || !seen.insert(name) {
+        check_name(name)?;
+        if !seen.insert(name.as_str()) {
             return Err(Error::invalid(
                 "output file name",
-                format!("'{name}' must be a plain, unique file name (no path separators)"),
+                format!("'{name}' appears twice in one output set"),
             ));
         }
     }
-    fs::create_dir_all(dir).map_err(|source| Error::Io {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    check_name(stem)?;
+    fs::create_dir_all(dir).map_err(|source| io(dir, source))?;
+    let manifest = manifest_name(stem);
+    let mut listing: String = files.iter().map(|(n, _)| format!("{n}\n")).collect();
+    listing.insert_str(0, "# maglev-bif output set: the files written together\n");
+    let mut all: Vec<(&str, &[u8])> = files
+        .iter()
+        .map(|(n, b)| (n.as_str(), b.as_slice()))
+        .collect();
+    all.push((&manifest, listing.as_bytes()));
+    for (name, _) in &all {
+        let target = dir.join(name);
+        if target.is_dir() {
+            return Err(Error::invalid(
+                "output file name",
+                format!(
+                    "{} is a folder; move it away or choose another output stem or --out",
+                    target.display()
+                ),
+            ));
+        }
+    }
     let call = CALLS.fetch_add(1, Ordering::Relaxed);
     let pid = std::process::id();
-    let mut temps: Vec<PathBuf> = Vec::with_capacity(files.len());
-    let mut finals: Vec<PathBuf> = Vec::with_capacity(files.len());
-    let undo = |temps: &[PathBuf], done: &[PathBuf]| {
-        for p in temps.iter().chain(done) {
-            let _ = fs::remove_file(p);
-        }
-    };
-    for (name, bytes) in files {
-        let tmp = dir.join(format!(".{name}.tmp-{pid}-{call}"));
-        temps.push(tmp.clone());
-        if let Err(source) = write_synced(&tmp, bytes) {
-            undo(&temps, &[]);
-            return Err(Error::Io { path: tmp, source });
-        }
-    }
-    for (i, (name, _)) in files.iter().enumerate() {
-        let target = dir.join(name);
-        if let Err(source) = fs::rename(&temps[i], &target) {
-            undo(&temps[i..], &finals);
-            return Err(Error::Io {
-                path: target,
-                source,
-            });
-        }
-        finals.push(target);
-    }
-    if let Err(source) = sync_dir(dir) {
-        undo(&[], &finals);
-        return Err(Error::Io {
-            path: dir.to_path_buf(),
-            source,
+    let mut temps = Vec::with_capacity(all.len());
+    for (name, bytes) in &all {
+        let result = checkpoint(cancel, "write").and_then(|()| {
+            let tmp = dir.join(format!(".{name}.tmp-{pid}-{call}"));
+            // Under the lock, so that a quit on a second signal removes it once written.
+            lock()
+                .entry(call)
+                .or_default()
+                .push(Pending::Temp(tmp.clone()));
+            write_synced(&tmp, bytes).map_err(|source| io(&tmp, source))?;
+            Ok(tmp)
         });
+        match result {
+            Ok(tmp) => temps.push(tmp),
+            Err(e) => {
+                undo(&mut lock().remove(&call).unwrap_or_default());
+                return Err(e);
+            }
+        }
     }
-    Ok(finals)
+    // Stale members: named by the old manifest, not produced now.
+    let stale: Vec<String> = fs::read_to_string(dir.join(&manifest))
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.starts_with('#') && check_name(l).is_ok() && !seen.contains(l))
+        .map(str::to_string)
+        .collect();
+    if let Err(e) = checkpoint(cancel, "commit") {
+        undo(&mut lock().remove(&call).unwrap_or_default());
+        return Err(e);
+    }
+    let mut registry = lock();
+    let mut pending = registry.remove(&call).unwrap_or_default();
+    // Checked again under the lock: a signal handled meanwhile wins over the commit.
+    let result = match cancel.load(Ordering::SeqCst) {
+        true => Err(Error::Interrupted),
+        false => commit(dir, &all, &temps, &stale, pid, call, &mut pending),
+    };
+    if result.is_err() {
+        undo(&mut pending);
+        return result.map(|()| vec![]);
+    }
+    // Committed: the moved-aside originals are no longer needed.
+    for p in pending.drain(..) {
+        if let Pending::Moved { backup, .. } = p {
+            let _ = fs::remove_file(backup);
+        }
+    }
+    Ok(files.iter().map(|(n, _)| dir.join(n)).collect())
+}
+
+/// Moves the old files aside, renames the temps into place and syncs the folder; records
+/// each step in `pending` so that [`undo`] can reverse it.
+fn commit(
+    dir: &Path,
+    all: &[(&str, &[u8])],
+    temps: &[PathBuf],
+    stale: &[String],
+    pid: u32,
+    call: u64,
+    pending: &mut Vec<Pending>,
+) -> Result<()> {
+    let olds = all
+        .iter()
+        .map(|(n, _)| *n)
+        .chain(stale.iter().map(String::as_str));
+    for name in olds {
+        let target = dir.join(name);
+        if fs::symlink_metadata(&target).is_err() {
+            continue;
+        }
+        let backup = dir.join(format!(".{name}.bak-{pid}-{call}"));
+        fs::rename(&target, &backup).map_err(|source| io(&target, source))?;
+        pending.push(Pending::Moved { backup, target });
+    }
+    for ((name, _), tmp) in all.iter().zip(temps) {
+        let target = dir.join(name);
+        fs::rename(tmp, &target).map_err(|source| io(&target, source))?;
+        // The temp is now the target: on undo, remove the target instead.
+        for p in pending.iter_mut() {
+            if matches!(p, Pending::Temp(t) if t == tmp) {
+                *p = Pending::Temp(target.clone());
+            }
+        }
+    }
+    sync_dir(dir).map_err(|source| io(dir, source))
+}
+
+/// Reverses a transaction: removes its temp (or already renamed) files, then moves the
+/// originals back.
+fn undo(pending: &mut Vec<Pending>) {
+    for p in pending.iter() {
+        if let Pending::Temp(t) = p {
+            let _ = fs::remove_file(t);
+        }
+    }
+    for p in pending.drain(..) {
+        if let Pending::Moved { backup, target } = p {
+            let _ = fs::rename(backup, target);
+        }
+    }
+}
+
+/// Removes this process's temp files and restores anything a transaction in progress moved
+/// aside; waits for a commit in progress. For a quit on a second signal.
+pub fn abandon_pending() {
+    for (_, mut pending) in std::mem::take(&mut *lock()) {
+        undo(&mut pending);
+    }
+}
+
+fn lock() -> std::sync::MutexGuard<'static, BTreeMap<u64, Vec<Pending>>> {
+    PENDING.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Removes temp files `.<name>.tmp-<pid>-<n>` in `dir` whose process is gone, and moves
+/// such a process's `.<name>.bak-<pid>-<n>` back to `<name>` where that is missing (else
+/// removes it). Returns how many files it touched. Only on Linux, where `/proc` tells which
+/// processes live; elsewhere it touches nothing.
+pub fn sweep_stale(dir: &Path) -> usize {
+    let proc = Path::new("/proc/self");
+    let (Ok(entries), true) = (fs::read_dir(dir), proc.exists()) else {
+        return 0;
+    };
+    let mut touched = 0;
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let Some((kind, name, pid)) = file.to_str().and_then(parse_own) else {
+            continue;
+        };
+        if Path::new("/proc").join(pid.to_string()).exists() {
+            continue;
+        }
+        let path = entry.path();
+        let target = dir.join(name);
+        let done = if kind == "bak" && fs::symlink_metadata(&target).is_err() {
+            fs::rename(&path, &target)
+        } else {
+            fs::remove_file(&path)
+        };
+        touched += usize::from(done.is_ok());
+    }
+    touched
+}
+
+/// Splits `.<name>.<kind>-<pid>-<n>` (kind `tmp` or `bak`) into its parts.
+fn parse_own(file: &str) -> Option<(&str, &str, u32)> {
+    let rest = file.strip_prefix('.')?;
+    let (head, n) = rest.rsplit_once('-')?;
+    let (head, pid) = head.rsplit_once('-')?;
+    let (name, kind) = head.rsplit_once('.')?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if !(kind == "tmp" || kind == "bak") || !digits(n) || !digits(pid) || name.is_empty() {
+        return None;
+    }
+    Some((kind, name, pid.parse().ok()?))
+}
+
+/// A member name: plain, not hidden, short enough for its temp names.
+fn check_name(name: &str) -> Result<()> {
+    let plain = !name.is_empty()
+        && !name.starts_with('.')
+        && !name.contains(['/', '\\', '\0'])
+        && name.len() <= MAX_FILE_NAME;
+    if plain {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "output file name",
+        format!(
+            "'{name}' must be a plain file name of 1..={MAX_FILE_NAME} bytes, not hidden, \
+             without path separators"
+        ),
+    ))
+}
+
+fn io(path: &Path, source: std::io::Error) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -112,53 +320,116 @@ mod tests {
         v
     }
 
+    fn set(files: &[(&str, &[u8])]) -> Vec<(String, Vec<u8>)> {
+        files
+            .iter()
+            .map(|(n, b)| (n.to_string(), b.to_vec()))
+            .collect()
+    }
+
+    static GO: AtomicBool = AtomicBool::new(false);
+
     /// Oracle: the directory listing and the bytes read back.
     #[test]
-    fn success_writes_all_files_and_leaves_no_temps() {
+    fn success_writes_all_files_and_the_manifest_and_leaves_no_temps() {
         let d = scratch("ok").join("nested");
-        let files = vec![
-            ("a.png".to_string(), vec![1, 2, 3]),
-            ("a.csv".to_string(), b"x\n".to_vec()),
-        ];
-        let paths = write_atomic(&d, &files).unwrap();
+        let files = set(&[("a.png", &[1, 2, 3]), ("a.csv", b"x\n")]);
+        let paths = write_set(&d, "a", &files, &GO).unwrap();
         assert_eq!(paths, vec![d.join("a.png"), d.join("a.csv")]);
-        assert_eq!(names(&d), ["a.csv", "a.png"]);
+        assert_eq!(names(&d), [".a.set", "a.csv", "a.png"]);
         assert_eq!(fs::read(d.join("a.png")).unwrap(), vec![1, 2, 3]);
-        // Overwriting works too.
-        write_atomic(&d, &[("a.csv".to_string(), b"y\n".to_vec())]).unwrap();
+        // A new set of the same stem replaces the old one whole: a.png is not produced now.
+        write_set(&d, "a", &set(&[("a.csv", b"y\n")]), &GO).unwrap();
+        assert_eq!(names(&d), [".a.set", "a.csv"]);
         assert_eq!(fs::read(d.join("a.csv")).unwrap(), b"y\n");
         fs::remove_dir_all(d.parent().unwrap()).unwrap();
     }
 
-    /// Oracle: the directory listing; the second file's name is an existing directory, so
-    /// its rename fails after the first file was already renamed into place.
+    /// Oracle: the bytes of the old set, read back after a second write whose `.npy`
+    /// target is now a folder (issue 9 case 1).
     #[test]
-    fn failure_of_a_later_file_leaves_none_of_them() {
+    fn a_failed_set_leaves_the_old_set_byte_for_byte() {
         let d = scratch("fail");
-        fs::create_dir_all(d.join("b.csv")).unwrap();
-        let files = vec![
-            ("a.png".to_string(), vec![1]),
-            ("b.csv".to_string(), vec![2]),
-            ("c.toml".to_string(), vec![3]),
-        ];
-        let err = write_atomic(&d, &files).unwrap_err();
-        match err {
-            Error::Io { path, .. } => assert_eq!(path, d.join("b.csv")),
-            other => panic!("expected Io, got {other}"),
-        }
-        assert_eq!(names(&d), ["b.csv"]);
+        let old = set(&[("a.png", &[1]), ("a.csv", &[2]), ("a.npy", &[3])]);
+        write_set(&d, "a", &old, &GO).unwrap();
+        fs::remove_file(d.join("a.npy")).unwrap();
+        fs::create_dir(d.join("a.npy")).unwrap();
+        let new = set(&[("a.png", &[9]), ("a.csv", &[9]), ("a.npy", &[9])]);
+        let e = write_set(&d, "a", &new, &GO).unwrap_err();
+        assert!(e.to_string().contains("is a folder"), "{e}");
+        assert_eq!(fs::read(d.join("a.png")).unwrap(), [1]);
+        assert_eq!(fs::read(d.join("a.csv")).unwrap(), [2]);
+        assert_eq!(names(&d), [".a.set", "a.csv", "a.npy", "a.png"]);
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    /// Oracle: the originals' bytes after a commit that fails half-way (its second temp
+    /// does not exist, so the second rename fails after the first replaced `a.png`).
+    #[test]
+    fn undo_after_a_partial_commit_restores_the_originals() {
+        let d = scratch("undo");
+        fs::create_dir_all(&d).unwrap();
+        fs::write(d.join("a.png"), [1]).unwrap();
+        fs::write(d.join("a.csv"), [2]).unwrap();
+        let tmp_png = d.join(".a.png.tmp-1-1");
+        fs::write(&tmp_png, [9]).unwrap();
+        let all: Vec<(&str, &[u8])> = vec![("a.png", &[9]), ("a.csv", &[9])];
+        let temps = vec![tmp_png.clone(), d.join(".a.csv.tmp-missing")];
+        let mut pending = vec![Pending::Temp(tmp_png)];
+        assert!(commit(&d, &all, &temps, &[], 1, 1, &mut pending).is_err());
+        undo(&mut pending);
+        assert_eq!(fs::read(d.join("a.png")).unwrap(), [1]);
+        assert_eq!(fs::read(d.join("a.csv")).unwrap(), [2]);
+        assert_eq!(names(&d), ["a.csv", "a.png"]);
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    /// Oracle: the directory listing; an interrupted set writes nothing.
+    #[test]
+    fn an_interrupted_set_writes_nothing() {
+        let d = scratch("cancel");
+        let stop = AtomicBool::new(true);
+        let e = write_set(&d, "a", &set(&[("a.png", &[1])]), &stop).unwrap_err();
+        assert!(matches!(e, Error::Interrupted), "{e}");
+        assert!(names(&d).is_empty());
         fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn bad_names_are_rejected_before_writing() {
         let d = scratch("names");
-        for bad in ["", "..", "x/y"] {
-            let e = write_atomic(&d, &[(bad.to_string(), vec![])]).unwrap_err();
+        let long = "x".repeat(MAX_FILE_NAME + 1);
+        for bad in ["", "..", "x/y", ".hidden", long.as_str()] {
+            let e = write_set(&d, "a", &set(&[(bad, &[])]), &GO).unwrap_err();
             assert!(e.to_string().starts_with("output file name"), "{e}");
         }
-        let dup = vec![("a".to_string(), vec![]), ("a".to_string(), vec![])];
-        assert!(write_atomic(&d, &dup).is_err());
+        let dup = set(&[("a", &[]), ("a", &[])]);
+        assert!(write_set(&d, "a", &dup, &GO).is_err());
         assert!(!d.exists());
+    }
+
+    /// Oracle: names written by hand; pid 0 is never a user process on Linux.
+    #[test]
+    fn stale_temps_of_dead_processes_are_swept_and_backups_restored() {
+        assert_eq!(parse_own(".a.png.tmp-12-3"), Some(("tmp", "a.png", 12)));
+        assert_eq!(parse_own(".a.png.bak-12-3"), Some(("bak", "a.png", 12)));
+        assert_eq!(parse_own("a.png"), None);
+        assert_eq!(parse_own(".a.png.tmp-x-3"), None);
+        let d = scratch("stale");
+        fs::create_dir_all(&d).unwrap();
+        let live = format!(".b.png.tmp-{}-0", std::process::id());
+        for f in [
+            ".a.png.tmp-0-0",
+            ".c.csv.bak-0-0",
+            live.as_str(),
+            "keep.txt",
+        ] {
+            fs::write(d.join(f), [1]).unwrap();
+        }
+        if Path::new("/proc/self").exists() {
+            assert_eq!(sweep_stale(&d), 2);
+            assert_eq!(names(&d), [live.as_str(), "c.csv", "keep.txt"]);
+        }
+        fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -4,7 +4,12 @@
 use super::{Scene, SceneFile};
 use crate::error::{Error, Result};
 use crate::model::{check_range, param_index, Derived, Params, Variant, PARAMS};
+use crate::output::MAX_FILE_NAME;
 use std::collections::BTreeMap;
+
+/// Longest output stem: room is left for the longest suffix a set uses (up to 32 bytes,
+/// e.g. `.scene.toml`) within [`MAX_FILE_NAME`].
+pub const MAX_STEM: usize = MAX_FILE_NAME - 32;
 
 /// Validates a parsed scene file.
 pub fn validate(f: SceneFile) -> Result<Scene> {
@@ -12,6 +17,7 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
         return Err(Error::invalid("title", "must not be empty"));
     }
     let stem_ok = !f.output.is_empty()
+        && f.output.len() <= MAX_STEM
         && f.output
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
@@ -20,8 +26,10 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
         return Err(Error::OutOfRange {
             field: "output".into(),
             value: format!("{:?}", f.output),
-            allowed: "a file stem of letters, digits, '_', '-' and '.' (the folder is --out)"
-                .into(),
+            allowed: format!(
+                "a file stem of 1..={MAX_STEM} letters, digits, '_', '-' and '.', not starting \
+                 with '.' (the folder is --out)"
+            ),
         });
     }
     check_range("image.width", f.image.width as f64, 160.0, 8000.0)?;

@@ -1,0 +1,280 @@
+//! Issue 9's reproduced cases through the real binary: output sets are transactions, an
+//! interrupted run (SIGINT, SIGTERM, a second signal, SIGKILL) writes nothing new, stale sets
+//! and temp files do not survive, duplicate stems are refused before any work.
+//!
+//! Signals are sent at a known phase without timing assumptions: the binary's test-only
+//! pause (`MAGLEV_BIF_TEST_PAUSE=<phase>`, see `maglev_bif::cancel`) prints a marker on
+//! stderr and waits for its cancel flag; the test signals once it has read the marker.
+
+use maglev_bif::cancel::TEST_PAUSE_ENV;
+use std::collections::BTreeMap;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+const BIN: &str = env!("CARGO_BIN_EXE_maglev-bif");
+
+/// A fresh, empty folder unique to this test and process.
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("maglev-bif-rel-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+/// A small bifurcation scene on the CPU backend (writes .png, .csv, .scene.toml, .npy).
+fn small_bifurcation(output: &str) -> String {
+    format!(
+        "title = \"reliability\"\noutput = \"{output}\"\nbackend = \"cpu\"\n\
+         [params]\nF0 = 1e6\n[image]\nwidth = 320\nheight = 200\n[plot]\nkind = \"bifurcation\"\n\
+         x = {{ param = \"kp\", range = [8000.0, 9000.0], steps = 6 }}\n\
+         transient_periods = 5\nsamples = 5\nsteps_per_period = 40\nbins = 40\ntail = 5\n"
+    )
+}
+
+/// Every file in `dir` with its bytes (hidden ones included).
+fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .map(|d| {
+            d.map(|e| {
+                let e = e.unwrap();
+                let name = e.file_name().to_string_lossy().into_owned();
+                (name, std::fs::read(e.path()).unwrap_or_default())
+            })
+            .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn render(args: &[&str]) -> std::process::Output {
+    Command::new(BIN)
+        .arg("render")
+        .args(args)
+        .env_remove(TEST_PAUSE_ENV)
+        .output()
+        .expect("the binary starts")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 temp path")
+}
+
+/// Starts `render --quiet --out out scenes...` paused at `phase` and returns the child once
+/// it has printed the pause marker.
+fn start_paused(phase: &str, out: &Path, scenes: &[&Path]) -> Child {
+    let mut child = Command::new(BIN)
+        .args(["render", "--quiet", "--out", s(out)])
+        .args(scenes.iter().map(|p| s(p)))
+        .env(TEST_PAUSE_ENV, phase)
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .expect("the binary starts");
+    let stderr = child.stderr.take().expect("piped stderr");
+    let mut lines = BufReader::new(stderr).lines();
+    let marker = format!("maglev-bif: paused at {phase}");
+    loop {
+        match lines.next() {
+            Some(Ok(l)) if l == marker => break,
+            Some(Ok(_)) => continue,
+            _ => {
+                let status = child.wait().expect("wait");
+                panic!("{phase}: the binary ended ({status}) without pausing");
+            }
+        }
+    }
+    // Keep draining stderr so the child never blocks on a full pipe.
+    std::thread::spawn(move || lines.for_each(drop));
+    child
+}
+
+fn signal(child: &Child, sig: i32) {
+    let pid = child.id() as libc::pid_t;
+    // SAFETY: kill(2) on our own child's pid, which is not reaped until `wait` below.
+    assert_eq!(unsafe { libc::kill(pid, sig) }, 0, "kill({pid}, {sig})");
+}
+
+/// Oracle: the bytes of the first run's set, read back after a second run with another
+/// parameter failed because `<stem>.npy` had been replaced by a folder (issue 9 case 1).
+#[test]
+fn a_failed_write_keeps_the_previous_set_byte_for_byte() {
+    let dir = temp_dir("failed-write");
+    let (scene, out) = (dir.join("s.toml"), dir.join("dl"));
+    std::fs::write(&scene, small_bifurcation("set")).unwrap();
+    let r = render(&["--quiet", "--out", s(&out), s(&scene)]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    std::fs::remove_file(out.join("set.npy")).unwrap();
+    std::fs::create_dir(out.join("set.npy")).unwrap();
+    let before = snapshot(&out);
+    let r = render(&[
+        "--quiet",
+        "--out",
+        s(&out),
+        "--set",
+        "params.kd=-0.8",
+        s(&scene),
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("set.npy"), "{stderr}");
+    assert_eq!(snapshot(&out), before);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Oracle: the out folder's files and bytes before and after. At every phase after the
+/// sweep, SIGINT (exit 130) or SIGTERM (exit 143) leaves the previous set exactly as it was
+/// and writes no new file, no temp file (issue 9 cases 2 and 3).
+#[test]
+fn a_signal_at_any_phase_writes_nothing_new_and_exits_128_plus_the_signal() {
+    let dir = temp_dir("phases");
+    let (scene, out) = (dir.join("s.toml"), dir.join("out"));
+    std::fs::write(&scene, small_bifurcation("phase")).unwrap();
+    let r = render(&[
+        "--quiet",
+        "--out",
+        s(&out),
+        "--set",
+        "params.kd=-0.8",
+        s(&scene),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let before = snapshot(&out);
+    let phases = ["scene", "sweep", "drawing", "encoding", "write", "commit"];
+    for (i, phase) in phases.iter().enumerate() {
+        let (sig, code) = match i % 2 {
+            0 => (libc::SIGINT, 130),
+            _ => (libc::SIGTERM, 143),
+        };
+        let mut child = start_paused(phase, &out, &[&scene]);
+        signal(&child, sig);
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(code), "{phase}: signal {sig}");
+        assert_eq!(snapshot(&out), before, "{phase}: the folder changed");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Oracle: the out folder after the run. With two scenes, SIGINT during the first one's
+/// drawing stops the run: neither scene writes anything (issue 9 case 2).
+#[test]
+fn an_interrupt_in_the_first_scene_stops_the_second_from_running() {
+    let dir = temp_dir("two-scenes");
+    let out = dir.join("out");
+    let (a, b) = (dir.join("a.toml"), dir.join("b.toml"));
+    std::fs::write(&a, small_bifurcation("first")).unwrap();
+    std::fs::write(&b, small_bifurcation("second")).unwrap();
+    let mut child = start_paused("drawing", &out, &[&a, &b]);
+    signal(&child, libc::SIGINT);
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    assert_eq!(snapshot(&out), BTreeMap::new());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Oracle: the out folder's listing. Two signals back to back during the write phase quit
+/// (at once or at the next checkpoint) without temp files; after SIGKILL at the commit the
+/// temp files remain, and the next run sweeps them (issue 9 case 3).
+#[test]
+fn temp_files_do_not_survive_a_double_signal_and_are_swept_after_sigkill() {
+    let dir = temp_dir("temps");
+    let (scene, out) = (dir.join("s.toml"), dir.join("out"));
+    std::fs::write(&scene, small_bifurcation("temps")).unwrap();
+    let mut child = start_paused("commit", &out, &[&scene]);
+    signal(&child, libc::SIGINT);
+    signal(&child, libc::SIGINT);
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    assert_eq!(snapshot(&out), BTreeMap::new());
+
+    let mut child = start_paused("commit", &out, &[&scene]);
+    signal(&child, libc::SIGKILL);
+    child.wait().unwrap();
+    let left = snapshot(&out);
+    assert!(
+        !left.is_empty() && left.keys().all(|n| n.contains(".tmp-")),
+        "SIGKILL at the commit leaves exactly the temp files: {:?}",
+        left.keys()
+    );
+    let r = render(&["--quiet", "--out", s(&out), s(&scene)]);
+    assert_eq!(r.status.code(), Some(0));
+    let names: Vec<String> = snapshot(&out).into_keys().collect();
+    assert_eq!(
+        names,
+        [
+            ".temps.set",
+            "temps.csv",
+            "temps.npy",
+            "temps.png",
+            "temps.scene.toml"
+        ]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Oracle: the out folder's listing. Two scenes with one stem are refused before any work;
+/// a continuation set re-rendered from rest loses its `.up.npy` / `.down.npy` (issue 9 case 4).
+#[test]
+fn duplicate_stems_are_refused_and_a_new_set_replaces_the_old_one_whole() {
+    let dir = temp_dir("stems");
+    let out = dir.join("out");
+    let (a, b) = (dir.join("a.toml"), dir.join("b.toml"));
+    std::fs::write(&a, small_bifurcation("same")).unwrap();
+    std::fs::write(
+        &b,
+        small_bifurcation("same").replace("F0 = 1e6", "F0 = 2e6"),
+    )
+    .unwrap();
+    let r = render(&["--quiet", "--out", s(&out), s(&a), s(&b)]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("output") && stderr.contains("\"same\""),
+        "{stderr}"
+    );
+    assert_eq!(snapshot(&out), BTreeMap::new());
+
+    let continuation = small_bifurcation("cont").replace("[plot]\n", "[plot]\nx0 = \"continue\"\n");
+    std::fs::write(&a, continuation).unwrap();
+    let r = render(&["--quiet", "--out", s(&out), s(&a)]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(out.join("cont.up.npy").exists() && out.join("cont.down.npy").exists());
+    let r = render(&[
+        "--quiet",
+        "--out",
+        s(&out),
+        "--set",
+        "plot.x0=\"rest\"",
+        s(&a),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let names: Vec<String> = snapshot(&out).into_keys().collect();
+    assert_eq!(
+        names,
+        [
+            ".cont.set",
+            "cont.csv",
+            "cont.npy",
+            "cont.png",
+            "cont.scene.toml"
+        ]
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
