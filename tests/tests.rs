@@ -13,6 +13,7 @@ mod integrate;
 mod lyapunov;
 mod model;
 mod reference;
+mod reliability;
 mod render;
 mod scenes;
 mod shaders;
