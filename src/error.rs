@@ -40,6 +40,14 @@ pub enum Error {
         /// The parser's message, with line and column.
         message: String,
     },
+    /// A model file that does not compile.
+    #[error("{location}: {message}")]
+    Model {
+        /// `file:line:col` of the offending symbol.
+        location: String,
+        /// What is wrong, naming the symbol.
+        message: String,
+    },
     /// No GPU adapter could be opened.
     #[error("no GPU adapter found{detail}; install mesa-vulkan-drivers (software Vulkan) or pass --backend cpu")]
     NoAdapter {

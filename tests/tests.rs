@@ -12,6 +12,7 @@ mod harmonic_balance;
 mod integrate;
 mod lyapunov;
 mod model;
+mod model_def;
 mod reference;
 mod reliability;
 mod render;

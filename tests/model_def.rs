@@ -1,0 +1,502 @@
+//! Models as data: the bundled maglev model files against the hand-written maglev code
+//! (`Coeffs::new`, `Maglev::deriv`, `Maglev::jacobian`, `excitation`, `stop`), and the
+//! compiler's error positions.
+
+use maglev_bif::model::{
+    self, excitation, Coeffs, Derived, Maglev, Params, State, Stop, Variant, PARAMS,
+};
+
+/// splitmix64 for random parameter points, states and times.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A random parameter set around the defaults, with shock and bump switched on and, every
+/// third time, an explicit equilibrium current.
+fn random_params(r: &mut Rng, k: usize) -> Params {
+    let mut p = Params::default();
+    for (i, spec) in PARAMS.iter().enumerate() {
+        let scale = r.uniform(0.6, 1.6);
+        p.values[i] = match spec.name {
+            "kd" => r.uniform(-3.0, 3.0),
+            "ka" => {
+                if k % 4 == 0 {
+                    -r.uniform(0.0, 0.5)
+                } else {
+                    r.uniform(0.0, 1.0)
+                }
+            }
+            "k3" => r.uniform(-1e8, 5e8),
+            "shock_force" => r.uniform(-2e6, 2e6),
+            "bump_amplitude" => {
+                if k % 5 == 0 {
+                    0.0
+                } else {
+                    r.uniform(-0.003, 0.003)
+                }
+            }
+            "contact_margin" => r.uniform(0.0, 0.002),
+            "Omega" => r.uniform(0.5, 6.0),
+            _ => spec.default * scale,
+        };
+    }
+    if k % 3 == 0 {
+        p.i0 = Some(r.uniform(15.0, 45.0));
+    }
+    p
+}
+
+/// The generic parameter vector of `p`: the 21 SI values by name, then i0 (0 = derived).
+fn generic_values(m: &model::Model, p: &Params) -> Vec<f64> {
+    m.params()
+        .iter()
+        .map(
+            |d| match PARAMS.iter().position(|s| s.name == d.name.name) {
+                Some(i) => p.values[i],
+                None => {
+                    assert_eq!(d.name.name, "i0");
+                    p.i0.unwrap_or(0.0)
+                }
+            },
+        )
+        .collect()
+}
+
+fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / scale.max(a.abs()).max(b.abs()).max(1e-300)
+}
+
+fn derived_by_name(m: &model::Model, ev: &model::Evaluator, name: &str) -> f64 {
+    let k = m
+        .derived()
+        .iter()
+        .position(|d| d.name.name == name)
+        .unwrap_or_else(|| panic!("{name}"));
+    ev.derived()[k]
+}
+
+/// Oracle: `Derived::new` and `Coeffs::new` (src/model/derived.rs) at 200 random
+/// parameter points, for both model files, to 1e-13 relative.
+#[test]
+fn generic_maglev_derived_quantities_equal_coeffs_new() {
+    let mut r = Rng(3);
+    for (variant, name) in [
+        (Variant::Linearized, "maglev_linearized"),
+        (Variant::Full, "maglev_full"),
+    ] {
+        let m = model::bundled(name).unwrap();
+        for k in 0..200 {
+            let p = random_params(&mut r, k);
+            let (d, c) = (Derived::new(&p), Coeffs::new(&p));
+            let values = generic_values(&m, &p);
+            m.check(&values).unwrap();
+            let ev = m.evaluator(&values);
+            let mut pairs = vec![
+                ("W", d.w),
+                ("Km", d.km),
+                ("ieq", d.i0),
+                ("ki", d.ki),
+                ("kc", d.kc),
+                ("Me", d.me),
+                ("De", d.de),
+                ("Ke", d.ke),
+                ("w0", d.w0),
+                ("gam", c.gam),
+                ("mu", c.mu),
+                ("dl", c.dl),
+                ("ze", c.ze),
+                ("kap", c.kap),
+                ("al", c.al),
+                ("f", c.f),
+                ("gp", c.gp),
+                ("gd", c.gd),
+                ("ga", c.ga),
+                ("shock_f", c.shock_f),
+                ("shock_t0", c.shock_t0),
+                ("shock_t1", c.shock_t1),
+                ("bump_a", c.bump_a),
+                ("bump_t0", c.bump_t0),
+                ("bump_len", c.bump_len),
+            ];
+            if variant == Variant::Full {
+                pairs.extend([("wn", c.wn), ("wm", c.wm), ("margin", c.margin)]);
+            }
+            for (n, want) in pairs {
+                let got = derived_by_name(&m, &ev, n);
+                assert!(rel(got, want, 0.0) < 1e-13, "{name} {n}: {got} vs {want}");
+            }
+            assert_eq!(ev.frequency(), c.omega);
+            assert!(rel(ev.time_scale(), d.w0, 0.0) < 1e-15);
+        }
+    }
+}
+
+/// Random state, and a time that often falls inside the shock or the bump window.
+fn random_point(r: &mut Rng, c: &Coeffs) -> (f64, State) {
+    let t = match r.next() % 3 {
+        0 => r.uniform(c.shock_t0 - 0.01, c.shock_t1 + 0.01),
+        1 => r.uniform(c.bump_t0 - 0.5, c.bump_t0 + c.bump_len + 0.5),
+        _ => r.uniform(0.0, 100.0),
+    };
+    let s = State::new(
+        r.uniform(-0.6, 0.6),
+        r.uniform(-3.0, 3.0),
+        r.uniform(-2.0, 2.0),
+        r.uniform(-5.0, 5.0),
+    );
+    (t, s)
+}
+
+/// Oracle: `Maglev::deriv` under `excitation` (sinusoid, shock, bump), `Maglev::accel`'s
+/// coil current and `Observable::value`, at 100 random states and times for each of 100
+/// random parameter points per model file, to 1e-12 relative to the largest component.
+#[test]
+fn generic_maglev_right_hand_sides_equal_the_hand_written_ones() {
+    use maglev_bif::sweep::Observable;
+    let mut r = Rng(5);
+    for (variant, name) in [
+        (Variant::Linearized, "maglev_linearized"),
+        (Variant::Full, "maglev_full"),
+    ] {
+        let m = model::bundled(name).unwrap();
+        let obs: Vec<usize> = ["u", "du", "v", "dv", "x", "gap", "z2", "current"]
+            .iter()
+            .map(|o| m.observable_index(o).unwrap())
+            .collect();
+        let mut worst: f64 = 0.0;
+        for k in 0..100 {
+            let p = random_params(&mut r, k);
+            let hand = Maglev::new(variant, &p);
+            let mut ev = m.evaluator(&generic_values(&m, &p));
+            let (mut out, mut o) = ([0.0; 4], vec![0.0; m.observables().len()]);
+            for _ in 0..100 {
+                let (t, s) = random_point(&mut r, &hand.c);
+                let e = excitation(&hand.c, t);
+                let want = hand.deriv(&s, &e);
+                ev.deriv(t, s.as_slice(), &mut out);
+                let scale = want.amax();
+                for i in 0..4 {
+                    let err = rel(out[i], want[i], scale);
+                    worst = worst.max(err);
+                    assert!(
+                        err < 1e-12,
+                        "{name} d{i} at t {t}, {s:?}: {} vs {}",
+                        out[i],
+                        want[i]
+                    );
+                }
+                ev.observe(t, s.as_slice(), &mut o);
+                for (j, ob) in Observable::ALL.iter().enumerate() {
+                    assert!(
+                        rel(o[obs[j]], ob.value(p.get("c0").unwrap(), &s), 0.0) < 1e-14,
+                        "{name} {}",
+                        ob.name()
+                    );
+                }
+                let current = hand.accel(&s, &e).current;
+                assert!(
+                    rel(o[obs[7]], current, 1.0) < 1e-12,
+                    "{name} current {} vs {current}",
+                    o[obs[7]]
+                );
+            }
+        }
+        eprintln!("{name}: worst relative difference of the right-hand side {worst:e}");
+    }
+}
+
+/// Oracle: the analytic linearised Jacobian of `Maglev::jacobian` (to 1e-12), and for the
+/// full model its central-difference Jacobian (to 1e-6 of the largest entry, the accuracy
+/// of that difference quotient) and a directional difference of the generic `deriv` with
+/// a smaller step.
+#[test]
+fn generic_maglev_jacobians_equal_the_hand_written_ones() {
+    let mut r = Rng(9);
+    for (variant, name, tol) in [
+        (Variant::Linearized, "maglev_linearized", 1e-12),
+        (Variant::Full, "maglev_full", 1e-6),
+    ] {
+        let m = model::bundled(name).unwrap();
+        for k in 0..60 {
+            let p = random_params(&mut r, k);
+            let hand = Maglev::new(variant, &p);
+            let mut ev = m.evaluator(&generic_values(&m, &p));
+            let mut jac = [0.0; 16];
+            for _ in 0..20 {
+                let (t, s) = random_point(&mut r, &hand.c);
+                let s = s * 0.3; // keep the full model's gap open
+                let want = hand.jacobian(&s, &excitation(&hand.c, t));
+                ev.jacobian(t, s.as_slice(), &mut jac);
+                let scale = want.amax();
+                for i in 0..4 {
+                    for j in 0..4 {
+                        let (got, w) = (jac[i * 4 + j], want[(i, j)]);
+                        if variant == Variant::Full && (got - w).abs() > tol * scale {
+                            // A kink of the clamp between the difference points: compare the
+                            // generic Jacobian with one-sided differences of the generic rhs.
+                            let h = 1e-7 * (1.0 + s[j].abs());
+                            let (mut a, mut b, mut c) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+                            let mut sp = s;
+                            sp[j] += h;
+                            ev.deriv(t, sp.as_slice(), &mut a);
+                            ev.deriv(t, s.as_slice(), &mut b);
+                            sp[j] -= 2.0 * h;
+                            ev.deriv(t, sp.as_slice(), &mut c);
+                            let (fwd, bwd) = ((a[i] - b[i]) / h, (b[i] - c[i]) / h);
+                            let near = |d: f64| (got - d).abs() <= 1e-5 * scale;
+                            assert!(
+                                near(fwd) || near(bwd),
+                                "{name} J{i}{j}: {got} vs hand {w}, fwd {fwd}, bwd {bwd}"
+                            );
+                        } else {
+                            assert!(
+                                (got - w).abs() <= tol * scale,
+                                "{name} J{i}{j}: {got} vs {w}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Oracle: `Maglev::stop` with the bump's rho (`model::bump`), at random, huge and
+/// non-finite states, and for the full model at gaps around the contact margin.
+#[test]
+fn generic_maglev_stop_conditions_equal_the_hand_written_ones() {
+    let mut r = Rng(13);
+    for (variant, name) in [
+        (Variant::Linearized, "maglev_linearized"),
+        (Variant::Full, "maglev_full"),
+    ] {
+        let m = model::bundled(name).unwrap();
+        let mut seen = [0usize; 3];
+        for k in 0..100 {
+            let p = random_params(&mut r, k);
+            let hand = Maglev::new(variant, &p);
+            let mut ev = m.evaluator(&generic_values(&m, &p));
+            for n in 0..60 {
+                let (t, mut s) = random_point(&mut r, &hand.c);
+                let rho = model::bump(&hand.c, t).0;
+                match n % 6 {
+                    0 => s[n % 4] = f64::NAN,
+                    1 => s[0] = r.uniform(-2e4, 2e4),
+                    2 => s[2] = r.uniform(-2e4, 2e4),
+                    3 => s[1] = f64::INFINITY,
+                    4 => s[0] = 1.0 + rho - hand.c.margin + r.uniform(-0.01, 0.01),
+                    _ => {}
+                }
+                let want = match hand.stop(&s, rho) {
+                    None => 0,
+                    Some(Stop::Diverged) => 1,
+                    Some(Stop::Contact) => 2,
+                };
+                let got = ev.stop(t, s.as_slice()).unwrap_or(0);
+                assert_eq!(got, want, "{name} at t {t}, {s:?}");
+                seen[want as usize] += 1;
+            }
+        }
+        assert!(seen[0] > 100 && seen[1] > 100, "{name}: {seen:?}");
+        if variant == Variant::Full {
+            assert!(seen[2] > 50, "contact cases {seen:?}");
+            assert_eq!(m.status_name(2), "contact");
+        }
+    }
+}
+
+/// Oracle: the two maglev files share their parameter table, derived quantities, forcing,
+/// inputs and observables (one place to change them would otherwise be two).
+#[test]
+fn maglev_model_files_share_their_common_sections() {
+    let (lin, full) = (
+        model::bundled("maglev_linearized").unwrap(),
+        model::bundled("maglev_full").unwrap(),
+    );
+    let (a, b) = (lin.definition(), full.definition());
+    let strip = |p: &model::definition::ParamDef| {
+        (
+            p.name.name.clone(),
+            p.unit.clone(),
+            p.default,
+            p.min,
+            p.max,
+            p.doc.clone(),
+            p.provenance,
+        )
+    };
+    assert_eq!(
+        a.params.iter().map(strip).collect::<Vec<_>>(),
+        b.params.iter().map(strip).collect::<Vec<_>>()
+    );
+    let text = |v: &[model::definition::ExprDef]| {
+        v.iter()
+            .map(|d| (d.name.name.clone(), d.expr.text.clone()))
+            .collect::<Vec<_>>()
+    };
+    let full_derived = text(&b.derived);
+    for d in text(&a.derived) {
+        assert!(full_derived.contains(&d), "{d:?}");
+    }
+    assert_eq!(text(&a.observables), text(&b.observables));
+    let inputs = ["bump_on", "bump_ph", "rho", "drho", "ddrho", "force", "fs"];
+    let pick = |v: &[model::definition::ExprDef]| {
+        text(v)
+            .into_iter()
+            .filter(|(n, _)| inputs.contains(&n.as_str()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(pick(&a.intermediates), pick(&b.intermediates));
+    assert_eq!(lin.n_params(), PARAMS.len() + 1);
+}
+
+const GOOD: &str = r#"[model]
+name = "oscillator"
+title = "a linear oscillator"
+source = "test"
+
+[states]
+x = { unit = "m" }
+y = { unit = "m/s" }
+
+[parameters]
+a = { default = 1.0, min = 0.0, max = 2.0, unit = "1/s^2" }
+
+[rhs]
+x = "y"
+y = "-a * x"
+"#;
+
+/// `file:line:col` of the `nth` occurrence of `needle` in `text`, counted independently of
+/// the compiler (by searching the text).
+fn where_is(text: &str, needle: &str, nth: usize) -> String {
+    let at = text
+        .match_indices(needle)
+        .nth(nth)
+        .unwrap_or_else(|| panic!("{needle}"))
+        .0;
+    let line = text[..at].matches('\n').count() + 1;
+    let col = at - text[..at].rfind('\n').map_or(0, |i| i + 1) + 1;
+    format!("bad.toml:{line}:{col}")
+}
+
+/// Oracle: positions found by searching the file text. Each bad file names the file, line,
+/// column and the offending symbol.
+#[test]
+fn bad_model_files_name_file_line_col_and_symbol() {
+    assert!(model::from_toml("good.toml", GOOD).is_ok());
+    let cases: [(&str, &str, &str, usize, &str); 9] = [
+        // (replace, with, needle for the position, occurrence, words of the message)
+        ("-a * x", "-a * q", "q\"", 0, "unknown name 'q'"),
+        ("-a * x", "-a * (x + 1", "(x", 0, "never closed"),
+        (
+            "-a * x",
+            "-a * sin(x, a)",
+            "sin",
+            0,
+            "sin takes 1 argument, found 2",
+        ),
+        (
+            "y = \"-a * x\"\n",
+            "",
+            "y = {",
+            0,
+            "state 'y' has no derivative",
+        ),
+        (
+            "a = { default = 1.0",
+            "x = { default = 1.0",
+            "x = { default",
+            0,
+            "duplicate name 'x'",
+        ),
+        (
+            "default = 1.0",
+            "default = 3.0",
+            "3.0",
+            0,
+            "default = 3 is outside its range 0..=2",
+        ),
+        ("-a * x", "-a * x + z", "z\"", 0, "unknown name 'z'"),
+        (
+            "x = \"y\"",
+            "x = \"y\"\nw = \"x\"",
+            "w = ",
+            0,
+            "'w' is not a state",
+        ),
+        (
+            "-a * x",
+            "-a * x + sinh(x)",
+            "sinh",
+            0,
+            "unknown function 'sinh'",
+        ),
+    ];
+    for (from, to, needle, nth, words) in cases {
+        let text = GOOD.replacen(from, to, 1);
+        let e = model::from_toml("bad.toml", &text).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with(&format!("{}: ", where_is(&text, needle, nth))),
+            "{msg}\n{text}"
+        );
+        assert!(msg.contains(words), "{msg}");
+        assert_eq!(e.exit_code(), 2);
+    }
+}
+
+/// Oracle: positions found by searching the text. The forcing phase is usable only as
+/// cos(phase) or sin(phase), and derived quantities see parameters and earlier derived
+/// quantities only.
+#[test]
+fn forcing_phase_and_derived_scope_errors_are_located() {
+    let forced = GOOD.replacen(
+        "[rhs]",
+        "[forcing]\nphase = \"th\"\nfrequency = \"a\"\n\n[derived]\nb = \"2 * a\"\n\n[rhs]",
+        1,
+    );
+    let ok = forced.replacen("-a * x", "-b * x + cos(th) - 2 * sin(th)", 1);
+    model::from_toml("bad.toml", &ok).unwrap();
+    let cases = [
+        (
+            forced.replacen("-a * x", "-a * x + cos(2 * th)", 1),
+            "th)",
+            "may appear only as cos(th) or sin(th)",
+        ),
+        (
+            forced.replacen("b = \"2 * a\"", "b = \"2 * x\"", 1),
+            "x\"\n\n[rhs]",
+            "'x' is a state",
+        ),
+        (
+            forced.replacen("b = \"2 * a\"", "b = \"2 * c\"\nc = \"a\"", 1),
+            "c\"\nc",
+            "'c' is defined later",
+        ),
+        (
+            forced.replacen("b = \"2 * a\"", "b = \"t\"", 1),
+            "t\"\n\n[rhs]",
+            "'t' is the time",
+        ),
+    ];
+    for (text, needle, words) in cases {
+        let e = model::from_toml("bad.toml", &text).unwrap_err().to_string();
+        assert!(
+            e.starts_with(&format!("{}: ", where_is(&text, needle, 0))),
+            "{e}\n{text}"
+        );
+        assert!(e.contains(words), "{e}");
+    }
+}
