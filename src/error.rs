@@ -89,6 +89,10 @@ pub enum Error {
         /// What happened and what to change.
         reason: String,
     },
+    /// The figure's SVG could not be rasterised or converted to PDF (a bug in the renderer,
+    /// not in the input).
+    #[error("rendering the figure failed: {0}; please report this with the scene")]
+    Render(String),
     /// The run was interrupted (Ctrl-C); no output was written.
     #[error("interrupted; no output written")]
     Interrupted,
@@ -133,7 +137,7 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Interrupted => 130,
-            Error::NoAdapter { .. } | Error::Shader { .. } | Error::Gpu(_) => 1,
+            Error::NoAdapter { .. } | Error::Shader { .. } | Error::Gpu(_) | Error::Render(_) => 1,
             _ => 2,
         }
     }

@@ -4,8 +4,13 @@
 
 use maglev_bif::output::png_bytes;
 use maglev_bif::render::{
-    draw, Axis, Canvas, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series, Stroke,
+    self, Axis, Bitmap, Colormap, Figure, Layer, Page, Panel, Raster, Rgb, Scale, Series, Stroke,
 };
+
+/// The figure drawn at `w` x `h` pixels with text scaled to the image.
+fn draw(fig: &Figure, w: u32, h: u32) -> Bitmap {
+    render::draw(fig, &Page::pixels(w, h)).expect("renders")
+}
 
 fn series(label: &str, f: impl Fn(f64) -> f64, n: usize) -> Series {
     let xs: Vec<f64> = (0..n).map(|i| 10.0 * i as f64 / (n - 1) as f64).collect();
@@ -270,18 +275,18 @@ fn grid_figure() -> Figure {
 }
 
 /// Writes the image if MAGLEV_RENDER_DEMO names a directory.
-fn keep(name: &str, c: &Canvas) {
+fn keep(name: &str, c: &Bitmap) {
     if let Ok(dir) = std::env::var("MAGLEV_RENDER_DEMO") {
         std::fs::write(
             format!("{dir}/render-demo-{name}.png"),
-            png_bytes(c, &[("Software", "maglev-bif test")]),
+            png_bytes(c, None, &[("Software", "maglev-bif test")]),
         )
         .unwrap();
     }
 }
 
 /// Whether every pixel of the outermost `band` pixels is pure white.
-fn border_is_white(c: &Canvas, band: u32) -> bool {
+fn border_is_white(c: &Bitmap, band: u32) -> bool {
     (0..c.height()).all(|y| {
         (0..c.width()).all(|x| {
             let edge = x < band || y < band || x >= c.width() - band || y >= c.height() - band;

@@ -1,8 +1,10 @@
-//! Every scene of `scenes/`: it validates, renders at reduced size through the library, and
+//! Every scene of `scenes/`: it validates, renders at reduced size through the library to
+//! PNG, SVG and PDF (the SVG parses, the PDF passes `pdfinfo`), and
 //! each of its numeric fields pushed out of range is rejected by name.
 
+use crate::formats;
 use maglev_bif::plots::{build, RunContext};
-use maglev_bif::render::Layer;
+use maglev_bif::render::{self, Layer, Rasters};
 use maglev_bif::scene::{resolved_toml, Scene};
 use std::path::PathBuf;
 
@@ -119,14 +121,19 @@ fn every_scene_validates_and_renders_at_reduced_size() {
             csv.lines().filter(|l| !l.starts_with('#')).count() > 1,
             "{name}: no data rows"
         );
-        let canvas = maglev_bif::render::draw(&r.figure, scene.image.width, scene.image.height);
-        assert_eq!((canvas.width(), canvas.height()), (320, 200), "{name}");
-        let inked = canvas
+        let page = scene.image.page();
+        let pixels = render::draw(&r.figure, &page).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!((pixels.width(), pixels.height()), (320, 200), "{name}");
+        let inked = pixels
             .pixels()
             .chunks(4)
             .filter(|p| p[..3] != [255, 255, 255])
             .count();
         assert!(inked > 320 * 200 / 50, "{name}: only {inked} pixels drawn");
+        let svg = render::svg(&r.figure, &page, Rasters::Native);
+        formats::assert_valid_svg(&name, &svg);
+        let pdf = render::pdf(&svg).unwrap_or_else(|e| panic!("{name}: {e}"));
+        formats::assert_valid_pdf(&name, &pdf);
         let resolved = resolved_toml(&scene, &r.provenance).expect("resolved scene");
         Scene::from_text("resolved", &resolved, &[])
             .unwrap_or_else(|e| panic!("{name}: its resolved scene is invalid: {e}"));

@@ -27,7 +27,8 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render scene files to PNG + CSV + resolved scene (no SCENE: the embedded default).
+    /// Render scene files to PNG (and/or SVG, PDF) + CSV + resolved scene (no SCENE: the
+    /// embedded default).
     Render(RenderArgs),
     /// Linear stability of the equilibrium (MODEL.md §5): characteristic coefficients,
     /// Hurwitz determinants, eigenvalues, verdict, kd_crit and the Hopf frequency.
@@ -69,6 +70,15 @@ pub struct RenderArgs {
     /// Pick the GPU adapter whose name contains this text (also: env MAGLEV_ADAPTER).
     #[arg(long, value_name = "NAME")]
     pub adapter: Option<String>,
+    /// Image formats to write, comma-separated (e.g. `--format png,svg,pdf`), overriding
+    /// the scene's `[image] formats` (default: the scene's, which defaults to png).
+    #[arg(
+        long = "format",
+        value_enum,
+        value_delimiter = ',',
+        value_name = "FORMATS"
+    )]
+    pub formats: Vec<crate::scene::Format>,
     /// Also write per-point raw data where the plot kind supports it (small sweeps).
     #[arg(long)]
     pub points: bool,

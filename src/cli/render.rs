@@ -1,9 +1,11 @@
-//! `maglev-bif render`: scene -> figure -> PNG + CSV + resolved scene, written atomically.
+//! `maglev-bif render`: scene -> figure -> PNG/SVG/PDF + CSV + resolved scene, written
+//! atomically.
 
 use super::RenderArgs;
 use crate::error::{Error, Result};
 use crate::plots::{build, RunContext};
-use crate::scene::{resolved_toml, Scene};
+use crate::render::{self, Figure, Rasters};
+use crate::scene::{resolved_toml, Format, Scene};
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -47,6 +49,10 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         if let Some(p) = ctx.precision {
             scene.precision = p;
         }
+        if !args.formats.is_empty() {
+            scene.image.formats.clone_from(&args.formats);
+            scene.image.formats.dedup();
+        }
         let written = render_scene(&scene, &ctx, args)?;
         if !args.quiet {
             println!("{}", written.join(", "));
@@ -64,22 +70,17 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
     let mut provenance = vec![("backend_used".to_string(), describe_backend(scene))];
     provenance.extend(rendered.provenance.iter().cloned());
     let resolved = resolved_toml(scene, &provenance)?;
-    let canvas = crate::render::draw(&rendered.figure, scene.image.width, scene.image.height);
     let software = concat!("maglev-bif ", env!("CARGO_PKG_VERSION"));
-    let png = crate::output::png_bytes(
-        &canvas,
-        &[
-            ("Title", scene.title.as_str()),
-            ("Software", software),
-            ("maglev-bif.scene", &resolved),
-        ],
-    );
+    let images = figure_files(scene, &rendered.figure, &resolved, software)?;
     let stem = &scene.output;
-    let mut files = vec![
-        (format!("{stem}.png"), png),
+    let mut files: Vec<(String, Vec<u8>)> = images
+        .into_iter()
+        .map(|(ext, bytes)| (format!("{stem}.{ext}"), bytes))
+        .collect();
+    files.extend([
         (format!("{stem}.csv"), rendered.table.to_csv().into_bytes()),
         (format!("{stem}.scene.toml"), resolved.into_bytes()),
-    ];
+    ]);
     files.extend(
         rendered
             .extra
@@ -93,6 +94,46 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
         }
     }
     Ok(paths.iter().map(|p| p.display().to_string()).collect())
+}
+
+/// The figure in every format of the scene: (extension, bytes). PNG rasters are averaged to
+/// the output pixels; SVG and PDF embed them at one pixel per cell.
+fn figure_files(
+    scene: &Scene,
+    figure: &Figure,
+    resolved: &str,
+    software: &str,
+) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    let mut figure = figure.clone();
+    if let Some(map) = scene.image.colormap {
+        figure.set_colormap(map.map());
+    }
+    let page = scene.image.page();
+    let mut native: Option<String> = None;
+    let mut out = Vec::new();
+    for &format in &scene.image.formats {
+        let bytes = match format {
+            Format::Png => {
+                let pixels = render::draw(&figure, &page)?;
+                let text = [
+                    ("Title", scene.title.as_str()),
+                    ("Software", software),
+                    ("maglev-bif.scene", resolved),
+                ];
+                crate::output::png_bytes(&pixels, Some(page.dpi), &text)
+            }
+            Format::Svg | Format::Pdf => {
+                let svg =
+                    native.get_or_insert_with(|| render::svg(&figure, &page, Rasters::Native));
+                match format {
+                    Format::Svg => svg.clone().into_bytes(),
+                    _ => render::pdf(svg)?,
+                }
+            }
+        };
+        out.push((format.extension(), bytes));
+    }
+    Ok(out)
 }
 
 fn describe_backend(scene: &Scene) -> String {

@@ -7,6 +7,6 @@ mod npy;
 mod table;
 
 pub use atomic::write_atomic;
-pub use image::png_bytes;
+pub use image::{png_bytes, png_rgba};
 pub use npy::{npy_bytes_f64, npy_bytes_u32};
 pub use table::{Column, Table};

@@ -1,10 +1,10 @@
 //! The colour bar beside a raster with a Linear or Log scale: gradient, ticks (decades for
 //! Log), labels and the rotated quantity label; and the repair of degenerate scales.
 
-use super::canvas::Canvas;
 use super::figure::{Colormap, Raster, Scale};
 use super::font::{HAlign, VAlign};
 use super::layout::{fit, Rect, Style};
+use super::svg::Svg;
 use super::ticks::{format_ticks, format_value, log_ticks, nice_ticks};
 
 /// A colour bar: the (repaired) scale, the map and the label.
@@ -123,55 +123,56 @@ impl ColorBar {
         let widest = self
             .ticks(style, length)
             .iter()
-            .map(|t| style.text.text_width(&t.1) as f64)
+            .map(|t| style.text.text_width(&t.1))
             .fold(0.0, f64::max);
         let label = if self.label.trim().is_empty() {
             0.0
         } else {
-            0.5 * style.em + style.label.line_height() as f64
+            0.5 * style.em + style.label.line_height()
         };
         style.em + Self::bar_width(style) + style.tick + 0.3 * style.em + widest + label
     }
 
     /// Draws the bar beside `plot`, as tall as the plot.
-    pub fn draw(&self, canvas: &mut Canvas, style: &Style, plot: &Rect) {
+    pub fn draw(&self, doc: &mut Svg, style: &Style, plot: &Rect) {
         let x0 = (plot.x1 + style.em).round();
         let x1 = x0 + Self::bar_width(style);
         let (y0, y1) = (plot.y0, plot.y1);
         let h = plot.h();
-        for py in (y0 as i64)..(y1 as i64) {
-            let t = (y1 - (py as f64 + 0.5)) / h;
-            canvas.fill_rect(x0, py as f64, x1, py as f64 + 1.0, self.map.sample(t), 1.0);
-        }
+        let stops: Vec<(f64, _)> = (0..=32)
+            .map(|i| {
+                let t = i as f64 / 32.0;
+                (t, self.map.sample(t))
+            })
+            .collect();
+        doc.vertical_gradient(x0, y0, x1, y1, &stops);
         let lw = style.line;
         let a = style.axis;
-        canvas.fill_rect(x0 - lw, y0 - lw, x1 + lw, y0, a, 1.0);
-        canvas.fill_rect(x0 - lw, y1, x1 + lw, y1 + lw, a, 1.0);
-        canvas.fill_rect(x0 - lw, y0, x0, y1, a, 1.0);
-        canvas.fill_rect(x1, y0, x1 + lw, y1, a, 1.0);
+        doc.fill_rect(x0 - lw, y0 - lw, x1 + lw, y0, a, 1.0);
+        doc.fill_rect(x0 - lw, y1, x1 + lw, y1 + lw, a, 1.0);
+        doc.fill_rect(x0 - lw, y0, x0, y1, a, 1.0);
+        doc.fill_rect(x1, y0, x1 + lw, y1, a, 1.0);
         let mut widest: f64 = 0.0;
         for (p, label) in self.ticks(style, h) {
             let y = (y1 - p * h).round();
             let yt = (y - lw / 2.0).round();
-            canvas.fill_rect(x1 + lw, yt, x1 + lw + style.tick, yt + lw, a, 1.0);
+            doc.fill_rect(x1 + lw, yt, x1 + lw + style.tick, yt + lw, a, 1.0);
             let tx = x1 + lw + style.tick + 0.3 * style.em;
-            style.text.draw(
-                canvas,
+            doc.text(
+                &style.text,
                 &label,
-                tx as f32,
-                y as f32,
+                tx,
+                y,
                 (HAlign::Left, VAlign::Middle),
                 style.ink,
             );
-            widest = widest.max(style.text.text_width(&label) as f64);
+            widest = widest.max(style.text.text_width(&label));
         }
         if !self.label.trim().is_empty() {
-            let lh = style.label.line_height() as f64;
+            let lh = style.label.line_height();
             let x = x1 + lw + style.tick + 0.3 * style.em + widest + 0.5 * style.em + lh / 2.0;
             let text = fit(&style.label, &self.label, h);
-            style
-                .label
-                .draw_vertical(canvas, &text, x as f32, ((y0 + y1) / 2.0) as f32, style.ink);
+            doc.text_vertical(&style.label, &text, x, (y0 + y1) / 2.0, style.ink);
         }
     }
 }
@@ -216,7 +217,7 @@ mod tests {
             map: Colormap::Inferno,
             label: String::new(),
         };
-        let style = Style::new(1200, 800);
+        let style = Style::new(1200, 800, None);
         let t = bar.ticks(&style, 800.0);
         let pos: Vec<f64> = t.iter().map(|t| t.0).collect();
         assert_eq!(pos, vec![0.0, 0.25, 0.5, 0.75, 1.0]);

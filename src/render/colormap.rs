@@ -1,5 +1,6 @@
-//! Colour maps: viridis and inferno (sequential), CET-D1 (diverging blue-white-red), the
-//! Tableau 10 categorical palette, the no-data colour, and value-to-colour scales.
+//! Colour maps: greys (even steps of CIE lightness), viridis and inferno (sequential),
+//! CET-D1 (diverging blue-white-red), the Okabe-Ito categorical palette (distinct with
+//! every common colour-vision deficiency), the no-data colour, and value-to-colour scales.
 //!
 //! The sequential and diverging maps are tables of 33 anchors taken from the published
 //! 256-entry tables (index, sRGB), linearly interpolated in sRGB; the largest deviation from
@@ -11,21 +12,36 @@ use super::figure::{Colormap, Rgb, Scale};
 /// colours (the diverging map's centre is near-white, lighter than this).
 pub const NODATA: Rgb = Rgb(200, 200, 200);
 
-/// Tableau 10 (matplotlib `tab10`), the categorical palette.
-pub const CATEGORICAL: [Rgb; 10] = [
-    Rgb(31, 119, 180),
-    Rgb(255, 127, 14),
-    Rgb(44, 160, 44),
-    Rgb(214, 39, 40),
-    Rgb(148, 103, 189),
-    Rgb(140, 86, 75),
-    Rgb(227, 119, 194),
-    Rgb(127, 127, 127),
-    Rgb(188, 189, 34),
-    Rgb(23, 190, 207),
+/// Okabe & Ito (2008), "Color Universal Design": blue, vermillion, bluish green, orange,
+/// sky blue, reddish purple, yellow, black; the categorical palette.
+pub const CATEGORICAL: [Rgb; 8] = [
+    Rgb(0, 114, 178),
+    Rgb(213, 94, 0),
+    Rgb(0, 158, 115),
+    Rgb(230, 159, 0),
+    Rgb(86, 180, 233),
+    Rgb(204, 121, 167),
+    Rgb(240, 228, 66),
+    Rgb(0, 0, 0),
 ];
 
-/// The i-th colour of the categorical palette (cycling after ten).
+/// CIE L* of the greys map at its two ends (t = 0 and t = 1).
+const GREYS_LIGHTNESS: (f64, f64) = (92.0, 5.0);
+
+/// The sRGB grey of CIE lightness `l` (0..100), by the CIE L* and sRGB transfer formulas.
+fn grey_of_lightness(l: f64) -> Rgb {
+    let f = (l + 16.0) / 116.0;
+    let y = if l > 8.0 { f * f * f } else { l / 903.3 };
+    let v = if y <= 0.003_130_8 {
+        12.92 * y
+    } else {
+        1.055 * y.powf(1.0 / 2.4) - 0.055
+    };
+    let g = (v * 255.0).round().clamp(0.0, 255.0) as u8;
+    Rgb(g, g, g)
+}
+
+/// The i-th colour of the categorical palette (cycling after eight).
 pub fn palette(i: usize) -> Rgb {
     CATEGORICAL[i % CATEGORICAL.len()]
 }
@@ -40,6 +56,10 @@ impl Colormap {
             return NODATA;
         }
         let table = match self {
+            Colormap::Greys => {
+                let (a, b) = GREYS_LIGHTNESS;
+                return grey_of_lightness(a + (b - a) * t.clamp(0.0, 1.0));
+            }
             Colormap::Viridis => &VIRIDIS,
             Colormap::Inferno => &INFERNO,
             Colormap::Diverging => &CET_D1,
@@ -234,6 +254,20 @@ mod tests {
         assert_eq!(Colormap::Viridis.sample(128.0 / 255.0), Rgb(33, 145, 140));
         let Rgb(r, g, b) = Colormap::Diverging.sample(0.5);
         assert!(r > 225 && g > 225 && b > 225, "{r} {g} {b}");
+    }
+
+    /// Oracle: CIE L* = 50 is Y = 0.1842, sRGB 119 (the textbook mid grey); the greys map
+    /// darkens monotonically from light grey (not white: the sparsest bins stay visible on
+    /// the white background) to near black.
+    #[test]
+    fn greys_are_even_lightness_steps_and_darken() {
+        assert_eq!(grey_of_lightness(50.0), Rgb(119, 119, 119));
+        assert_eq!(grey_of_lightness(100.0), Rgb(255, 255, 255));
+        let v: Vec<u8> = (0..=20)
+            .map(|i| Colormap::Greys.sample(i as f64 / 20.0).0)
+            .collect();
+        assert!(v.windows(2).all(|w| w[1] < w[0]), "{v:?}");
+        assert!(v[0] < 240 && v[0] > 200 && v[20] < 40, "{v:?}");
     }
 
     /// Oracle: the scale definitions (linear and log10 fractions worked out by hand).

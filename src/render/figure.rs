@@ -5,10 +5,11 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rgb(pub u8, pub u8, pub u8);
 
-/// A whole image: a title and panels laid out on a grid of `columns` columns.
+/// A whole image: a title and panels laid out on a grid of `columns` columns. Text may use
+/// the math markup of [`markup`](super::markup) (`"$k_p$ [A/m]"`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
-    /// Title across the top.
+    /// Title across the top (empty: none, and no room is kept for it).
     pub title: String,
     /// Panels, filled row by row.
     pub panels: Vec<Panel>,
@@ -101,6 +102,9 @@ pub enum Scale {
 /// A perceptually uniform colour map.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Colormap {
+    /// Sequential light grey to black at even steps of lightness (densities on white:
+    /// denser is darker).
+    Greys,
     /// Sequential dark-to-bright (densities, magnitudes).
     Viridis,
     /// Sequential black-red-yellow-white (log densities).
@@ -155,6 +159,20 @@ pub struct Series {
     pub stroke: Stroke,
     /// Line width or dot diameter in pixels.
     pub size: f32,
+}
+
+impl Figure {
+    /// Draws every raster with a continuous scale in `map` (categorical rasters keep their
+    /// colours).
+    pub fn set_colormap(&mut self, map: Colormap) {
+        for p in &mut self.panels {
+            for l in &mut p.layers {
+                if let Layer::Raster(r) = l {
+                    r.colormap = map;
+                }
+            }
+        }
+    }
 }
 
 impl Series {

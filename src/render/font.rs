@@ -1,11 +1,21 @@
-//! Text from the embedded Noto Sans Mono bitmaps (no system fonts): measuring, rasterising,
-//! and drawing horizontally or rotated for a y-axis label. ASCII only; other characters are
-//! drawn as '?'.
+//! The embedded font family (DejaVu Sans regular, oblique and bold, vendored under
+//! `src/render/fonts/` with its licence): the font database the SVG is laid out with (no
+//! system fonts, so every machine draws the same glyphs), and text measurement for the
+//! layout, including the sub- and superscripts of [`markup`](super::markup).
 
-use noto_sans_mono_bitmap::{get_raster, get_raster_width, FontWeight, RasterHeight};
+use std::sync::{Arc, OnceLock};
 
-use super::canvas::{Canvas, Mask};
-use super::figure::Rgb;
+use super::markup::{spans, Script};
+
+/// The family name written into the SVG.
+pub const FAMILY: &str = "DejaVu Sans";
+
+const REGULAR: &[u8] = include_bytes!("fonts/DejaVuSans.ttf");
+const ITALIC: &[u8] = include_bytes!("fonts/DejaVuSans-Oblique.ttf");
+const BOLD: &[u8] = include_bytes!("fonts/DejaVuSans-Bold.ttf");
+
+/// Size of sub- and superscripts relative to the text.
+pub const SCRIPT_SCALE: f64 = 0.7;
 
 /// Stroke weight of a font.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,7 +37,7 @@ pub enum HAlign {
     Right,
 }
 
-/// Vertical anchor of a text box (the box is the font's full line height).
+/// Vertical anchor of a text box (the box is the font's line height).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VAlign {
     /// The box starts at y.
@@ -38,192 +48,156 @@ pub enum VAlign {
     Bottom,
 }
 
-/// A font: one of the embedded raster heights (16, 20 or 24 px), scaled up smoothly
-/// (bilinear) for line heights above 24 px.
+/// A font of the embedded family at a size in pixels per em.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Font {
-    weight: Weight,
-    raster: RasterHeight,
-    scale: f32,
+    /// Regular or bold.
+    pub weight: Weight,
+    /// Pixels per em (the SVG `font-size`).
+    pub size: f64,
+}
+
+/// The three parsed faces: regular, italic, bold.
+struct Faces([ttf_parser::Face<'static>; 3]);
+
+fn faces() -> &'static Faces {
+    static FACES: OnceLock<Faces> = OnceLock::new();
+    FACES.get_or_init(|| {
+        let parse = |b: &'static [u8]| ttf_parser::Face::parse(b, 0).expect("embedded font");
+        Faces([parse(REGULAR), parse(ITALIC), parse(BOLD)])
+    })
+}
+
+/// The font database holding exactly the embedded family, for laying out the SVG.
+pub fn database() -> Arc<usvg::fontdb::Database> {
+    static DB: OnceLock<Arc<usvg::fontdb::Database>> = OnceLock::new();
+    DB.get_or_init(|| {
+        let mut db = usvg::fontdb::Database::new();
+        for font in [REGULAR, ITALIC, BOLD] {
+            db.load_font_data(font.to_vec());
+        }
+        db.set_sans_serif_family(FAMILY);
+        Arc::new(db)
+    })
+    .clone()
 }
 
 impl Font {
-    /// The font whose line height is closest to `line_height` pixels from below (at least
-    /// 16 px, the smallest embedded size).
-    pub fn new(weight: Weight, line_height: f32) -> Font {
-        let h = if line_height.is_finite() {
-            line_height
-        } else {
-            16.0
-        };
-        let (raster, scale) = if h >= 28.0 {
-            (RasterHeight::Size24, h / 24.0)
-        } else if h >= 24.0 {
-            (RasterHeight::Size24, 1.0)
-        } else if h >= 20.0 {
-            (RasterHeight::Size20, 1.0)
-        } else {
-            (RasterHeight::Size16, 1.0)
-        };
-        Font {
-            weight,
-            raster,
-            scale,
+    /// The font of `weight` at `size` pixels per em (non-finite or tiny sizes become 1 px).
+    pub fn new(weight: Weight, size: f64) -> Font {
+        let size = if size.is_finite() { size.max(1.0) } else { 1.0 };
+        Font { weight, size }
+    }
+
+    fn face(&self, italic: bool) -> &'static ttf_parser::Face<'static> {
+        let f = &faces().0;
+        match (self.weight, italic) {
+            (Weight::Bold, _) => &f[2],
+            (Weight::Regular, true) => &f[1],
+            (Weight::Regular, false) => &f[0],
         }
     }
 
-    fn noto_weight(&self) -> FontWeight {
-        match self.weight {
-            Weight::Regular => FontWeight::Regular,
-            Weight::Bold => FontWeight::Bold,
-        }
+    fn em_units(&self) -> f64 {
+        self.face(false).units_per_em() as f64
+    }
+
+    /// Distance from the baseline up to the top of the line box, in pixels.
+    pub fn ascent(&self) -> f64 {
+        self.face(false).ascender() as f64 / self.em_units() * self.size
+    }
+
+    /// Distance from the baseline down to the bottom of the line box, in pixels.
+    pub fn descent(&self) -> f64 {
+        -(self.face(false).descender() as f64) / self.em_units() * self.size
     }
 
     /// Height of a line of text in pixels.
-    pub fn line_height(&self) -> f32 {
-        (self.raster.val() as f32 * self.scale).round()
+    pub fn line_height(&self) -> f64 {
+        self.ascent() + self.descent()
     }
 
-    /// Width of `text` in pixels (every character advances by the same amount).
-    pub fn text_width(&self, text: &str) -> f32 {
-        let advance = get_raster_width(self.noto_weight(), self.raster) as f32 * self.scale;
-        (text.chars().count() as f32 * advance).round()
+    /// Width of `text` (with its markup applied) in pixels: the sum of the glyph advances.
+    pub fn text_width(&self, text: &str) -> f64 {
+        spans(text)
+            .iter()
+            .map(|s| {
+                let face = self.face(s.italic);
+                let scale = match s.script {
+                    Script::Base => 1.0,
+                    Script::Sub | Script::Super => SCRIPT_SCALE,
+                };
+                let units: f64 = s
+                    .text
+                    .chars()
+                    .map(|c| {
+                        let g = face.glyph_index(c).unwrap_or(ttf_parser::GlyphId(0));
+                        face.glyph_hor_advance(g).unwrap_or(0) as f64
+                    })
+                    .sum();
+                units / self.em_units() * self.size * scale
+            })
+            .sum()
     }
 
-    /// `text` as a coverage mask of `text_width` x `line_height` pixels.
-    pub fn rasterize(&self, text: &str) -> Mask {
-        let weight = self.noto_weight();
-        let gw = get_raster_width(weight, self.raster);
-        let gh = self.raster.val();
-        let chars: Vec<char> = text.chars().map(printable).collect();
-        let mut base = Mask::new(gw * chars.len(), gh);
-        for (i, &ch) in chars.iter().enumerate() {
-            let Some(glyph) = get_raster(ch, weight, self.raster)
-                .or_else(|| get_raster('?', weight, self.raster))
-            else {
-                continue;
-            };
-            for (y, row) in glyph.rows().enumerate() {
-                for (x, &v) in row.iter().enumerate() {
-                    base.coverage[y * base.width + i * gw + x] = v as f32 / 255.0;
-                }
-            }
-        }
-        if self.scale == 1.0 {
-            base
-        } else {
-            let w = self.text_width(text) as usize;
-            resample(&base, w, self.line_height() as usize)
-        }
-    }
-
-    /// Draws `text` horizontally, anchored at (x, y).
-    pub fn draw(
-        &self,
-        canvas: &mut Canvas,
-        text: &str,
-        x: f32,
-        y: f32,
-        anchor: (HAlign, VAlign),
-        color: Rgb,
-    ) {
-        let mask = self.rasterize(text);
-        let (w, h) = (mask.width as f32, mask.height as f32);
-        let left = match anchor.0 {
-            HAlign::Left => x,
-            HAlign::Center => x - w / 2.0,
-            HAlign::Right => x - w,
-        };
-        let top = match anchor.1 {
-            VAlign::Top => y,
-            VAlign::Middle => y - h / 2.0,
-            VAlign::Bottom => y - h,
-        };
-        canvas.blit(&mask, left.round() as i64, top.round() as i64, color, 1.0);
-    }
-
-    /// Draws `text` rotated 90 degrees counter-clockwise (reading bottom to top), its
-    /// reading direction centred on y and its line box centred on x.
-    pub fn draw_vertical(&self, canvas: &mut Canvas, text: &str, x: f32, y: f32, color: Rgb) {
-        let mask = self.rasterize(text).rotated_ccw();
-        let left = x - mask.width as f32 / 2.0;
-        let top = y - mask.height as f32 / 2.0;
-        canvas.blit(&mask, left.round() as i64, top.round() as i64, color, 1.0);
-    }
-}
-
-/// The character itself if the font has it (printable ASCII), else '?'.
-fn printable(c: char) -> char {
-    if c.is_ascii_graphic() || c == ' ' {
-        c
-    } else {
-        '?'
-    }
-}
-
-/// Bilinear resampling of `src` to `w` x `h` pixels (pixel centres mapped onto each other).
-fn resample(src: &Mask, w: usize, h: usize) -> Mask {
-    let mut out = Mask::new(w, h);
-    if src.width == 0 || src.height == 0 {
-        return out;
-    }
-    let sx = src.width as f32 / w.max(1) as f32;
-    let sy = src.height as f32 / h.max(1) as f32;
-    let at = |x: i64, y: i64| {
-        let xc = x.clamp(0, src.width as i64 - 1) as usize;
-        let yc = y.clamp(0, src.height as i64 - 1) as usize;
-        src.coverage[yc * src.width + xc]
-    };
-    for y in 0..h {
-        let fy = (y as f32 + 0.5) * sy - 0.5;
-        let (y0, ty) = (fy.floor() as i64, fy - fy.floor());
-        for x in 0..w {
-            let fx = (x as f32 + 0.5) * sx - 0.5;
-            let (x0, tx) = (fx.floor() as i64, fx - fx.floor());
-            let top = at(x0, y0) * (1.0 - tx) + at(x0 + 1, y0) * tx;
-            let bottom = at(x0, y0 + 1) * (1.0 - tx) + at(x0 + 1, y0 + 1) * tx;
-            out.coverage[y * w + x] = top * (1.0 - ty) + bottom * ty;
+    /// The baseline of a line box anchored at `y` by `v`.
+    pub fn baseline(&self, y: f64, v: VAlign) -> f64 {
+        match v {
+            VAlign::Top => y + self.ascent(),
+            VAlign::Middle => y + (self.ascent() - self.descent()) / 2.0,
+            VAlign::Bottom => y - self.descent(),
         }
     }
-    out
+
+    /// How far sub- (positive, down) and superscripts (negative, up) move from the baseline.
+    pub fn script_shift(&self, script: Script) -> f64 {
+        match script {
+            Script::Base => 0.0,
+            Script::Sub => 0.2 * self.size,
+            Script::Super => -0.38 * self.size,
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Oracle: the crate's own raster width for the chosen size (mono font: n advances).
+    /// Oracle: DejaVu Sans metrics from its tables (2048 units per em, advance of 'M' is
+    /// 1767 units, hhea ascender 1901 and descender -483); a proportional font makes "iii"
+    /// narrower than "MMM"; a subscript is drawn at 70 % size.
     #[test]
-    fn width_is_chars_times_advance_and_sizes_are_picked() {
-        let f = Font::new(Weight::Regular, 20.0);
-        let adv = get_raster_width(FontWeight::Regular, RasterHeight::Size20) as f32;
-        assert_eq!(f.line_height(), 20.0);
-        assert_eq!(f.text_width("abc"), 3.0 * adv);
-        assert_eq!(Font::new(Weight::Bold, 10.0).line_height(), 16.0);
-        assert_eq!(Font::new(Weight::Bold, 48.0).line_height(), 48.0);
+    fn widths_follow_the_font_tables() {
+        let f = Font::new(Weight::Regular, 20.48);
+        assert!((f.text_width("M") - 17.67).abs() < 1e-9);
+        assert!((f.line_height() - (1901.0 + 483.0) / 100.0).abs() < 1e-9);
+        assert!(f.text_width("iii") < 0.5 * f.text_width("MMM"));
+        let sub = f.text_width("$k_p$") - Font::new(Weight::Regular, 20.48).text_width("$k$");
+        let plain_p = f.text_width("$p$");
+        assert!(
+            (sub - SCRIPT_SCALE * plain_p).abs() < 1e-9,
+            "{sub} {plain_p}"
+        );
     }
 
-    /// Oracle: '?' is drawn for non-ASCII input, so both strings give the same pixels.
+    /// Oracle: the family covers the Greek and symbol characters the labels use (a missing
+    /// glyph would map to glyph 0, .notdef), in every face.
     #[test]
-    fn non_ascii_is_drawn_as_question_mark() {
-        let f = Font::new(Weight::Regular, 16.0);
-        assert_eq!(f.rasterize("a\u{3bb}b"), f.rasterize("a?b"));
-        assert_eq!(f.text_width("\u{3bb}"), f.text_width("?"));
-    }
-
-    /// Oracle: a glyph has ink (a space has none), and scaling keeps the mask size stated by
-    /// `text_width` x `line_height`.
-    #[test]
-    fn rasterized_text_has_ink_and_the_measured_size() {
-        for h in [16.0, 20.0, 24.0, 36.0] {
-            let f = Font::new(Weight::Regular, h);
-            let m = f.rasterize("Hx");
-            assert_eq!(
-                (m.width as f32, m.height as f32),
-                (f.text_width("Hx"), f.line_height())
-            );
-            assert!(m.coverage.iter().any(|&v| v > 0.9));
-            assert!(f.rasterize("  ").coverage.iter().all(|&v| v == 0.0));
+    fn greek_and_symbols_have_glyphs_in_every_face() {
+        for face in &faces().0 {
+            for c in "ΩωλκΔ±×·−²³μ°≈≤≥".chars() {
+                assert!(face.glyph_index(c).is_some_and(|g| g.0 != 0), "{c}");
+            }
         }
+    }
+
+    /// Oracle: the database holds the three embedded faces and nothing else.
+    #[test]
+    fn database_holds_only_the_embedded_family() {
+        let db = database();
+        assert_eq!(db.len(), 3);
+        assert!(db
+            .faces()
+            .all(|f| f.families.iter().any(|(n, _)| n == FAMILY)));
     }
 }

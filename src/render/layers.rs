@@ -1,27 +1,29 @@
-//! Drawing a panel's layers inside its plot area: rasters (area-weighted cells), bands,
-//! marker lines with their labels, polylines and dots, all clipped to the plot.
+//! Drawing a panel's layers inside its plot area: rasters (embedded images, one pixel per
+//! cell or area-averaged to the output pixels), bands, marker lines with their labels,
+//! polylines and dots, all clipped to the plot.
 
-use super::canvas::Canvas;
 use super::colorbar::repaired;
 use super::figure::{Layer, Raster, Rgb, Stroke};
 use super::font::{HAlign, VAlign};
 use super::layout::{fit, PanelPlan, Rect, Style};
 use super::legend::{dash_pattern, layer_colors, scaled, BAND_ALPHA};
 use super::range::Transform;
+use super::svg::Svg;
+use super::Rasters;
 
-/// Most raster cells averaged per pixel and axis; beyond that cells are sampled evenly.
+/// Most raster cells averaged per image pixel and axis; beyond that cells are sampled evenly.
 const MAX_CELLS_PER_PIXEL: usize = 8;
 
 /// Draws all layers of the panel, in order, clipped to its plot area.
-pub fn draw_layers(canvas: &mut Canvas, style: &Style, plan: &PanelPlan) {
+pub fn draw_layers(doc: &mut Svg, style: &Style, plan: &PanelPlan, rasters: Rasters) {
     let (plot, tx, ty) = (&plan.plot, &plan.tx, &plan.ty);
-    canvas.set_clip(Some(plot.pixels()));
+    doc.set_clip(Some(plot.clip()));
     let colors = layer_colors(plan.panel);
     let mut markers = Vec::new();
     for (layer, color) in plan.panel.layers.iter().zip(colors) {
         let color = color.unwrap_or(style.ink);
         match layer {
-            Layer::Raster(r) => draw_raster(canvas, r, plot, tx, ty),
+            Layer::Raster(r) => draw_raster(doc, r, tx, ty, rasters),
             Layer::Band { x0, x1, .. } => {
                 let (a, b) = (tx.apply(*x0), tx.apply(*x1));
                 if a.is_finite() && b.is_finite() {
@@ -29,13 +31,13 @@ pub fn draw_layers(canvas: &mut Canvas, style: &Style, plan: &PanelPlan) {
                         a.clamp(plot.x0 - 1.0, plot.x1 + 1.0),
                         b.clamp(plot.x0 - 1.0, plot.x1 + 1.0),
                     );
-                    canvas.fill_rect(a, plot.y0, b, plot.y1, color, BAND_ALPHA);
+                    doc.fill_rect(a, plot.y0, b, plot.y1, color, BAND_ALPHA);
                 }
             }
             Layer::VLine { x, label, .. } => {
                 let px = tx.apply(*x);
                 if px.is_finite() {
-                    canvas.polyline(
+                    doc.polyline(
                         &[(px, plot.y0), (px, plot.y1)],
                         1.5 * style.k,
                         color,
@@ -56,38 +58,34 @@ pub fn draw_layers(canvas: &mut Canvas, style: &Style, plan: &PanelPlan) {
                     if x.is_finite() && y.is_finite() && p.0.is_finite() && p.1.is_finite() {
                         run.push(p);
                     } else {
-                        canvas.polyline(&run, w, color, 1.0, dash);
+                        doc.polyline(&run, w, color, 1.0, dash);
                         run.clear();
                     }
                 }
-                canvas.polyline(&run, w, color, 1.0, dash);
+                doc.polyline(&run, w, color, 1.0, dash);
             }
             Layer::Points(s) => {
                 let d = scaled(style, s.size);
-                for (&x, &y) in s.xs.iter().zip(&s.ys) {
-                    canvas.dot(tx.apply(x), ty.apply(y), d, color, 1.0);
-                }
+                let points: Vec<(f64, f64)> = (s.xs.iter().zip(&s.ys))
+                    .map(|(&x, &y)| (tx.apply(x), ty.apply(y)))
+                    .collect();
+                doc.dots(&points, d, color, 1.0);
             }
         }
     }
-    draw_marker_labels(canvas, style, plot, &markers);
-    canvas.set_clip(None);
+    draw_marker_labels(doc, style, plot, &markers);
+    doc.set_clip(None);
 }
 
 /// Labels beside marker lines, near the top of the plot, moved down where they would
 /// overlap an earlier label, each on a translucent white box.
-fn draw_marker_labels(
-    canvas: &mut Canvas,
-    style: &Style,
-    plot: &Rect,
-    markers: &[(f64, Rgb, String)],
-) {
+fn draw_marker_labels(doc: &mut Svg, style: &Style, plot: &Rect, markers: &[(f64, Rgb, String)]) {
     let em = style.em;
     let mut placed: Vec<Rect> = Vec::new();
     for (px, color, label) in markers {
         let text = fit(&style.text, label, plot.w() / 2.0);
-        let w = style.text.text_width(&text) as f64;
-        let h = style.text.line_height() as f64;
+        let w = style.text.text_width(&text);
+        let h = style.text.line_height();
         let right_side = px + 0.3 * em + w <= plot.x1 - 0.2 * em;
         let x0 = if right_side {
             px + 0.3 * em
@@ -112,12 +110,12 @@ fn draw_marker_labels(
                 ..r
             };
         }
-        canvas.fill_rect(r.x0, r.y0, r.x1, r.y1, Rgb(255, 255, 255), 0.75);
-        style.text.draw(
-            canvas,
+        doc.fill_rect(r.x0, r.y0, r.x1, r.y1, Rgb(255, 255, 255), 0.75);
+        doc.text(
+            &style.text,
             &text,
-            x0 as f32,
-            y0 as f32,
+            x0,
+            y0,
             (HAlign::Left, VAlign::Top),
             *color,
         );
@@ -154,68 +152,73 @@ fn cell_weights(a: f64, b: f64, n: usize) -> Vec<(usize, f32)> {
     out
 }
 
-/// Draws `r` into `plot`: each pixel is the area-weighted mix of the cells it covers (pure
-/// nearest-cell colours where cells are larger than pixels), with background where a Log
-/// value is <= 0 or a category is out of range.
-fn draw_raster(canvas: &mut Canvas, r: &Raster, plot: &Rect, tx: &Transform, ty: &Transform) {
+/// Draws `r` as an image over its cells' extent: one image pixel per cell (`Native`), or
+/// for `Device` at most one per output pixel, each the area-weighted mix of the cells it
+/// covers. Cells whose value has no colour (Log values <= 0, categories out of range) are
+/// transparent.
+fn draw_raster(doc: &mut Svg, r: &Raster, tx: &Transform, ty: &Transform, rasters: Rasters) {
     let (nx, ny) = (r.nx, r.ny);
-    let (wx, wy) = (r.x.1 - r.x.0, r.y.1 - r.y.0);
-    if nx == 0 || ny == 0 || !(wx.is_finite() && wy.is_finite()) || wx == 0.0 || wy == 0.0 {
+    let (xa, xb) = (tx.apply(r.x.0), tx.apply(r.x.1));
+    let (ya, yb) = (ty.apply(r.y.0), ty.apply(r.y.1));
+    let (w, h) = ((xb - xa).abs(), (yb - ya).abs());
+    let finite = [xa, xb, ya, yb].iter().all(|v| v.is_finite());
+    if nx == 0 || ny == 0 || !finite || w == 0.0 || h == 0.0 || r.values.len() < nx * ny {
         return;
     }
     let scale = repaired(&r.scale, &r.values);
-    let colors: Vec<[f32; 4]> = (0..nx * ny)
-        .map(
-            |i| match scale.color(r.colormap, r.values.get(i).copied().unwrap_or(f64::NAN)) {
-                Some(Rgb(a, b, c)) => [a as f32, b as f32, c as f32, 1.0],
-                None => [0.0; 4],
-            },
-        )
-        .collect();
-    let px = plot.pixels();
-    let to_cells =
-        |p: f64, t: &Transform, lo: f64, w: f64, n: usize| (t.invert(p) - lo) / w * n as f64;
-    let cols: Vec<Vec<(usize, f32)>> = (px.x0..px.x1)
-        .map(|x| {
-            let (a, b) = (
-                to_cells(x as f64, tx, r.x.0, wx, nx),
-                to_cells(x as f64 + 1.0, tx, r.x.0, wx, nx),
-            );
-            cell_weights(a, b, nx)
+    let colors: Vec<[f32; 4]> = r.values[..nx * ny]
+        .iter()
+        .map(|&v| match scale.color(r.colormap, v) {
+            Some(Rgb(a, b, c)) => [a as f32, b as f32, c as f32, 1.0],
+            None => [0.0; 4],
         })
         .collect();
-    for y in px.y0..px.y1 {
-        let (a, b) = (
-            to_cells(y as f64, ty, r.y.0, wy, ny),
-            to_cells(y as f64 + 1.0, ty, r.y.0, wy, ny),
-        );
-        let rows = cell_weights(a, b, ny);
-        if rows.is_empty() {
-            continue;
-        }
-        for (x, cw) in (px.x0..px.x1).zip(&cols) {
+    let (iw, ih) = match rasters {
+        Rasters::Native => (nx, ny),
+        Rasters::Device => (nx.min(w.ceil() as usize), ny.min(h.ceil() as usize)),
+    };
+    // Image pixel i spans [i, i + 1) * n / size cells, counted from the image's left or top
+    // edge; which cell end that is depends on the direction of the axis.
+    let spans = |size: usize, n: usize, from_low: bool| -> Vec<Vec<(usize, f32)>> {
+        let k = n as f64 / size as f64;
+        (0..size)
+            .map(|i| {
+                let (a, b) = (i as f64 * k, (i + 1) as f64 * k);
+                if from_low {
+                    cell_weights(a, b, n)
+                } else {
+                    cell_weights(n as f64 - b, n as f64 - a, n)
+                }
+            })
+            .collect()
+    };
+    let cols = spans(iw, nx, xa <= xb);
+    // The image's top row holds the cells of y.0 only where the y axis is flipped.
+    let rows = spans(ih, ny, ya < yb);
+    let mut rgba = Vec::with_capacity(4 * iw * ih);
+    for rw in &rows {
+        for cw in &cols {
             let mut acc = [0.0f32; 4];
-            for &(row, wr) in &rows {
+            for &(row, wr) in rw {
                 for &(col, wc) in cw {
                     let c = colors[row * nx + col];
-                    let w = wr * wc * c[3];
-                    acc[0] += w * c[0];
-                    acc[1] += w * c[1];
-                    acc[2] += w * c[2];
-                    acc[3] += w;
+                    let wt = wr * wc * c[3];
+                    acc[0] += wt * c[0];
+                    acc[1] += wt * c[1];
+                    acc[2] += wt * c[2];
+                    acc[3] += wt;
                 }
             }
             if acc[3] > 0.0 {
                 let ch = |v: f32| (v / acc[3]).round().clamp(0.0, 255.0) as u8;
-                canvas.blend(
-                    x,
-                    y,
-                    Rgb(ch(acc[0]), ch(acc[1]), ch(acc[2])),
-                    acc[3].min(1.0),
-                );
+                let a = (acc[3].min(1.0) * 255.0).round() as u8;
+                rgba.extend([ch(acc[0]), ch(acc[1]), ch(acc[2]), a]);
+            } else {
+                rgba.extend([0, 0, 0, 0]);
             }
         }
     }
+    doc.image(xa.min(xb), ya.min(yb), w, h, iw as u32, ih as u32, &rgba);
 }
 
 #[cfg(test)]

@@ -2,12 +2,12 @@
 //! grid of panels (plot tops and bottoms aligned per row, left edges per column), and each
 //! panel's ticks.
 
-use super::canvas::PixelRect;
 use super::colorbar::ColorBar;
 use super::figure::{Figure, Layer, Panel, Rgb};
 use super::font::{Font, Weight};
 use super::legend::Categories;
 use super::range::{axis_range, Dim, Transform};
+use super::svg::ClipRect;
 use super::ticks::{format_ticks, nice_ticks};
 
 /// A rectangle in pixel coordinates, `[x0, x1) x [y0, y1)`.
@@ -34,19 +34,19 @@ impl Rect {
         self.y1 - self.y0
     }
 
-    /// The pixels covered (edges rounded outwards).
-    pub fn pixels(&self) -> PixelRect {
-        PixelRect {
-            x0: self.x0.floor() as i64,
-            y0: self.y0.floor() as i64,
-            x1: self.x1.ceil() as i64,
-            y1: self.y1.ceil() as i64,
+    /// The rectangle as a clip region.
+    pub fn clip(&self) -> ClipRect {
+        ClipRect {
+            x0: self.x0,
+            y0: self.y0,
+            x1: self.x1,
+            y1: self.y1,
         }
     }
 }
 
-/// Sizes and colours for one image size: text about 2 % of the image's geometric-mean side
-/// (at least the 16 px embedded font), everything else in proportion.
+/// Sizes and colours for one image: text of the page's size, or about 2 % of the image's
+/// geometric-mean side (at least 8 px), everything else in proportion to the text.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Style {
     /// Tick labels, legends.
@@ -72,11 +72,16 @@ pub struct Style {
 }
 
 impl Style {
-    /// The style for a `width` x `height` image.
-    pub fn new(width: u32, height: u32) -> Style {
-        let base = (0.021 * (width as f64 * height as f64).sqrt()).max(16.0) as f32;
+    /// The style for a `width` x `height` image with text of `font_px` pixels per em
+    /// (`None`: scaled with the image).
+    pub fn new(width: u32, height: u32, font_px: Option<f64>) -> Style {
+        let auto = 0.017 * (width as f64 * height as f64).sqrt();
+        let base = font_px
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .unwrap_or(auto)
+            .max(8.0);
         let text = Font::new(Weight::Regular, base);
-        let em = text.line_height() as f64;
+        let em = text.line_height();
         let k = (em / 20.0).max(0.8);
         Style {
             text,
@@ -170,14 +175,14 @@ struct Draft {
     right: f64,
 }
 
-/// Lays out `fig` on a `width` x `height` image.
-pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
-    let style = Style::new(width, height);
+/// Lays out `fig` on a `width` x `height` image with text of `font_px` pixels per em.
+pub fn plan(fig: &Figure, width: u32, height: u32, font_px: Option<f64>) -> FigurePlan<'_> {
+    let style = Style::new(width, height, font_px);
     let em = style.em;
     let pad = (0.6 * em).round();
     let mut top = pad;
     let title_at = (!fig.title.trim().is_empty()).then(|| {
-        let h = style.title.line_height() as f64;
+        let h = style.title.line_height();
         top += h + 0.4 * em;
         (width as f64 / 2.0, pad + h / 2.0)
     });
@@ -236,12 +241,12 @@ pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
         let side_w = side.width(&style, plot_h);
         let widest_y = y_ticks
             .iter()
-            .map(|t| style.text.text_width(&t.1) as f64)
+            .map(|t| style.text.text_width(&t.1))
             .fold(0.0, f64::max);
         let y_label = if p.y.label.trim().is_empty() {
             0.0
         } else {
-            style.label.line_height() as f64 + 0.5 * em
+            style.label.line_height() + 0.5 * em
         };
         let mut left = y_label + widest_y + 0.3 * em + style.tick + style.line;
         // The outer x tick labels overhang the plot by half their width (plus slack).
@@ -249,7 +254,7 @@ pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
         let x_ticks = x_ticks_for(&style, xr, draft_w);
         let overhang = |t: Option<&(f64, String)>| {
             t.map_or(0.0, |t| {
-                (style.text.text_width(&t.1) as f64 + style.text.text_width("0") as f64) / 2.0
+                (style.text.text_width(&t.1) + style.text.text_width("0")) / 2.0
             })
         };
         left = left.max(overhang(x_ticks.first()));
@@ -321,7 +326,7 @@ pub fn plan(fig: &Figure, width: u32, height: u32) -> FigurePlan<'_> {
 /// Room above a plot: the panel title, and half a tick label that overhangs the top tick.
 fn top_margin(style: &Style, p: &Panel) -> f64 {
     let title = match &p.title {
-        Some(t) if !t.trim().is_empty() => style.panel_title.line_height() as f64 + 0.3 * style.em,
+        Some(t) if !t.trim().is_empty() => style.panel_title.line_height() + 0.3 * style.em,
         _ => 0.0,
     };
     title + 0.6 * style.em
@@ -332,7 +337,7 @@ fn bottom_margin(style: &Style, p: &Panel) -> f64 {
     let label = if p.x.label.trim().is_empty() {
         0.0
     } else {
-        style.label.line_height() as f64 + 0.2 * style.em
+        style.label.line_height() + 0.2 * style.em
     };
     style.line + style.tick + 0.2 * style.em + style.em + label
 }
@@ -346,7 +351,7 @@ fn x_ticks_for(style: &Style, range: (f64, f64), width: f64) -> Vec<(f64, String
         let mut ticks = labelled(nice_ticks(range.0, range.1, target));
         let widest = ticks
             .iter()
-            .map(|t| style.text.text_width(&t.1) as f64)
+            .map(|t| style.text.text_width(&t.1))
             .fold(0.0, f64::max);
         let spacing = match ticks.as_slice() {
             [a, b, ..] => (b.0 - a.0).abs() / span * width,
@@ -376,13 +381,16 @@ fn labelled(ticks: Vec<f64>) -> Vec<(f64, String)> {
 
 /// `text` shortened with "..." so that it is at most `max_w` pixels wide in `font`.
 pub fn fit(font: &Font, text: &str, max_w: f64) -> String {
-    if font.text_width(text) as f64 <= max_w {
+    if font.text_width(text) <= max_w {
         return text.to_string();
     }
     let chars: Vec<char> = text.chars().collect();
-    let per = font.text_width("0").max(1.0) as f64;
-    let keep = ((max_w / per) as usize).saturating_sub(3).min(chars.len());
-    let mut s: String = chars[..keep].iter().collect();
-    s.push_str("...");
-    s
+    let mut keep = chars.len();
+    loop {
+        let s: String = chars[..keep].iter().chain(&['.', '.', '.']).collect();
+        if keep == 0 || font.text_width(&s) <= max_w {
+            return s;
+        }
+        keep -= 1;
+    }
 }

@@ -1,12 +1,12 @@
 //! Legends: the box of labelled series, bands and markers inside a plot (in the corner that
 //! hides the least data), and the list of categories beside a categorical raster.
 
-use super::canvas::Canvas;
 use super::colormap::palette;
 use super::figure::{Layer, Panel, Raster, Rgb, Scale, Stroke};
 use super::font::{HAlign, VAlign};
 use super::layout::{fit, Rect, Style};
 use super::range::Transform;
+use super::svg::Svg;
 
 /// Opacity of bands, in the plot and in the legend.
 pub const BAND_ALPHA: f32 = 0.22;
@@ -95,7 +95,7 @@ impl Legend {
     /// all if the plot is too small to hold it readably).
     pub fn draw(
         &self,
-        canvas: &mut Canvas,
+        doc: &mut Svg,
         style: &Style,
         plot: &Rect,
         panel: &Panel,
@@ -108,7 +108,7 @@ impl Legend {
         let h = (row * self.entries.len() as f64 + 0.5 * em).round();
         let inset = (0.5 * em).round();
         // A plot too small for a readable legend gets none rather than a box of "...".
-        if max_text < style.text.text_width("legend..") as f64 || h + 2.0 * inset > plot.h() {
+        if max_text < style.text.text_width("legend..") || h + 2.0 * inset > plot.h() {
             return;
         }
         let texts: Vec<String> = self
@@ -118,7 +118,7 @@ impl Legend {
             .collect();
         let widest = texts
             .iter()
-            .map(|s| style.text.text_width(s) as f64)
+            .map(|s| style.text.text_width(s))
             .fold(0.0, f64::max);
         let w = (0.5 * em + swatch + 0.6 * em + widest + 0.6 * em).round();
         let corners = [
@@ -143,25 +143,25 @@ impl Legend {
                 )
             })
             .unwrap_or(corners[0]);
-        canvas.set_clip(Some(plot.pixels()));
-        canvas.fill_rect(x0, y0, x0 + w, y0 + h, Rgb(255, 255, 255), 0.88);
+        doc.set_clip(Some(plot.clip()));
+        doc.fill_rect(x0, y0, x0 + w, y0 + h, Rgb(255, 255, 255), 0.88);
         let lw = style.line;
         let frame = Rgb(190, 190, 190);
-        canvas.fill_rect(x0, y0, x0 + w, y0 + lw, frame, 1.0);
-        canvas.fill_rect(x0, y0 + h - lw, x0 + w, y0 + h, frame, 1.0);
-        canvas.fill_rect(x0, y0, x0 + lw, y0 + h, frame, 1.0);
-        canvas.fill_rect(x0 + w - lw, y0, x0 + w, y0 + h, frame, 1.0);
+        doc.fill_rect(x0, y0, x0 + w, y0 + lw, frame, 1.0);
+        doc.fill_rect(x0, y0 + h - lw, x0 + w, y0 + h, frame, 1.0);
+        doc.fill_rect(x0, y0, x0 + lw, y0 + h, frame, 1.0);
+        doc.fill_rect(x0 + w - lw, y0, x0 + w, y0 + h, frame, 1.0);
         for (i, ((sample, color, _), text)) in self.entries.iter().zip(&texts).enumerate() {
             let cy = y0 + 0.25 * em + row * (i as f64 + 0.5);
             let (sx0, sx1) = (x0 + 0.5 * em, x0 + 0.5 * em + swatch);
             match sample {
                 Sample::Line(stroke, lw) => {
                     let dash = (*stroke == Stroke::Dashed).then(|| dash_pattern(style, *lw));
-                    canvas.polyline(&[(sx0, cy), (sx1, cy)], lw.max(1.0), *color, 1.0, dash);
+                    doc.polyline(&[(sx0, cy), (sx1, cy)], lw.max(1.0), *color, 1.0, dash);
                 }
-                Sample::Dot(d) => canvas.dot((sx0 + sx1) / 2.0, cy, *d, *color, 1.0),
+                Sample::Dot(d) => doc.dot((sx0 + sx1) / 2.0, cy, *d, *color, 1.0),
                 Sample::Band => {
-                    canvas.fill_rect(
+                    doc.fill_rect(
                         sx0,
                         cy - 0.4 * em,
                         sx1,
@@ -172,7 +172,7 @@ impl Legend {
                 }
                 Sample::Marker => {
                     let x = ((sx0 + sx1) / 2.0).round();
-                    canvas.polyline(
+                    doc.polyline(
                         &[(x, cy - 0.45 * em), (x, cy + 0.45 * em)],
                         1.5 * style.k,
                         *color,
@@ -181,17 +181,17 @@ impl Legend {
                     );
                 }
             }
-            let tx = (sx1 + 0.6 * em) as f32;
-            style.text.draw(
-                canvas,
+            let tx = sx1 + 0.6 * em;
+            doc.text(
+                &style.text,
                 text,
                 tx,
-                cy as f32,
+                cy,
                 (HAlign::Left, VAlign::Middle),
                 style.ink,
             );
         }
-        canvas.set_clip(None);
+        doc.set_clip(None);
     }
 }
 
@@ -259,7 +259,7 @@ impl Categories {
         if self.heading.trim().is_empty() {
             0.0
         } else {
-            style.text.line_height() as f64 + 0.4 * style.em
+            style.text.line_height() + 0.4 * style.em
         }
     }
 
@@ -273,7 +273,7 @@ impl Categories {
         let widest = self
             .entries
             .iter()
-            .map(|e| style.text.text_width(&e.1) as f64)
+            .map(|e| style.text.text_width(&e.1))
             .fold(0.0, f64::max);
         style.em + 0.4 * style.em + widest + 0.8 * style.em
     }
@@ -282,20 +282,20 @@ impl Categories {
     pub fn width(&self, style: &Style, height: f64) -> f64 {
         let (cols, _) = self.columns(style, height);
         let list = cols as f64 * self.column_w(style);
-        style.em + list.max(style.text.text_width(&self.heading) as f64)
+        style.em + list.max(style.text.text_width(&self.heading))
     }
 
     /// Draws the list beside `plot`, from its top.
-    pub fn draw(&self, canvas: &mut Canvas, style: &Style, plot: &Rect) {
+    pub fn draw(&self, doc: &mut Svg, style: &Style, plot: &Rect) {
         let em = style.em;
         let x0 = plot.x1 + em;
         let mut y = plot.y0;
         if !self.heading.trim().is_empty() {
-            style.text.draw(
-                canvas,
+            doc.text(
+                &style.text,
                 &self.heading,
-                x0 as f32,
-                y as f32,
+                x0,
+                y,
                 (HAlign::Left, VAlign::Top),
                 style.ink,
             );
@@ -307,18 +307,18 @@ impl Categories {
             let cx = (x0 + (i / per) as f64 * self.column_w(style)).round();
             let cy = (y + (i % per) as f64 * row).round();
             let s = em.round();
-            canvas.fill_rect(cx, cy, cx + s, cy + s, *color, 1.0);
+            doc.fill_rect(cx, cy, cx + s, cy + s, *color, 1.0);
             let edge = Rgb(120, 120, 120);
-            canvas.fill_rect(cx, cy, cx + s, cy + 1.0, edge, 0.6);
-            canvas.fill_rect(cx, cy + s - 1.0, cx + s, cy + s, edge, 0.6);
-            canvas.fill_rect(cx, cy + 1.0, cx + 1.0, cy + s - 1.0, edge, 0.6);
-            canvas.fill_rect(cx + s - 1.0, cy + 1.0, cx + s, cy + s - 1.0, edge, 0.6);
-            let tx = (cx + s + 0.4 * em) as f32;
-            style.text.draw(
-                canvas,
+            doc.fill_rect(cx, cy, cx + s, cy + 1.0, edge, 0.6);
+            doc.fill_rect(cx, cy + s - 1.0, cx + s, cy + s, edge, 0.6);
+            doc.fill_rect(cx, cy + 1.0, cx + 1.0, cy + s - 1.0, edge, 0.6);
+            doc.fill_rect(cx + s - 1.0, cy + 1.0, cx + s, cy + s - 1.0, edge, 0.6);
+            let tx = cx + s + 0.4 * em;
+            doc.text(
+                &style.text,
                 label,
                 tx,
-                (cy + s / 2.0) as f32,
+                cy + s / 2.0,
                 (HAlign::Left, VAlign::Middle),
                 style.ink,
             );
@@ -352,6 +352,6 @@ mod tests {
             vec![Some(palette(0)), Some(Rgb(255, 0, 0)), Some(palette(1))]
         );
         // No labels: no legend box.
-        assert!(Legend::new(&p, &Style::new(800, 600)).is_none());
+        assert!(Legend::new(&p, &Style::new(800, 600, None)).is_none());
     }
 }

@@ -24,11 +24,6 @@ impl Transform {
     pub fn apply(&self, v: f64) -> f64 {
         self.p0 + (v - self.d0) * (self.p1 - self.p0) / (self.d1 - self.d0)
     }
-
-    /// The data value at pixel coordinate `p`.
-    pub fn invert(&self, p: f64) -> f64 {
-        self.d0 + (p - self.p0) * (self.d1 - self.d0) / (self.p1 - self.p0)
-    }
 }
 
 /// Which coordinate of the data.
@@ -178,7 +173,7 @@ mod tests {
         assert_eq!(axis_range(&panel(vec![]), Dim::X), (0.0, 1.0));
     }
 
-    /// Oracle: the linear map's definition; apply and invert are inverse.
+    /// Oracle: the linear map's definition.
     #[test]
     fn transform_maps_ends_and_inverts() {
         let t = Transform {
@@ -188,6 +183,5 @@ mod tests {
             p1: 50.0,
         };
         assert_eq!(t.apply(2.0), 75.0);
-        assert_eq!(t.invert(75.0), 2.0);
     }
 }

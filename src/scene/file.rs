@@ -1,17 +1,19 @@
 //! `SceneFile`: the literal TOML of a scene, and `--set` overrides applied to it by dotted path.
 
+use super::image::ImageFile;
 use crate::engine::{Backend, Precision};
 use crate::error::{Error, Result};
 use crate::model::Variant;
 use crate::plots::Plot;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use std::collections::BTreeMap;
 
 /// A scene as written in the file, before validation. Unknown fields are rejected.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
-    /// Figure title.
+    /// Figure title (empty or omitted: no title band).
+    #[serde(default)]
     pub title: String,
     /// Output stem: `<stem>.png`, `.csv`, `.scene.toml` are written into the output folder.
     pub output: String,
@@ -28,9 +30,9 @@ pub struct SceneFile {
     /// `i0` (explicit equilibrium current, A).
     #[serde(default)]
     pub params: BTreeMap<String, f64>,
-    /// Image size in pixels.
+    /// Formats, size (pixels or paper), dpi, text size, style preset, colour map.
     #[serde(default)]
-    pub image: Image,
+    pub image: ImageFile,
     /// What to draw; `kind` selects the plot.
     pub plot: Plot,
     /// Written by `render` into resolved scenes for provenance; ignored on load.
@@ -39,25 +41,6 @@ pub struct SceneFile {
     /// Written by `render` into resolved scenes for provenance; ignored on load.
     #[serde(default)]
     pub provenance: Option<toml::Table>,
-}
-
-/// Image size in pixels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Image {
-    /// Width, 160..=8000.
-    pub width: u32,
-    /// Height, 120..=8000.
-    pub height: u32,
-}
-
-impl Default for Image {
-    fn default() -> Self {
-        Image {
-            width: 1600,
-            height: 1000,
-        }
-    }
 }
 
 /// Parses scene text, applies `overrides` (`dotted.path=VALUE`), and deserialises it.

@@ -2,10 +2,12 @@
 //! once; inner code only sees the checked [`Scene`].
 
 mod file;
+mod image;
 mod resolved;
 mod validate;
 
-pub use file::{apply_override, parse, Image, SceneFile};
+pub use file::{apply_override, parse, SceneFile};
+pub use image::{ColormapName, Format, Image, ImageFile, Style};
 pub use resolved::resolved_toml;
 pub use validate::{check_model, params_from_map};
 
@@ -34,7 +36,7 @@ pub struct Scene {
     pub precision: Precision,
     /// All SI parameters (defaults plus overrides).
     pub params: Params,
-    /// Image size.
+    /// Formats, pixel size, dpi, text size and colour map.
     pub image: Image,
     /// What to draw (validated).
     pub plot: Plot,

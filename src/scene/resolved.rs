@@ -34,7 +34,7 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<S
     root.insert("params".into(), toml::Value::Table(params));
     root.insert(
         "image".into(),
-        toml::Value::try_from(scene.image).expect("image"),
+        toml::Value::try_from(&scene.image).expect("image"),
     );
     root.insert(
         "plot".into(),

@@ -8,9 +8,6 @@ use std::collections::BTreeMap;
 
 /// Validates a parsed scene file.
 pub fn validate(f: SceneFile) -> Result<Scene> {
-    if f.title.trim().is_empty() {
-        return Err(Error::invalid("title", "must not be empty"));
-    }
     let stem_ok = !f.output.is_empty()
         && f.output
             .chars()
@@ -24,8 +21,7 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
                 .into(),
         });
     }
-    check_range("image.width", f.image.width as f64, 160.0, 8000.0)?;
-    check_range("image.height", f.image.height as f64, 120.0, 8000.0)?;
+    let image = f.image.resolve()?;
     let params = params_from_map(&f.params)?;
     check_model(&params, f.model, "params.ka")?;
     let plot = f.plot.validate(&params, f.model)?;
@@ -36,7 +32,7 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
         backend: f.backend,
         precision: f.precision,
         params,
-        image: f.image,
+        image,
         plot,
     })
 }

@@ -47,7 +47,7 @@ pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, engine: &Engin
                 nx: spec.x.steps as usize,
                 ny: spec.bins as usize,
                 values: r.histogram.iter().map(|&c| c as f64).collect(),
-                colormap: Colormap::Inferno,
+                colormap: Colormap::Greys,
                 scale: Scale::Log { lo: 1.0, hi: top },
                 label: "samples per bin".into(),
             }));
