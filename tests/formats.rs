@@ -116,10 +116,10 @@ fn bifurcation_pdf_keeps_axis_label_and_ticks_as_text() {
     };
     assert!(text.contains("[A/m]"), "no x-axis unit in {text:?}");
     assert!(text.contains('k'), "no x-axis label in {text:?}");
-    // The tick labels: integer lines within the axis range, evenly spaced by a nice step.
+    // The tick labels: integer words within the axis range, evenly spaced by a nice step.
     let ticks: Vec<i64> = text
-        .lines()
-        .filter_map(|l| l.trim().parse::<i64>().ok())
+        .split_whitespace()
+        .filter_map(|w| w.parse::<i64>().ok())
         .filter(|v| (3000..=13000).contains(v))
         .collect();
     assert!(ticks.len() >= 2, "x ticks not found as text in {text:?}");
