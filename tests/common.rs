@@ -1,7 +1,10 @@
-//! Shared helpers of the integration tests: one GPU context for the whole binary.
+//! Shared helpers of the integration tests: one GPU context for the whole binary, parameter
+//! sets, and the linear model written out from MODEL.md (an oracle independent of src/model).
 
+use maglev_bif::analysis::orbit::{advance_period, cos_table};
 use maglev_bif::gpu::Context;
-use maglev_bif::model::Params;
+use maglev_bif::model::{Maglev, Params, State, MU0};
+use nalgebra::{Matrix4, Vector4};
 use std::sync::OnceLock;
 
 /// The process-wide GPU context (lavapipe on machines without a GPU). Sets
@@ -26,4 +29,107 @@ pub fn params(set: &[(&str, f64)]) -> Params {
         p.set(name, value, name).unwrap();
     }
     p
+}
+
+/// The linear model x' = A x + b cos(Omega tau) built from the SI values with the formulas of
+/// MODEL.md §2.2, §2.5 and §3 written out here (not with the crate's `Coeffs`).
+pub fn linear_system(p: &Params) -> (Matrix4<f64>, Vector4<f64>, f64) {
+    let g = |n: &str| p.get(n).unwrap();
+    let (m1, m2, k1, c, c0) = (g("m1"), g("m2"), g("k1"), g("c"), g("c0"));
+    let mu_n2_s = MU0 * g("N") * g("N") * g("S");
+    let w = (m1 + m2) * g("g");
+    let i0 = 2.0 * c0 * (w / mu_n2_s).sqrt();
+    let ki = mu_n2_s * i0 / (2.0 * c0 * c0);
+    let kc = mu_n2_s * i0 * i0 / (2.0 * c0 * c0 * c0);
+    let w0 = (k1 / m1).sqrt();
+    let gam = (m1 + ki * g("ka")) / m1;
+    let mu = m2 / m1;
+    let dl = ki * g("kd") / (m1 * w0);
+    let ze = c / (m1 * w0);
+    let kap = (ki * g("kp") - kc) / k1;
+    let f = g("F0") / (k1 * c0);
+    // (3a) solved for u'', (3b) for v'' = -u'' - (ze v' + v)/mu, with al = 0.
+    #[rustfmt::skip]
+    let a = Matrix4::new(
+        0.0, 1.0, 0.0, 0.0,
+        -kap / gam, -dl / gam, 1.0 / gam, ze / gam,
+        0.0, 0.0, 0.0, 1.0,
+        kap / gam, dl / gam, -1.0 / gam - 1.0 / mu, -ze / gam - ze / mu,
+    );
+    (a, Vector4::new(0.0, f / gam, 0.0, -f / gam), g("Omega"))
+}
+
+/// The exact one-period map of RK4 on the linear system y' = A y: with `n` steps of h per
+/// period, one RK4 step multiplies by the degree-4 Taylor polynomial of e^{hA}, so the
+/// period map is its n-th power (no integrator code involved).
+pub fn rk4_period_map(a: &Matrix4<f64>, h: f64, n: u32) -> Matrix4<f64> {
+    let ha = a * h;
+    let mut term = Matrix4::identity();
+    let mut step = Matrix4::identity();
+    for k in 1..=4 {
+        term = term * ha / k as f64;
+        step += term;
+    }
+    step.pow(n)
+}
+
+/// Published Hopf point kd_crit, A s/m (MODEL.md §7.1).
+pub const KD_CRIT: f64 = -3.150358;
+
+/// The largest exponent (1/tau) that a tangent started along u at rest measures over
+/// `samples` periods after `transient`, n steps per period, when the orbit stays at rest
+/// (F0 = 0): exactly ln(|Phi^samples w| / |w|) / (samples T) with w = Phi^transient e_u and
+/// Phi the RK4 period map of the equilibrium Jacobian (`rk4_period_map`). The growth is
+/// taken in one piece, with no renormalisation (|Phi^k| stays far inside f64 here).
+pub fn exact_linear_exponent(p: &Params, n: u32, transient: u32, samples: u32) -> f64 {
+    let (a, _, omega) = linear_system(p);
+    let period = 2.0 * std::f64::consts::PI / omega;
+    let phi = rk4_period_map(&a, period / n as f64, n);
+    let start = phi.pow(transient) * Vector4::x();
+    let end = phi.pow(samples) * start;
+    (end.norm() / start.norm()).ln() / (samples as f64 * period)
+}
+
+/// States from which `windows` consecutive windows of `periods` periods start, on the
+/// attractor reached from rest after `transient` periods (n steps per period).
+pub fn window_starts(m: &Maglev, n: u32, transient: u32, periods: u32, windows: u32) -> Vec<State> {
+    let table = cos_table(n);
+    let mut x = State::zeros();
+    let mut starts = Vec::new();
+    for p in 0..transient + periods * windows {
+        if p >= transient && (p - transient) % periods == 0 {
+            starts.push(x);
+        }
+        x = advance_period(m, &x, &table).unwrap();
+    }
+    starts
+}
+
+/// Largest exponent (1/tau) by MODEL.md §7's two-trajectory method, no tangent code: a
+/// companion orbit started 1e-7 away along u, both advanced by the one-period map and the
+/// separation pulled back to 1e-7 every period; the mean log-growth over `periods` periods
+/// divided by T.
+pub fn two_trajectory_exponent(m: &Maglev, s0: State, n: u32, periods: u32) -> f64 {
+    const D: f64 = 1e-7;
+    let table = cos_table(n);
+    let (mut x, mut z) = (s0, s0);
+    z[0] += D;
+    let mut sum = 0.0;
+    for _ in 0..periods {
+        x = advance_period(m, &x, &table).unwrap();
+        z = advance_period(m, &z, &table).unwrap();
+        let d = z - x;
+        let norm = d.norm();
+        sum += (norm / D).ln();
+        z = x + d * (D / norm);
+    }
+    sum / (periods as f64 * m.c.period())
+}
+
+/// Mean and standard deviation (n - 1) of `x`.
+pub fn mean_std(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt())
 }

@@ -2,8 +2,9 @@
 //! §7.3-7.9 and the f64 CPU backend, directly (`gpu::run_lyapunov`) and through the chaos
 //! map's per-cell function (`compute_cells`).
 
-use crate::common::gpu;
-use crate::common::params;
+use crate::common::{
+    exact_linear_exponent, gpu, mean_std, params, two_trajectory_exponent, window_starts, KD_CRIT,
+};
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::stability::max_real_eigenvalue;
@@ -95,6 +96,85 @@ fn linear_case_exponent_equals_the_largest_eigenvalue_real_part() {
                 assert_eq!(class, Class::Period(1));
             }
         }
+    }
+}
+
+/// Oracle: the exact RK4 period map of the linear case (`exact_linear_exponent`; no tangent
+/// code), as for the CPU in tests/lyapunov.rs: at rest with F0 = 0 the tangent grows exactly
+/// as that map's powers, here over 40 + 200 periods, growing (kd = kd_crit - 0.5) and
+/// decaying (default kd), both models. A period counted twice or lost at either end of the
+/// window moves the exponent by about 1e-3 relative; allowed: 1e-9 in f64 (measured 1.3e-13),
+/// 5e-5 in f32 (measured 9e-6).
+#[test]
+fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
+    let sp = spec(100, 40, 200);
+    let cells: Vec<Params> = [KD_CRIT - 0.5, -0.9]
+        .iter()
+        .map(|&kd| params(&[("F0", 0.0), ("kd", kd)]))
+        .collect();
+    for precision in PRECISIONS {
+        let tol = if precision == Precision::F64 {
+            1e-9
+        } else {
+            5e-5
+        };
+        for variant in [Variant::Linearized, Variant::Full] {
+            let r = gpu_run(
+                precision,
+                Tuning::default(),
+                variant,
+                &cells,
+                &[State::zeros()],
+                &sp,
+            );
+            for (p, i) in cells.iter().zip(&r) {
+                let want = exact_linear_exponent(p, 100, 40, 200);
+                let (lle, _, _) = bounded(&i.lyapunov);
+                assert!(
+                    (lle - want).abs() < tol * want.abs(),
+                    "{precision:?} {variant:?} kd {}: {lle} vs {want}",
+                    p.get("kd").unwrap()
+                );
+            }
+        }
+    }
+}
+
+/// Oracle: MODEL.md §7's two-trajectory estimate (`two_trajectory_exponent`: the CPU's
+/// one-period map only, no tangent code) on the same six consecutive 300-period windows, as
+/// for the CPU in tests/lyapunov.rs. f64 on the GPU follows the orbit closely enough to pair
+/// the windows (f32 does not: chaotic orbits separate), so at kp = 4500 and 7590 the mean of
+/// the per-window differences lies within four standard errors of their spread plus 1e-5 of
+/// the exponent, a band below 0.1 % of the mean exponent: a 1 % bias fails.
+#[test]
+fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
+    for kp in [4500.0, 7590.0] {
+        let p = params(&[("kp", kp)]);
+        let m = Maglev::new(Variant::Linearized, &p);
+        let starts = window_starts(&m, 200, 500, 300, 6);
+        let r = gpu_run(
+            Precision::F64,
+            Tuning::default(),
+            Variant::Linearized,
+            std::slice::from_ref(&p),
+            &starts,
+            &spec(200, 0, 300),
+        );
+        let (mut exponents, mut diff) = (Vec::new(), Vec::new());
+        for (s0, i) in starts.iter().zip(&r) {
+            let (lle, _, _) = bounded(&i.lyapunov);
+            exponents.push(lle);
+            diff.push(lle - two_trajectory_exponent(&m, *s0, 200, 300));
+        }
+        let (mean, _) = mean_std(&exponents);
+        let (bias, spread) = mean_std(&diff);
+        let band = 4.0 * spread / (diff.len() as f64).sqrt() + 1e-5 * mean;
+        assert!(mean > 3e-3, "kp {kp}: windows {exponents:?}");
+        assert!(
+            bias.abs() <= band,
+            "kp {kp}: bias {bias}, band {band}, {diff:?}"
+        );
+        assert!(band < 1e-3 * mean, "kp {kp}: band {band} vs {mean}");
     }
 }
 

@@ -1,7 +1,8 @@
 //! RK4 and Dormand-Prince 5(4) against closed forms, each other and a known blow-up time.
 
+use crate::common::linear_system;
 use maglev_bif::integrate::{integrate_rk4, Dopri5, Driven, Outcome, System, Tolerances};
-use maglev_bif::model::{Maglev, Params, State, Stop, Variant, MU0};
+use maglev_bif::model::{Maglev, Params, State, Stop, Variant};
 use maglev_bif::Error;
 use nalgebra::{Complex, Matrix4, SVector, Vector4};
 
@@ -12,34 +13,6 @@ fn linear_params() -> Params {
     p.set("k3", 0.0, "k3").unwrap();
     p.set("F0", 2.0e6, "F0").unwrap();
     p
-}
-
-/// The linear model x' = A x + b cos(Omega tau) built from the SI values with the formulas of
-/// MODEL.md §2.2, §2.5 and §3 written out here (not with the crate's `Coeffs`).
-fn linear_system(p: &Params) -> (Matrix4<f64>, Vector4<f64>, f64) {
-    let g = |n: &str| p.get(n).unwrap();
-    let (m1, m2, k1, c, c0) = (g("m1"), g("m2"), g("k1"), g("c"), g("c0"));
-    let mu_n2_s = MU0 * g("N") * g("N") * g("S");
-    let w = (m1 + m2) * g("g");
-    let i0 = 2.0 * c0 * (w / mu_n2_s).sqrt();
-    let ki = mu_n2_s * i0 / (2.0 * c0 * c0);
-    let kc = mu_n2_s * i0 * i0 / (2.0 * c0 * c0 * c0);
-    let w0 = (k1 / m1).sqrt();
-    let gam = (m1 + ki * g("ka")) / m1;
-    let mu = m2 / m1;
-    let dl = ki * g("kd") / (m1 * w0);
-    let ze = c / (m1 * w0);
-    let kap = (ki * g("kp") - kc) / k1;
-    let f = g("F0") / (k1 * c0);
-    // (3a) solved for u'', (3b) for v'' = -u'' - (ze v' + v)/mu, with al = 0.
-    #[rustfmt::skip]
-    let a = Matrix4::new(
-        0.0, 1.0, 0.0, 0.0,
-        -kap / gam, -dl / gam, 1.0 / gam, ze / gam,
-        0.0, 0.0, 0.0, 1.0,
-        kap / gam, dl / gam, -1.0 / gam - 1.0 / mu, -ze / gam - ze / mu,
-    );
-    (a, Vector4::new(0.0, f / gam, 0.0, -f / gam), g("Omega"))
 }
 
 /// Closed-form solution from `x0` at tau = 0: the particular solution Re(X e^{i Omega tau})

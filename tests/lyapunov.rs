@@ -1,8 +1,12 @@
 //! Lyapunov exponents and spectra (CPU, f64) against independent oracles: equilibrium
 //! eigenvalues, the divergence of the field, Floquet multipliers, MODEL.md §7.3-7.9.
 
-use crate::common::params;
-use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
+use crate::common::{
+    exact_linear_exponent, mean_std, params, two_trajectory_exponent, window_starts, KD_CRIT,
+};
+use maglev_bif::analysis::lyapunov::{
+    largest_lyapunov, largest_lyapunov_every, Class, Lyapunov, LyapunovSpec,
+};
 use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
 use maglev_bif::analysis::spectrum::lyapunov_spectrum;
 use maglev_bif::model::{Derived, Maglev, Params, State, Stop, Variant};
@@ -79,6 +83,104 @@ fn linear_case_exponent_equals_largest_eigenvalue_real_part() {
         (per_s - want).abs() < 1e-3 * want.abs(),
         "full: {per_s} vs {want}"
     );
+}
+
+/// Oracle: the exact RK4 period map of the linear case (`exact_linear_exponent`, from
+/// MODEL.md §3 written out in the tests; no tangent code). At rest with F0 = 0 every step sees
+/// the equilibrium Jacobian, so the tangent grows exactly as that map's powers: growing
+/// (kd = kd_crit - 0.5, 200 periods of growth) and decaying (default kd), both models (the
+/// full one has the same Jacobian at rest), renormalised every period and every 7th. The
+/// windows are short (40 + 200 periods) so that the oscillating part of a single vector's
+/// growth (both pairs complex) stays visible: a period counted twice or lost at either end
+/// moves the exponent by about 1e-3 relative, against 1e-9 allowed (rounding; 1e-7 for the
+/// full model, whose Jacobian is taken by central differences).
+#[test]
+fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
+    for kd in [KD_CRIT - 0.5, -0.9] {
+        let p = params(&[("F0", 0.0), ("kd", kd)]);
+        let want = exact_linear_exponent(&p, 100, 40, 200);
+        assert_eq!(want > 0.0, kd < KD_CRIT, "kd {kd}: {want}");
+        for variant in [Variant::Linearized, Variant::Full] {
+            let m = Maglev::new(variant, &p);
+            // The CPU's full-model Jacobian is central differences (measured error 2e-8 here).
+            let tol = if variant == Variant::Full { 1e-7 } else { 1e-9 };
+            for interval in [1, 7] {
+                let r = largest_lyapunov_every(
+                    &m,
+                    Derived::new(&p).w0,
+                    State::zeros(),
+                    &spec(100, 40, 200),
+                    interval,
+                )
+                .unwrap();
+                let Lyapunov::Bounded(r) = r else {
+                    panic!("{r:?}")
+                };
+                assert!(
+                    (r.lle - want).abs() < tol * want.abs(),
+                    "kd {kd} {variant:?} every {interval}: {} vs {want}",
+                    r.lle
+                );
+            }
+        }
+    }
+}
+
+/// Oracle: the same exponent cut into other pieces. The log-growth over a window telescopes,
+/// so renormalising the tangent every 10th period (or every 7th, which does not divide the
+/// window) instead of every period must give the same chaotic exponent (kp = 4500, MODEL.md
+/// §7.3, over 2000 periods) to rounding, far inside its 15 % window-to-window scatter.
+#[test]
+fn renormalisation_interval_does_not_change_a_chaotic_exponent() {
+    let p = params(&[("kp", 4500.0)]);
+    let m = Maglev::new(Variant::Linearized, &p);
+    let w0 = Derived::new(&p).w0;
+    let sp = spec(200, 200, 2000);
+    let lle = |interval| match largest_lyapunov_every(&m, w0, State::zeros(), &sp, interval) {
+        Ok(Lyapunov::Bounded(r)) => r.lle,
+        other => panic!("{other:?}"),
+    };
+    let every = lle(1);
+    assert!((0.04..=0.09).contains(&every), "{every}");
+    for interval in [7, 10] {
+        let other = lle(interval);
+        assert!(
+            (other - every).abs() < 1e-9 * every,
+            "every {interval}: {other} vs {every}"
+        );
+    }
+}
+
+/// Oracle: MODEL.md §7's two-trajectory estimate (`two_trajectory_exponent`: the one-period
+/// map only, no tangent or Jacobian code) on the same windows. Chaotic exponents scatter by
+/// ~15 % between 300-period windows, so the claim is paired: over six consecutive windows at
+/// each chaotic point (kp = 4500 and 7590, MODEL.md §7.3/§7.4) the mean of the per-window
+/// differences lies within four standard errors of their spread plus 1e-5 of the exponent
+/// (the companion's finite 1e-7 separation), and that band is below 0.1 % of the mean
+/// exponent (measured: 7e-5 and 3e-5), so a 1 % bias in the exponent fails.
+#[test]
+fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
+    for kp in [4500.0, 7590.0] {
+        let p = params(&[("kp", kp)]);
+        let m = Maglev::new(Variant::Linearized, &p);
+        let starts = window_starts(&m, 200, 500, 300, 6);
+        let (mut tangent, mut diff) = (Vec::new(), Vec::new());
+        for s0 in starts {
+            let (lle, _, _) = bounded(&p, Variant::Linearized, s0, &spec(200, 0, 300));
+            let two = two_trajectory_exponent(&m, s0, 200, 300);
+            tangent.push(lle);
+            diff.push(lle - two);
+        }
+        let (mean, _) = mean_std(&tangent);
+        let (bias, spread) = mean_std(&diff);
+        let band = 4.0 * spread / (diff.len() as f64).sqrt() + 1e-5 * mean;
+        assert!(mean > 3e-3, "kp {kp}: windows {tangent:?}");
+        assert!(
+            bias.abs() <= band,
+            "kp {kp}: bias {bias}, band {band}, {diff:?}"
+        );
+        assert!(band < 1e-3 * mean, "kp {kp}: band {band} vs {mean}");
+    }
 }
 
 /// Oracle: the sum of all exponents is the mean divergence of the field, for the linearised

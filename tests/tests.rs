@@ -8,6 +8,7 @@ mod common;
 mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;
+mod histogram;
 mod integrate;
 mod lyapunov;
 mod model;

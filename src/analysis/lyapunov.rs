@@ -152,7 +152,27 @@ impl Lyapunov {
 /// # References
 /// Benettin, Galgani, Giorgilli, Strelcyn, Meccanica 15, 9 (1980).
 pub fn largest_lyapunov(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<Lyapunov> {
-    Ok(largest_lyapunov_samples(m, w0, s0, spec)?.0)
+    largest_lyapunov_every(m, w0, s0, spec, 1)
+}
+
+/// [`largest_lyapunov`] with the tangent renormalised only every `interval` periods (and at
+/// the ends of the transient and of the window) instead of every period. In exact arithmetic
+/// the log-growth over the window does not depend on where it is cut, so neither does the
+/// exponent: a check on the renormalisation bookkeeping. `interval = 1` is
+/// [`largest_lyapunov`]; long intervals risk overflowing the tangent (reported as diverged).
+///
+/// # Errors
+/// As [`largest_lyapunov`]; [`Error::OutOfRange`](crate::Error::OutOfRange) naming
+/// `interval` outside 1..=1e6.
+pub fn largest_lyapunov_every(
+    m: &Maglev,
+    w0: f64,
+    s0: State,
+    spec: &LyapunovSpec,
+    interval: u32,
+) -> Result<Lyapunov> {
+    check_range("interval", interval as f64, 1.0, 1e6)?;
+    Ok(lyapunov_and_samples(m, w0, s0, spec, interval)?.0)
 }
 
 /// [`largest_lyapunov`] together with the stroboscopic samples of the averaging window
@@ -166,9 +186,20 @@ pub fn largest_lyapunov_samples(
     s0: State,
     spec: &LyapunovSpec,
 ) -> Result<(Lyapunov, Vec<State>)> {
+    lyapunov_and_samples(m, w0, s0, spec, 1)
+}
+
+/// [`largest_lyapunov_samples`] renormalising every `interval` periods.
+fn lyapunov_and_samples(
+    m: &Maglev,
+    w0: f64,
+    s0: State,
+    spec: &LyapunovSpec,
+    interval: u32,
+) -> Result<(Lyapunov, Vec<State>)> {
     spec.validate()?;
     check_range("w0", w0, f64::MIN_POSITIVE, f64::MAX)?;
-    Ok(match tangent_run::<1>(m, s0, &spec.strobe) {
+    Ok(match tangent_run::<1>(m, s0, &spec.strobe, interval) {
         Err((stop, t)) => (Lyapunov::Stopped { stop, t }, vec![]),
         Ok(run) => {
             let lle = run.exponents[0];
@@ -224,13 +255,15 @@ pub(crate) struct TangentRun<const C: usize> {
 }
 
 /// Integrates the orbit from `s0` with `C` tangent vectors (started as the first `C` unit
-/// vectors), re-orthonormalised by modified Gram-Schmidt at the end of every period, and
-/// averages the log of the diagonal of R over the kept periods. `Err((stop, t))` at the
-/// first step that diverges or touches the rail, or when a tangent norm is not finite.
+/// vectors), re-orthonormalised by modified Gram-Schmidt at the end of every `interval`-th
+/// period and at the ends of the transient and of the window, and averages the log of the
+/// diagonal of R over the kept periods. `Err((stop, t))` at the first step that diverges or
+/// touches the rail, or when a tangent norm is not finite.
 pub(crate) fn tangent_run<const C: usize>(
     m: &Maglev,
     s0: State,
     strobe: &Strobe,
+    interval: u32,
 ) -> Result<TangentRun<C>, (Stop, f64)> {
     let table = cos_table(strobe.steps_per_period);
     let n = strobe.steps_per_period as usize;
@@ -240,23 +273,29 @@ pub(crate) fn tangent_run<const C: usize>(
     let mut y = SMatrix::<f64, 4, C>::identity();
     let mut sums = [0.0; C];
     let mut samples = Vec::with_capacity(strobe.samples as usize);
-    for p in 0..(strobe.transient_periods + strobe.samples) {
+    let total = strobe.transient_periods + strobe.samples;
+    for p in 0..total {
         for k in 0..n {
             (s, y) = rk4_step_tangent(m, &s, &y, h, step_cosines(&table, k));
             if let Some(stop) = m.stop(&s, 0.0) {
                 return Err((stop, p as f64 * period + (k + 1) as f64 * h));
             }
         }
-        let logs = orthonormalise(&mut y);
-        if logs.iter().any(|l| !l.is_finite()) {
-            // The tangent overflowed (or collapsed) while the state stayed in bounds, e.g. a
-            // near-contact gap in the full model: no finite exponent exists, call it diverged.
-            return Err((Stop::Diverged, (p + 1) as f64 * period));
+        let end = p + 1;
+        if end % interval == 0 || end == strobe.transient_periods || end == total {
+            let logs = orthonormalise(&mut y);
+            if logs.iter().any(|l| !l.is_finite()) {
+                // The tangent overflowed (or collapsed) while the state stayed in bounds, e.g.
+                // a near-contact gap in the full model: no finite exponent, call it diverged.
+                return Err((Stop::Diverged, end as f64 * period));
+            }
+            if p >= strobe.transient_periods {
+                for (sum, l) in sums.iter_mut().zip(logs) {
+                    *sum += l;
+                }
+            }
         }
         if p >= strobe.transient_periods {
-            for (sum, l) in sums.iter_mut().zip(logs) {
-                *sum += l;
-            }
             samples.push(s);
         }
     }

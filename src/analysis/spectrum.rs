@@ -40,7 +40,7 @@ pub struct Spectrum {
 pub fn lyapunov_spectrum(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<Spectrum> {
     spec.validate()?;
     check_range("w0", w0, f64::MIN_POSITIVE, f64::MAX)?;
-    let run = tangent_run::<4>(m, s0, &spec.strobe).map_err(|(stop, t)| Error::Trajectory {
+    let run = tangent_run::<4>(m, s0, &spec.strobe, 1).map_err(|(stop, t)| Error::Trajectory {
         what: match stop {
             Stop::Diverged => "diverged",
             Stop::Contact => "touched the rail",

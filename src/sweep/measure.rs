@@ -227,19 +227,6 @@ pub fn auto_range(extents: impl IntoIterator<Item = (f64, f64)>) -> (f64, f64) {
 mod tests {
     use super::*;
 
-    /// Oracle: the edges by hand (4 rows over [0, 1]).
-    #[test]
-    fn bin_index_edges() {
-        let b = |y| bin_index(y, 0.0, 1.0, 4.0, 4);
-        assert_eq!(b(0.0), Some(0));
-        assert_eq!(b(0.2499), Some(0));
-        assert_eq!(b(0.25), Some(1));
-        assert_eq!(b(1.0), Some(3));
-        assert_eq!(b(-1e-12), None);
-        assert_eq!(b(1.0 + 1e-12), None);
-        assert_eq!(b(f64::NAN), None);
-    }
-
     /// Oracle: the padding rule by hand.
     #[test]
     fn auto_range_pads_the_span() {
