@@ -112,8 +112,11 @@ fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
         "render",
         "--quiet",
         "--points",
+        // The points are computed on the CPU whatever the backend; on the CPU the table
+        // comes from the same f64 run, so their instances match (in f32 an instance at the
+        // divergence boundary can end differently).
         "--backend",
-        "gpu",
+        "cpu",
         scene.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
@@ -127,10 +130,41 @@ fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
     );
     assert_eq!(npy.len() % 64, (40 * 12 * 4) % 64);
     let points = std::fs::read_to_string(out.join("small.points.csv")).unwrap();
-    let rows = points.lines().filter(|l| !l.starts_with('#')).count();
-    // Header plus every sample of every instance (stopped ones have fewer).
-    assert!(rows > 1 && rows <= 1 + 12 * 2 * 20, "{rows} rows");
-    assert!(points.contains("kp [A/m],ic [-],n [-],u [-],du [-],v [-],dv [-]"));
+    let mut lines = points.lines().filter(|l| !l.starts_with('#'));
+    assert_eq!(
+        lines.next(),
+        Some("kp [A/m],ic [-],n [-],u [-],du [-],v [-],dv [-]")
+    );
+    // Every sample of every instance, in order: per (kp, ic) the sample numbers run 0, 1, ...
+    // and stop at 20 for the completed instances (fewer for stopped ones); as many complete
+    // instances as the per-column table counts "ok".
+    let mut runs: Vec<((String, String), u32)> = Vec::new();
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let key = (f[0].to_string(), f[1].to_string());
+        let n: u32 = f[2].parse().unwrap();
+        match runs.last_mut() {
+            Some((k, count)) if *k == key => {
+                assert_eq!(n, *count, "{line}");
+                *count += 1;
+            }
+            _ => {
+                assert_eq!(n, 0, "{line}");
+                runs.push((key, 1));
+            }
+        }
+    }
+    assert!(runs.iter().all(|(_, c)| *c <= 20), "{runs:?}");
+    let complete = runs.iter().filter(|(_, c)| *c == 20).count();
+    let table = std::fs::read_to_string(out.join("small.csv")).unwrap();
+    let mut rows = table.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let ok = header.iter().position(|h| h.starts_with("ok ")).unwrap();
+    let ok: f64 = rows
+        .map(|l| l.split(',').nth(ok).unwrap().parse::<f64>().unwrap())
+        .sum();
+    assert_eq!(complete as f64, ok, "{runs:?}");
+    assert!(complete > 0 && complete < 24);
     let big = dir.join("big");
     let (code, _, err) = run(&[
         "render",

@@ -59,21 +59,25 @@ fn max_real_eigenvalue_si(p: &Params) -> f64 {
 
 /// Oracle: with k3 = 0 the tangent dynamics is the equilibrium linearisation for any forcing,
 /// so the largest exponent is the largest real part of the eigenvalues of MODEL.md §5's A
-/// (nalgebra, here), and MODEL.md §7.1 prints it for the default set: -1.19687 1/s.
-/// The full model at rest (F0 = 0) has the same linearisation.
+/// (nalgebra, here), and MODEL.md §7.1 prints it for the default set: -1.19687 1/s; per unit
+/// tau it is that over MODEL.md's w0. The full model at rest (F0 = 0) has the same
+/// linearisation.
 #[test]
 fn linear_case_exponent_equals_largest_eigenvalue_real_part() {
     let p = params(&[("k3", 0.0)]);
     let want = max_real_eigenvalue_si(&p);
     assert!((want + 1.19687).abs() < 1e-5, "eigenvalue oracle {want}");
-    let w0 = Derived::new(&p).w0;
     let sp = spec(100, 500, 16000);
     let (lle, per_s, class) = bounded(&p, Variant::Linearized, State::zeros(), &sp);
     assert!(
         (per_s - want).abs() < 1e-3 * want.abs(),
         "{per_s} vs {want}"
     );
-    assert!((lle * w0 - per_s).abs() < 1e-12);
+    // Per unit tau: the eigenvalue over w0 = sqrt(k1/m1) = 18.25742 1/s (MODEL.md §3, §6).
+    assert!(
+        (lle - want / 18.25742).abs() < 1e-3 * want.abs() / 18.25742,
+        "{lle}"
+    );
     assert_eq!(class, Class::Period(1));
 
     let p = params(&[("F0", 0.0)]);
@@ -186,7 +190,8 @@ fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
 /// Oracle: the sum of all exponents is the mean divergence of the field, for the linearised
 /// model a constant. From MODEL.md §3: u'' = (... - dl u' + ze v' ...)/gam and
 /// v'' = -u'' - (ze v' + ...)/mu, so tr J = -dl/gam - ze/gam - ze/mu. Checked at a chaotic
-/// point, where the Jacobian changes along the orbit but its trace does not.
+/// point, where the Jacobian changes along the orbit but its trace does not. The
+/// Kaplan-Yorke dimension follows its definition from those exponents.
 #[test]
 fn spectrum_sum_equals_the_divergence_of_the_field() {
     let p = params(&[("kp", 4500.0)]);
@@ -205,11 +210,32 @@ fn spectrum_sum_equals_the_divergence_of_the_field() {
     assert!((sum - div).abs() < 1e-4 * div.abs(), "sum {sum} vs {div}");
     assert!(s.exponents.windows(2).all(|w| w[0] >= w[1]));
     assert_eq!(s.class, Class::Chaotic);
+    let ky = kaplan_yorke_by_definition(&s.exponents);
     assert!(
-        s.kaplan_yorke > 1.0 && s.kaplan_yorke < 4.0,
-        "{}",
+        (s.kaplan_yorke - ky).abs() < 1e-12,
+        "{} vs {ky}",
         s.kaplan_yorke
     );
+    // l_1 > 0 and a negative sum (the divergence) bound it: 1 < D < 4.
+    assert!(
+        s.exponents[0] > 0.0 && ky > 1.0 && ky < 4.0,
+        "{ky} {:?}",
+        s.exponents
+    );
+}
+
+/// The Kaplan-Yorke dimension from its definition (Kaplan and Yorke 1979), written out here:
+/// j + (l_1 + ... + l_j) / |l_(j+1)| for the largest j whose partial sum is not negative
+/// (0 when l_1 < 0, the dimension n when every partial sum is non-negative).
+fn kaplan_yorke_by_definition(sorted: &[f64]) -> f64 {
+    let mut sum = 0.0;
+    for (j, l) in sorted.iter().enumerate() {
+        if sum + l < 0.0 {
+            return j as f64 + sum / l.abs();
+        }
+        sum += l;
+    }
+    sorted.len() as f64
 }
 
 /// Oracle: at the P1 point kp = 12000 (MODEL.md §7.9) the exponents are log|rho_i| / T of
@@ -339,28 +365,53 @@ fn divergent_and_rail_touching_instances_report_their_status() {
     assert_eq!(r.class(), Class::Contact, "{r:?}");
 }
 
-/// Oracle: MODEL.md §7.3 (kp = 4500 bounded and chaotic, kp = 3000 divergent) and the
-/// command's stated ranges: `maglev-bif lyapunov` runs, reports a divergent point as a
-/// trajectory error, and names a bad flag.
+/// Oracle: MODEL.md §7.3 (kp = 4500 bounded and chaotic, kp = 3000 divergent), the divergence
+/// of the field (the trace of MODEL.md §3's Jacobian, written out in tests/common.rs), w0 =
+/// sqrt(k1/m1) = 18.25742 1/s (§6), the Kaplan-Yorke definition, and the command's stated
+/// ranges: `maglev-bif lyapunov --json` reports four sorted exponents whose sum is the
+/// divergence, per second as well, the class and the dimension; a divergent point is a
+/// trajectory error and a bad flag is named.
 #[test]
-fn lyapunov_command_runs_and_names_bad_flags() {
+fn lyapunov_command_reports_the_spectrum_and_names_bad_flags() {
     use clap::Parser;
     use maglev_bif::cli::{run, Cli};
+    crate::common::gpu();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
+        .args(["lyapunov", "--set", "kp=4500", "--periods", "200"])
+        .args(["--transient", "50", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let list = |key: &str| -> Vec<f64> {
+        let a = v[key].as_array().unwrap_or_else(|| panic!("{key}: {v}"));
+        a.iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let (e, per_s) = (list("exponents"), list("exponents_per_s"));
+    assert_eq!(e.len(), 4, "{v}");
+    assert!(e.windows(2).all(|w| w[0] >= w[1]), "{e:?}");
+    let div = crate::common::linear_system(&params(&[("kp", 4500.0)]))
+        .0
+        .trace();
+    let sum: f64 = e.iter().sum();
+    assert!((sum - div).abs() < 1e-4 * div.abs(), "sum {sum} vs {div}");
+    for (a, b) in e.iter().zip(&per_s) {
+        assert!((a * 18.25742 - b).abs() < 1e-6 * b.abs(), "{a} vs {b} 1/s");
+    }
+    assert_eq!(v["class"], "chaotic", "{v}");
+    let ky = v["kaplan_yorke"].as_f64().unwrap();
+    assert!((ky - kaplan_yorke_by_definition(&e)).abs() < 1e-12, "{v}");
+    assert_eq!(v["periods"], 200);
+
     let cli = |args: &[&str]| {
         let mut all = vec!["maglev-bif", "lyapunov"];
         all.extend(args);
         Cli::try_parse_from(all).unwrap()
     };
-    run(cli(&[
-        "--set",
-        "kp=4500",
-        "--periods",
-        "50",
-        "--transient",
-        "50",
-        "--json",
-    ]))
-    .unwrap();
     let e = run(cli(&["--set", "kp=3000", "--periods", "50"])).unwrap_err();
     assert!(matches!(e, maglev_bif::Error::Trajectory { .. }), "{e}");
     let e = run(cli(&["--periods", "0"])).unwrap_err().to_string();

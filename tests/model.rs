@@ -13,12 +13,9 @@
 //! The tests follow that stated convention. The linearised model is odd-symmetric, so its
 //! numbers hold for either sign.
 
-use crate::common::params;
+use crate::common::{params, KD_CRIT};
 use maglev_bif::integrate::{integrate_rk4, Driven, Outcome};
 use maglev_bif::model::{bump, Derived, Maglev, Params, State, Stop, Variant};
-
-/// Published Hopf point kd_crit, A s/m (MODEL.md §7.1).
-const KD_CRIT: f64 = -3.150358;
 
 /// One time response in SI units: times in s, lengths in mm.
 struct Response {

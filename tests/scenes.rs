@@ -119,14 +119,26 @@ fn every_scene_validates_and_renders_at_reduced_size() {
             csv.lines().filter(|l| !l.starts_with('#')).count() > 1,
             "{name}: no data rows"
         );
-        let canvas = maglev_bif::render::draw(&r.figure, scene.image.width, scene.image.height);
+        let (w, h) = (scene.image.width, scene.image.height);
+        let canvas = maglev_bif::render::draw(&r.figure, w, h);
         assert_eq!((canvas.width(), canvas.height()), (320, 200), "{name}");
-        let inked = canvas
+        // The data are drawn: without the data layers (frame, ticks, labels and legend
+        // stay) at least 1 % of the image changes.
+        let mut bare = r.figure.clone();
+        for p in &mut bare.panels {
+            p.layers.retain(|l| !layer_has_data(l));
+        }
+        let bare = maglev_bif::render::draw(&bare, w, h);
+        let changed = canvas
             .pixels()
             .chunks(4)
-            .filter(|p| p[..3] != [255, 255, 255])
+            .zip(bare.pixels().chunks(4))
+            .filter(|(a, b)| a != b)
             .count();
-        assert!(inked > 320 * 200 / 50, "{name}: only {inked} pixels drawn");
+        assert!(
+            changed > 320 * 200 / 100,
+            "{name}: data change {changed} pixels"
+        );
         let resolved = resolved_toml(&scene, &r.provenance).expect("resolved scene");
         Scene::from_text("resolved", &resolved, &[])
             .unwrap_or_else(|e| panic!("{name}: its resolved scene is invalid: {e}"));

@@ -46,7 +46,8 @@ fn kd_crit_hopf_frequency_and_transversality_match_published() {
     let r = analyze(&p).unwrap();
     let k = r.kd_crit.unwrap();
     assert!((k - -3.150358).abs() < 5e-7, "kd_crit {k}");
-    assert_eq!(kd_crit(&p), Some(k));
+    let alone = kd_crit(&p).unwrap();
+    assert!((alone - -3.150358).abs() < 5e-7, "kd_crit() {alone}");
     let w = r.hopf_omega.unwrap();
     assert!((w - 76.2599).abs() < 5e-5, "hopf omega {w}");
     let t = r.transversality.unwrap();

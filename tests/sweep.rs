@@ -1,9 +1,9 @@
 //! Sweep definitions and the CPU backend: axis and grid formulas, validation, the y range
 //! protocol and continuation.
 
-use maglev_bif::analysis::orbit::Strobe;
+use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
 use maglev_bif::engine::Engine;
-use maglev_bif::model::{param_index, Params, State, Variant};
+use maglev_bif::model::{param_index, Maglev, Params, State, Variant};
 use maglev_bif::sweep::{Axis, Observable, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use maglev_bif::Error;
 
@@ -141,22 +141,53 @@ fn y_range_automatic_or_given_and_outside_samples_counted() {
     );
 }
 
-/// Oracle: the independent run from rest (same function, same start). Continuation starts
-/// the upward sweep's first column and the downward sweep's last column from rest, keeps
-/// both directions, and every direction's histogram adds up to the total.
+/// The observable u after each of the last `tail` periods of a column run from `x0` by the
+/// one-period map (`advance_period`), and the state after the run's last period.
+fn column_by_hand(kp: f64, x0: State, m: &OrbitMeasure) -> (Vec<f64>, State) {
+    let model = Maglev::new(Variant::Linearized, &crate::common::params(&[("kp", kp)]));
+    let table = cos_table(m.strobe.steps_per_period);
+    let total = m.strobe.transient_periods + m.strobe.samples;
+    let mut x = x0;
+    let mut tail = Vec::new();
+    for p in 0..total {
+        x = advance_period(&model, &x, &table).unwrap();
+        if p >= total - m.tail {
+            tail.push(x[0]);
+        }
+    }
+    (tail, x)
+}
+
+/// Oracle: the protocol by hand (`column_by_hand`, the one-period map chained in the test):
+/// the upward sweep starts its first column from rest and every later column from the last
+/// state of the previous one, the downward sweep the same from the other end; both
+/// directions are kept and every direction's histogram adds up to the total.
 #[test]
-fn continuation_keeps_both_directions_and_starts_from_rest() {
+fn continuation_chains_columns_in_both_directions_from_rest() {
     let axis = kp_axis(7600.0, 9000.0, 5);
     let m = measure(200, 16, Some((-40.0, 60.0)));
-    let rest = cpu(&sweep(axis, X0::Rest), &m);
     let cont = cpu(&sweep(axis, X0::Continue), &m);
     assert_eq!(cont.ics, 2);
-    assert_eq!(cont.tail[cont.instance(0, 0)], rest.tail[0]);
-    assert_eq!(cont.tail[cont.instance(4, 1)], rest.tail[4]);
+    for (ic, order) in [(0, [0u32, 1, 2, 3, 4]), (1, [4, 3, 2, 1, 0])] {
+        let mut x = State::zeros();
+        for col in order {
+            let (tail, last) = column_by_hand(axis.value(col), x, &m);
+            let got = &cont.tail[cont.instance(col, ic)];
+            let worst = got.iter().zip(&tail).map(|(a, b)| (a - b).abs());
+            let worst = worst.fold(0.0f64, f64::max);
+            assert!(
+                worst < 1e-9,
+                "direction {ic} column {col}: {got:?} vs {tail:?}"
+            );
+            x = last;
+        }
+    }
     let [up, down] = cont.by_direction.clone().unwrap();
     let sum: Vec<u32> = up.iter().zip(&down).map(|(a, b)| a + b).collect();
     assert_eq!(sum, cont.histogram);
     assert_eq!(up.iter().sum::<u32>(), 5 * 16);
-    // The columns in between start elsewhere, so they are genuinely continued runs.
-    assert_ne!(cont.tail[cont.instance(2, 0)], rest.tail[2]);
+    assert_eq!(down.iter().sum::<u32>(), 5 * 16);
+    // Not vacuous: a continued column differs from the same column run from rest.
+    let (from_rest, _) = column_by_hand(axis.value(2), State::zeros(), &m);
+    assert_ne!(cont.tail[cont.instance(2, 0)], from_rest);
 }
