@@ -122,14 +122,28 @@ fn every_scene_validates_and_renders_at_reduced_size() {
             "{name}: no data rows"
         );
         let page = scene.image.page();
-        let pixels = render::draw(&r.figure, &page).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let draw = |f: &maglev_bif::render::Figure| {
+            render::draw(f, &page).unwrap_or_else(|e| panic!("{name}: {e}"))
+        };
+        let pixels = draw(&r.figure);
         assert_eq!((pixels.width(), pixels.height()), (320, 200), "{name}");
-        let inked = pixels
+        // The data are drawn: without the data layers (frame, ticks, labels and legend
+        // stay) at least 1 % of the image changes.
+        let mut bare = r.figure.clone();
+        for p in &mut bare.panels {
+            p.layers.retain(|l| !layer_has_data(l));
+        }
+        let bare = draw(&bare);
+        let changed = pixels
             .pixels()
             .chunks(4)
-            .filter(|p| p[..3] != [255, 255, 255])
+            .zip(bare.pixels().chunks(4))
+            .filter(|(a, b)| a != b)
             .count();
-        assert!(inked > 320 * 200 / 50, "{name}: only {inked} pixels drawn");
+        assert!(
+            changed > 320 * 200 / 100,
+            "{name}: data change {changed} pixels"
+        );
         let svg = render::svg(&r.figure, &page, Rasters::Native);
         formats::assert_valid_svg(&name, &svg);
         let pdf = render::pdf(&svg).unwrap_or_else(|e| panic!("{name}: {e}"));

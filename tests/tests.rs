@@ -9,6 +9,7 @@ mod formats;
 mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;
+mod histogram;
 mod integrate;
 mod lyapunov;
 mod model;
