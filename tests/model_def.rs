@@ -500,3 +500,182 @@ fn forcing_phase_and_derived_scope_errors_are_located() {
         assert!(e.contains(words), "{e}");
     }
 }
+
+/// Oracle: the equilibria worked out by hand in the model files' comments (Lorenz C+, the
+/// Rossler inner point, the EMS weight balance, maglev at rest without force): the
+/// right-hand side vanishes at each model's equilibrium guess.
+#[test]
+fn bundled_equilibrium_guesses_are_equilibria() {
+    for (name, set) in [
+        ("lorenz", vec![]),
+        ("rossler", vec![]),
+        ("ems_1dof", vec![]),
+        ("maglev_linearized", vec![("F0", 0.0)]),
+        ("maglev_full", vec![("F0", 0.0)]),
+    ] {
+        let m = model::bundled(name).unwrap();
+        let mut p = m.defaults();
+        for (n, v) in set {
+            p[m.param_index(n).unwrap()] = v;
+        }
+        let mut ev = m.evaluator(&p);
+        let x = ev.equilibrium_guess();
+        let mut out = vec![0.0; m.n_states()];
+        ev.deriv(0.0, &x, &mut out);
+        let scale = x.iter().fold(1.0f64, |a, b| a.max(b.abs()));
+        assert!(
+            out.iter().all(|d| d.abs() < 1e-12 * scale),
+            "{name}: {out:?} at {x:?}"
+        );
+    }
+}
+
+/// Oracle: the characteristic polynomial derived by hand in models/ems_1dof.toml,
+/// tau s^3 + s^2 + (b kd - a tau) s + (b kp - a) with a = 2 g/z0, b = 2 g/i0, against the
+/// trace, principal minors and determinant of the compiled (symbolic) Jacobian at the
+/// equilibrium.
+#[test]
+fn ems_1dof_jacobian_has_the_hand_derived_characteristic_polynomial() {
+    let m = model::bundled("ems_1dof").unwrap();
+    let p = m.defaults();
+    let get = |n: &str| p[m.param_index(n).unwrap()];
+    let mut ev = m.evaluator(&p);
+    let x = ev.equilibrium_guess();
+    let i0 = x[2];
+    let mut j = [0.0; 9];
+    ev.jacobian(0.0, &x, &mut j);
+    let jm = nalgebra::Matrix3::from_row_slice(&j);
+    let minors = jm[(0, 0)] * jm[(1, 1)] - jm[(0, 1)] * jm[(1, 0)] + jm[(0, 0)] * jm[(2, 2)]
+        - jm[(0, 2)] * jm[(2, 0)]
+        + jm[(1, 1)] * jm[(2, 2)]
+        - jm[(1, 2)] * jm[(2, 1)];
+    // det(sI - J) = s^3 - tr s^2 + minors s - det
+    let (g, z0, kp, kd, tau) = (get("g"), get("z0"), get("kp"), get("kd"), get("tau"));
+    let (a, b) = (2.0 * g / z0, 2.0 * g / i0);
+    let want = [1.0 / tau, (b * kd - a * tau) / tau, (b * kp - a) / tau];
+    let got = [-jm.trace(), minors, -jm.determinant()];
+    for k in 0..3 {
+        assert!(
+            (got[k] - want[k]).abs() < 1e-9 * want[k].abs(),
+            "coefficient {k}: {} vs {}",
+            got[k],
+            want[k]
+        );
+    }
+}
+
+/// The example file of docs/models.md, exactly as printed there.
+pub fn doc_example() -> String {
+    let doc = include_str!("../docs/models.md");
+    let start = doc
+        .find("<!-- example: pendulum -->\n```toml\n")
+        .expect("marker")
+        + "<!-- example: pendulum -->\n```toml\n".len();
+    let len = doc[start..].find("```").expect("end of block");
+    doc[start..start + len].to_string()
+}
+
+/// Oracle: the linearised pendulum phi'' + b phi' + w0^2 phi = 0 at rest (Jacobian
+/// [[0, 1], [-w0^2, -b]]), and the equation of motion evaluated by hand at one point. The
+/// example of docs/models.md compiles and means what the document says.
+#[test]
+fn the_docs_example_model_compiles_and_is_the_pendulum() {
+    let m = model::from_toml("pendulum.toml", &doc_example()).unwrap();
+    assert_eq!((m.n_states(), m.n_params(), m.is_forced()), (2, 4, true));
+    let p = m.defaults();
+    let (b, w0, a, omega) = (p[0], p[1], p[2], p[3]);
+    let mut ev = m.evaluator(&p);
+    assert_eq!(ev.frequency(), omega);
+    let mut j = [0.0; 4];
+    ev.jacobian(0.0, &[0.0, 0.0], &mut j);
+    assert_eq!(j, [0.0, 1.0, -w0 * w0, -b]);
+    let (t, x) = (1.7, [0.9, -0.4]);
+    let mut d = [0.0; 2];
+    ev.deriv(t, &x, &mut d);
+    let want = a * (omega * t).cos() - b * x[1] - w0 * w0 * x[0].sin();
+    assert!(
+        (d[1] - want).abs() < 1e-15 && d[0] == x[1],
+        "{d:?} vs {want}"
+    );
+    // The document's error examples are what the compiler says for these edits.
+    let edits = [
+        ("- w0^2 * sin(phi)", "- omgea^2 * sin(phi)"),
+        (
+            "dphi = \"A * cos(theta) - b * dphi - w0^2 * sin(phi)\"\n",
+            "",
+        ),
+        ("b = { default = 0.5", "b = { default = -1.0"),
+        ("w0^2 * sin(phi)", "w0^2 * sin(phi, 2)"),
+    ];
+    for (from, to) in edits {
+        let bad = doc_example().replacen(from, to, 1);
+        let e = model::from_toml("pendulum.toml", &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            include_str!("../docs/models.md").contains(&format!("\n{e}\n")),
+            "{e}"
+        );
+    }
+}
+
+fn cli(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
+        .args(args)
+        .output()
+        .expect("run the binary");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Oracle: the bundled list and the files themselves. `models` lists every bundled model
+/// with its state count; `model show` prints equations and parameters of a bundled model
+/// and of a user file, adds the WGSL on request, and a bad file exits 2 with
+/// `file:line:col` and the symbol.
+#[test]
+fn models_and_model_show_commands() {
+    let (code, out, _) = cli(&["models"]);
+    assert_eq!(code, 0);
+    for (name, _) in model::BUNDLED {
+        let n = model::bundled(name).unwrap().n_states();
+        assert!(
+            out.lines()
+                .any(|l| l.starts_with(name) && l.contains(&format!(" {n} "))),
+            "{name}\n{out}"
+        );
+    }
+    let (code, out, _) = cli(&["model", "show", "lorenz"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("x' = sigma * (y - x)")
+            && out.contains("rho")
+            && out.contains("-1000 ..= 10000"),
+        "{out}"
+    );
+    let dir = std::env::temp_dir().join(format!("maglev-bif-model-show-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("pendulum.toml");
+    std::fs::write(&good, doc_example()).unwrap();
+    let (code, out, _) = cli(&["model", "show", good.to_str().unwrap(), "--wgsl", "f64"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("fn soft_sin(") && out.contains("fn model_rhs("),
+        "{out}"
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        doc_example().replace("- w0^2 * sin(phi)", "- w0^2 * sinh(phi)"),
+    )
+    .unwrap();
+    let (code, _, err) = cli(&["model", "show", bad.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("{}:22:44: unknown function 'sinh'", bad.display())),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

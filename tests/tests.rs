@@ -15,6 +15,7 @@ mod integrate;
 mod lyapunov;
 mod model;
 mod model_def;
+mod model_wgsl;
 mod reference;
 mod reliability;
 mod render;

@@ -13,7 +13,7 @@ use crate::scene::{check_model, params_from_assignments};
 pub enum ModelArg {
     /// The seed paper's eq. 7 (linearised magnet force).
     Linearized,
-    /// Inverse-square magnet with rail contact (MODEL.md §2.6).
+    /// Inverse-square magnet with rail contact (docs/maglev.md).
     Full,
 }
 

@@ -3,6 +3,7 @@
 
 mod bench;
 mod lyapunov;
+mod models;
 mod params;
 mod render;
 mod signals;
@@ -31,7 +32,7 @@ pub enum Command {
     /// Render scene files to PNG (and/or SVG, PDF) + CSV + resolved scene (no SCENE: the
     /// embedded default).
     Render(RenderArgs),
-    /// Linear stability of the equilibrium (MODEL.md §5): characteristic coefficients,
+    /// Linear stability of the equilibrium (docs/maglev.md): characteristic coefficients,
     /// Hurwitz determinants, eigenvalues, verdict, kd_crit and the Hopf frequency.
     Stability(StabilityArgs),
     /// Lyapunov spectrum of one parameter point from rest (tangent method, QR every forcing
@@ -40,6 +41,11 @@ pub enum Command {
     Lyapunov(LyapunovArgs),
     /// Print every model parameter with its default, unit, allowed range and provenance.
     Params,
+    /// List the bundled models: name, number of states, forcing, title.
+    Models,
+    /// Inspect a model: `model show NAME|FILE` prints its equations and parameters.
+    #[command(subcommand)]
+    Model(ModelCommand),
     /// List every GPU adapter with its backend, device type, f64 and timestamp support and
     /// key limits (pick one with --adapter NAME or MAGLEV_ADAPTER).
     Devices,
@@ -47,6 +53,21 @@ pub enum Command {
     /// one thread) in one process; print instance-steps per second, the ratios, the adapter
     /// and the precision.
     Bench(BenchArgs),
+}
+
+/// What `model` does.
+#[derive(Debug, Subcommand)]
+pub enum ModelCommand {
+    /// Print a model's equations, parameters (default, unit, range, description), derived
+    /// quantities, observables and stops; `--wgsl f32|f64` adds the generated WGSL.
+    Show {
+        /// A bundled model name (see `maglev-bif models`) or a path to a model file
+        /// (format: docs/models.md).
+        model: String,
+        /// Also print the generated WGSL in this precision.
+        #[arg(long, value_enum, value_name = "PRECISION")]
+        wgsl: Option<Precision>,
+    },
 }
 
 /// Arguments of `render`.
@@ -129,6 +150,14 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Lyapunov(args) => lyapunov::run(&args),
         Command::Params => {
             print!("{}", params::table());
+            Ok(())
+        }
+        Command::Models => {
+            print!("{}", models::list()?);
+            Ok(())
+        }
+        Command::Model(ModelCommand::Show { model, wgsl }) => {
+            print!("{}", models::show(&model, wgsl)?);
             Ok(())
         }
         Command::Devices => bench::devices(),

@@ -26,7 +26,7 @@ pub fn table() -> String {
     }
     out.push_str(
         "also: omega [rad/s] instead of Omega; i0 [A] overrides the derived equilibrium current\n\
-         provenance: [P] seed paper, [D] derived, [A] assumption (MODEL.md §6)\n\n",
+         provenance: [P] seed paper, [D] derived, [A] assumption (docs/maglev.md)\n\n",
     );
     let d = Derived::new(&Params::default());
     out.push_str(&format!(

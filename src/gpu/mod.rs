@@ -7,6 +7,7 @@ mod kernel;
 pub mod layout;
 pub mod lyapunov;
 pub mod orbit;
+pub mod probe;
 pub mod shader;
 
 pub use context::{list_adapters, AdapterSummary, Context, ADAPTER_ENV};

@@ -7,12 +7,17 @@ use super::generic::Model;
 use crate::error::{Error, Result};
 
 /// Every bundled model: name and file text.
-pub const BUNDLED: [(&str, &str); 2] = [
+pub const BUNDLED: [(&str, &str); 7] = [
     (
         "maglev_linearized",
         include_str!("../../models/maglev_linearized.toml"),
     ),
     ("maglev_full", include_str!("../../models/maglev_full.toml")),
+    ("lorenz", include_str!("../../models/lorenz.toml")),
+    ("rossler", include_str!("../../models/rossler.toml")),
+    ("duffing", include_str!("../../models/duffing.toml")),
+    ("van_der_pol", include_str!("../../models/van_der_pol.toml")),
+    ("ems_1dof", include_str!("../../models/ems_1dof.toml")),
 ];
 
 /// Compiles the model file `text`; `file` names it in error locations.
