@@ -24,6 +24,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod budget;
 pub mod cancel;
 pub mod cli;
 pub mod engine;

@@ -5,9 +5,25 @@ use clap::Parser;
 fn main() {
     quiet_mesa_runtime_dir();
     let cli = maglev_bif::cli::Cli::parse();
-    if let Err(e) = maglev_bif::cli::run(cli) {
+    let result = maglev_bif::cli::run(cli);
+    report_peak_memory();
+    if let Err(e) = result {
         eprintln!("error: {e}");
         std::process::exit(maglev_bif::cli::exit_code(&e));
+    }
+}
+
+/// Test support: with `MAGLEV_BIF_TEST_PEAK_MEMORY` set, prints this process's peak resident
+/// memory (`VmHWM` of `/proc/self/status`, Linux) on stderr before exiting, so that tests can
+/// check that oversized input is refused before it is allocated. (The parent's wait4 would
+/// include the memory of the test process that spawned it.)
+fn report_peak_memory() {
+    if std::env::var_os("MAGLEV_BIF_TEST_PEAK_MEMORY").is_none() {
+        return;
+    }
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    if let Some(line) = status.lines().find(|l| l.starts_with("VmHWM:")) {
+        eprintln!("maglev-bif: {line}");
     }
 }
 

@@ -278,3 +278,92 @@ fn duplicate_stems_are_refused_and_a_new_set_replaces_the_old_one_whole() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Runs the binary with `args`, returns its exit code, stderr and peak resident memory in
+/// bytes, as the child reports it (`MAGLEV_BIF_TEST_PEAK_MEMORY`: its own VmHWM; wait4's
+/// ru_maxrss would include this test process, whose memory a spawned child starts from).
+fn run_measured(args: &[&str]) -> (Option<i32>, String, u64) {
+    let out = Command::new(BIN)
+        .args(args)
+        .env_remove(TEST_PAUSE_ENV)
+        .env("MAGLEV_BIF_TEST_PEAK_MEMORY", "1")
+        .output()
+        .expect("the binary starts");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let kb: u64 = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("maglev-bif: VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or_else(|| panic!("{args:?}: no VmHWM in {stderr:?}"));
+    (out.status.code(), stderr, kb * 1024)
+}
+
+/// Oracle: the kernel's peak resident size of the child (its VmHWM). `/dev/zero` and a 45 MB
+/// scene of 2.5 M initial states are refused before parsing, under 100 MB; runs whose
+/// every field is in range but whose total work is huge are refused before any work with
+/// their cost and the flag that raises the budget (issue 9 case 5).
+#[test]
+fn oversized_inputs_and_runs_are_refused_before_allocation_or_work() {
+    let dir = temp_dir("budget");
+    let out = dir.join("out");
+    let (code, stderr, peak) = run_measured(&["render", "--out", s(&out), "/dev/zero"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("/dev/zero") && stderr.contains("larger than"),
+        "{stderr}"
+    );
+    assert!(peak < 100 << 20, "/dev/zero peaked at {peak} bytes");
+
+    let huge = dir.join("huge.toml");
+    let mut text = small_bifurcation("huge").replace("[plot]\n", "[plot]\nx0 = [\n");
+    text.truncate(text.find("x0 = [\n").unwrap() + 7);
+    let state = "[0.0, 0.0, 0.0, 0.0],\n";
+    text.push_str(&state.repeat(2_500_000));
+    text.push_str("]\n");
+    assert!(text.len() > 45_000_000);
+    std::fs::write(&huge, &text).unwrap();
+    let (code, stderr, peak) = run_measured(&["render", "--out", s(&out), s(&huge)]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("larger than"), "{stderr}");
+    assert!(peak < 100 << 20, "the 45 MB scene peaked at {peak} bytes");
+    std::fs::remove_file(&huge).unwrap();
+
+    // 20000 columns x 64 states x 110000 periods x 400 steps = 5.632e13, every field in range.
+    let big = dir.join("big.toml");
+    let text = small_bifurcation("big")
+        .replace("steps = 6", "steps = 20000")
+        .replace(
+            "[plot]\n",
+            "[plot]\nx0 = { lo = [-1.0, 0.0, -1.0, 0.0], hi = [1.0, 0.0, 1.0, 0.0], counts = [8, 1, 8, 1] }\n",
+        )
+        .replace("transient_periods = 5", "transient_periods = 100000")
+        .replace("samples = 5", "samples = 10000")
+        .replace("steps_per_period = 40", "steps_per_period = 400");
+    std::fs::write(&big, text).unwrap();
+    let cases: [&[&str]; 4] = [
+        &["render", "--out", s(&out), s(&big)],
+        &[
+            "lyapunov",
+            "--periods",
+            "1e7",
+            "--transient",
+            "1e7",
+            "--steps-per-period",
+            "1e5",
+        ],
+        &["bench", "--size", "1e5", "--periods", "1e5"],
+        &["render", "--out", s(&out), "--budget", "1e13", s(&big)],
+    ];
+    let costs = ["5.63e13", "1e13", "6e12", "5.63e13"];
+    for (args, cost) in cases.iter().zip(costs) {
+        let (code, stderr, peak) = run_measured(args);
+        assert_eq!(code, Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(&format!("needs {cost} instance-steps")) && stderr.contains("--budget"),
+            "{args:?}: {stderr}"
+        );
+        assert!(peak < 100 << 20, "{args:?} peaked at {peak} bytes");
+    }
+    assert_eq!(snapshot(&out), BTreeMap::new());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

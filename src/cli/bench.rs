@@ -10,10 +10,10 @@ use crate::gpu::{list_adapters, Context};
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
     /// Instances of the benchmark sweep (kp 7700-13000 from rest, one per column), 1..=100000.
-    #[arg(long, default_value_t = 16384)]
+    #[arg(long, default_value_t = 16384, value_parser = super::count)]
     pub size: u32,
     /// Forcing periods per instance, 200 RK4 steps each (the last 16 are samples), 17..=1e5.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = 50, value_parser = super::count)]
     pub periods: u32,
     /// Precision of the GPU kernel (f64 needs an adapter with SHADER_F64).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
@@ -26,14 +26,18 @@ pub struct BenchArgs {
     pub no_single_thread: bool,
     /// Cells per axis of the Lyapunov-map case (kp x kd from rest, 100 RK4 steps per
     /// period with the tangent), 1..=2000.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = super::count)]
     pub map_side: u32,
     /// Transient periods, and averaged periods, of the Lyapunov-map case, 2..=1e5.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, value_parser = super::count)]
     pub map_periods: u32,
     /// Skip the Lyapunov-map case.
     #[arg(long)]
     pub no_map: bool,
+    /// Work budget (every case counted: the sweep on the GPU, all threads and one thread;
+    /// the map, state and tangent, on the GPU and the CPU).
+    #[command(flatten)]
+    pub budget: super::BudgetArgs,
 }
 
 /// Prints every adapter; fails with the remedy when there is none.
@@ -52,6 +56,18 @@ pub fn devices() -> Result<()> {
 
 /// Runs the benchmark and prints the report.
 pub fn run(args: &BenchArgs) -> Result<()> {
+    let runs = if args.no_single_thread { 2.0 } else { 3.0 };
+    let sweep = runs * args.size as f64 * args.periods as f64 * 200.0;
+    let side = args.map_side as f64;
+    let map = match args.no_map {
+        true => 0.0,
+        false => 2.0 * 2.0 * side * side * 2.0 * args.map_periods as f64 * 100.0,
+    };
+    let cost = crate::budget::Cost {
+        instance_steps: sweep + map,
+        ..Default::default()
+    };
+    args.budget.budget()?.check("the benchmark", &cost)?;
     let ctx = Context::open(args.adapter.as_deref())?;
     let size = BenchSize {
         columns: args.size,

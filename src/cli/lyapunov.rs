@@ -31,18 +31,22 @@ pub struct LyapunovArgs {
     /// slowly: they scatter by about 2.5/sqrt(N) relative (one standard deviation, measured at
     /// kp = 4500; about 3.7/sqrt(N) at the weakly chaotic kp = 7590), so 2000 periods give
     /// about 6 %, 8000 about 3 % and 30000 about 1.5 %. Periodic orbits converge much faster.
-    #[arg(long, value_name = "N", default_value_t = 2000)]
+    #[arg(long, value_name = "N", default_value_t = 2000, value_parser = super::count)]
     pub periods: u32,
     /// Forcing periods integrated and discarded first, 0..=10000000.
-    #[arg(long, value_name = "N", default_value_t = 500)]
+    #[arg(long, value_name = "N", default_value_t = 500, value_parser = super::count)]
     pub transient: u32,
     /// RK4 steps per forcing period, 16..=100000 (MODEL.md §7 uses 400).
-    #[arg(long, value_name = "N", default_value_t = 400)]
+    #[arg(long, value_name = "N", default_value_t = 400, value_parser = super::count)]
     pub steps_per_period: u32,
     /// Print one JSON object (exponents, exponents_per_s, period, class, kaplan_yorke and the
     /// settings) instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Work budget (the spectrum integrates the state and four tangent vectors: five
+    /// instances).
+    #[command(flatten)]
+    pub budget: super::BudgetArgs,
 }
 
 /// Largest period searched for; at most half the averaging window.
@@ -58,6 +62,12 @@ pub fn run(args: &LyapunovArgs) -> Result<()> {
         16.0,
         1e5,
     )?;
+    let periods = args.periods as f64 + args.transient as f64;
+    let cost = crate::budget::Cost {
+        instance_steps: 5.0 * periods * args.steps_per_period as f64,
+        ..Default::default()
+    };
+    args.budget.budget()?.check("the spectrum", &cost)?;
     let variant = match args.model {
         ModelArg::Linearized => Variant::Linearized,
         ModelArg::Full => Variant::Full,

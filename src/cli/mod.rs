@@ -76,6 +76,58 @@ pub struct RenderArgs {
     /// Hide progress bars and the summary lines.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Work budget.
+    #[command(flatten)]
+    pub budget: BudgetArgs,
+}
+
+/// The work budget flags of `render`, `lyapunov` and `bench`.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct BudgetArgs {
+    /// Largest run accepted, in instance-steps (RK4 steps summed over every integrated
+    /// instance); a larger one stops before any work with its cost. The software adapter
+    /// runs about 5e8 per second on two cores.
+    #[arg(long, value_name = "STEPS", default_value_t = crate::budget::DEFAULT_STEPS)]
+    pub budget: f64,
+    /// Run whatever the work (memory is still checked against the machine's).
+    #[arg(long)]
+    pub yes: bool,
+}
+
+/// Reads a count written as an integer or in exponent form (`1e5`), for the help texts'
+/// ranges are written that way too.
+pub(crate) fn count(text: &str) -> std::result::Result<u32, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{text}' is not a number"))?;
+    if v.fract() != 0.0 || !(0.0..=u32::MAX as f64).contains(&v) {
+        return Err(format!(
+            "'{text}' is not a whole number of 0..={}",
+            u32::MAX
+        ));
+    }
+    Ok(v as u32)
+}
+
+impl BudgetArgs {
+    /// The budget these flags ask for.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for a `--budget` that is not a positive number.
+    pub fn budget(&self) -> Result<crate::budget::Budget> {
+        if !(self.budget > 0.0 && self.budget.is_finite()) {
+            return Err(Error::OutOfRange {
+                field: "--budget".into(),
+                value: crate::number::shortest(self.budget, 1e-3..1e6),
+                allowed: "a positive number of instance-steps".into(),
+            });
+        }
+        Ok(crate::budget::Budget {
+            steps: self.budget,
+            any_work: self.yes,
+        })
+    }
 }
 
 /// Arguments of `stability`.

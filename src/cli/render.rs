@@ -11,8 +11,9 @@ use std::path::Path;
 
 /// Renders every scene of `args` (or the embedded default).
 ///
-/// Every scene is loaded and validated, output stems checked for duplicates and the output
-/// folder checked for writing before any scene runs. Scenes then run in order, each
+/// Every scene is loaded and validated, output stems checked for duplicates, every scene's
+/// cost checked against the budget and the output folder checked for writing before any
+/// scene runs. Scenes then run in order, each
 /// written as one output set; an interruption stops at the next checkpoint, so the scene in
 /// progress writes nothing and later scenes do not run (sets committed before stay).
 pub fn run(args: &RenderArgs) -> Result<()> {
@@ -35,6 +36,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .map(|p| Scene::load(*p, &args.set))
         .collect::<Result<_>>()?;
     check_unique_stems(&scenes, &paths)?;
+    let budget = args.budget.budget()?;
+    for scene in &scenes {
+        let cost = crate::budget::scene_cost(scene, args.points);
+        budget.check(&format!("scene \"{}\"", scene.output), &cost)?;
+    }
     check_out_folder(&args.out)?;
     crate::output::sweep_stale(&args.out);
     for mut scene in scenes {

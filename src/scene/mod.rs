@@ -9,6 +9,7 @@ pub use file::{apply_override, parse, Image, SceneFile};
 pub use resolved::resolved_toml;
 pub use validate::{check_model, params_from_map};
 
+use crate::budget::MAX_SCENE_BYTES;
 use crate::engine::{Backend, Precision};
 use crate::error::{Error, Result};
 use crate::model::{Params, Variant};
@@ -60,18 +61,41 @@ pub fn params_from_assignments(sets: &[String]) -> Result<Params> {
     params_from_map(&map)
 }
 
+/// Reads a scene file of at most [`MAX_SCENE_BYTES`] (checked before parsing, reading no
+/// more than that: `/dev/zero` is refused at once).
+fn read_limited(p: &Path) -> Result<String> {
+    use std::io::Read;
+    let io = |source| Error::Io {
+        path: p.to_path_buf(),
+        source,
+    };
+    let mut bytes = Vec::new();
+    std::fs::File::open(p)
+        .map_err(io)?
+        .take(MAX_SCENE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io)?;
+    if bytes.len() as u64 > MAX_SCENE_BYTES {
+        return Err(Error::Scene {
+            path: p.display().to_string(),
+            message: format!(
+                "larger than {} kB; scene files are a few kB (use grids, not long lists)",
+                MAX_SCENE_BYTES >> 10
+            ),
+        });
+    }
+    String::from_utf8(bytes).map_err(|_| Error::Scene {
+        path: p.display().to_string(),
+        message: "not UTF-8 text".into(),
+    })
+}
+
 impl Scene {
     /// Reads the scene file at `path` (or the embedded default for `None`), applies the
     /// `--set` overrides and validates it.
     pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scene> {
         let (origin, text) = match path {
-            Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|source| Error::Io {
-                    path: p.to_path_buf(),
-                    source,
-                })?;
-                (p.display().to_string(), text)
-            }
+            Some(p) => (p.display().to_string(), read_limited(p)?),
             None => ("<default scene>".to_string(), DEFAULT_SCENE.to_string()),
         };
         Scene::from_text(&origin, &text, overrides)

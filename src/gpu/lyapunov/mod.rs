@@ -5,6 +5,8 @@
 
 mod run;
 
+pub use run::check_cells_fit;
+
 use super::kernel::{self, Pipelines, Tuning};
 use super::shader::lyapunov_source;
 use super::Context;

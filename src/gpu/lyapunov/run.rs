@@ -29,6 +29,22 @@ const LIMIT_WORDS: (&str, &str) = (
     "use fewer cells or initial states, a smaller max_period, or --backend cpu",
 );
 
+/// Refuses `cells` parameter rows that the adapter cannot bind in one buffer, before
+/// anything is allocated for them.
+///
+/// # Errors
+/// [`crate::Error::Unsupported`] naming the bytes and the adapter's limit.
+pub fn check_cells_fit(ctx: &Context, precision: Precision, cells: usize) -> Result<()> {
+    let (run, remedy) = LIMIT_WORDS;
+    let cell_bytes = (cells * CELL_LEN) as u64 * real_bytes(precision);
+    let binding_limit = ctx.summary.max_storage_binding;
+    if cell_bytes > binding_limit {
+        let what = "a parameter buffer";
+        return Err(too_big(ctx, run, what, cell_bytes, binding_limit, remedy));
+    }
+    Ok(())
+}
+
 /// One run: the batches, the shared buffers and the header.
 pub(super) struct Run<'a> {
     ctx: &'a Context,
@@ -64,6 +80,7 @@ impl<'a> Run<'a> {
         c[R_ONE] = 1.0;
         let consts = ctx.buffer("consts", R_LEN as u64 * real, usage)?;
         ctx.queue.write_buffer(&consts, 0, &encode(precision, &c));
+        check_cells_fit(ctx, precision, job.cells.len())?;
         let cell_values: Vec<f64> = job
             .cells
             .iter()
@@ -78,11 +95,6 @@ impl<'a> Run<'a> {
             })
             .collect();
         let cell_bytes = cell_values.len() as u64 * real;
-        let binding_limit = ctx.summary.max_storage_binding;
-        if cell_bytes > binding_limit {
-            let what = "a parameter buffer";
-            return Err(too_big(ctx, run, what, cell_bytes, binding_limit, remedy));
-        }
         let cells = ctx.buffer("cells", cell_bytes, usage)?;
         ctx.queue
             .write_buffer(&cells, 0, &encode(precision, &cell_values));

@@ -321,6 +321,15 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     let backend = ctx.backend.unwrap_or(scene.backend);
     let precision = ctx.precision.unwrap_or(scene.precision);
     let engine = Engine::open(backend, precision, ctx.adapter.as_deref())?;
+    if let Engine::Gpu {
+        ctx: gpu,
+        precision,
+        ..
+    } = &engine
+    {
+        let cells = spec.x.steps as usize * spec.y.steps as usize;
+        crate::gpu::lyapunov::check_cells_fit(gpu, *precision, cells)?;
+    }
     let run = compute_cells(&spec.cells(&scene.params), &job, &engine, ctx)?;
     let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
     let r = &run.results;
