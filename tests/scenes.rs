@@ -1,8 +1,10 @@
-//! Every scene of `scenes/`: it validates, renders at reduced size through the library, and
+//! Every scene of `scenes/`: it validates, renders at reduced size through the library to
+//! PNG, SVG and PDF (the SVG parses, the PDF passes `pdfinfo`), and
 //! each of its numeric fields pushed out of range is rejected by name.
 
+use crate::formats;
 use maglev_bif::plots::{build, RunContext};
-use maglev_bif::render::Layer;
+use maglev_bif::render::{self, Layer, Rasters};
 use maglev_bif::scene::{resolved_toml, Scene};
 use std::path::PathBuf;
 
@@ -119,17 +121,20 @@ fn every_scene_validates_and_renders_at_reduced_size() {
             csv.lines().filter(|l| !l.starts_with('#')).count() > 1,
             "{name}: no data rows"
         );
-        let (w, h) = (scene.image.width, scene.image.height);
-        let canvas = maglev_bif::render::draw(&r.figure, w, h);
-        assert_eq!((canvas.width(), canvas.height()), (320, 200), "{name}");
+        let page = scene.image.page();
+        let draw = |f: &maglev_bif::render::Figure| {
+            render::draw(f, &page).unwrap_or_else(|e| panic!("{name}: {e}"))
+        };
+        let pixels = draw(&r.figure);
+        assert_eq!((pixels.width(), pixels.height()), (320, 200), "{name}");
         // The data are drawn: without the data layers (frame, ticks, labels and legend
         // stay) at least 1 % of the image changes.
         let mut bare = r.figure.clone();
         for p in &mut bare.panels {
             p.layers.retain(|l| !layer_has_data(l));
         }
-        let bare = maglev_bif::render::draw(&bare, w, h);
-        let changed = canvas
+        let bare = draw(&bare);
+        let changed = pixels
             .pixels()
             .chunks(4)
             .zip(bare.pixels().chunks(4))
@@ -139,6 +144,10 @@ fn every_scene_validates_and_renders_at_reduced_size() {
             changed > 320 * 200 / 100,
             "{name}: data change {changed} pixels"
         );
+        let svg = render::svg(&r.figure, &page, Rasters::Native);
+        formats::assert_valid_svg(&name, &svg);
+        let pdf = render::pdf(&svg).unwrap_or_else(|e| panic!("{name}: {e}"));
+        formats::assert_valid_pdf(&name, &pdf);
         let resolved = resolved_toml(&scene, &r.provenance).expect("resolved scene");
         Scene::from_text("resolved", &resolved, &[])
             .unwrap_or_else(|e| panic!("{name}: its resolved scene is invalid: {e}"));
