@@ -48,10 +48,29 @@ fn amplitude_frequency_scenes_build() {
                 .layers
                 .iter()
                 .any(|l| matches!(l, Layer::Line(s) if s.stroke == Stroke::Dashed));
-            let folds = panel
+            // Fold markers are dots in a curve's colour; the legend names them once.
+            let colours: Vec<_> = panel
                 .layers
                 .iter()
-                .any(|l| matches!(l, Layer::Points(s) if s.label.as_deref() == Some("fold")));
+                .filter_map(|l| match l {
+                    Layer::Line(s) if s.stroke == Stroke::Solid && !s.xs.is_empty() => s.color,
+                    _ => None,
+                })
+                .collect();
+            let folds = panel.layers.iter().any(|l| {
+                matches!(l, Layer::Points(s) if s.label.is_none() && !s.xs.is_empty()
+                    && s.color.is_some_and(|c| colours.contains(&c)))
+            }) && panel.layers.iter().any(
+                |l| matches!(l, Layer::Points(s) if s.label.as_deref().is_some_and(|t| t.starts_with("fold"))),
+            );
+            let explained = panel.layers.iter().any(|l| {
+                matches!(l, Layer::Line(s) if s.stroke == Stroke::Dashed
+                    && s.label.as_deref().is_some_and(|t| t.contains("unstable")))
+            });
+            assert!(
+                explained,
+                "{name}: the legend does not say dashed = unstable"
+            );
             // Every family includes the base set, whose body resonance folds (MODEL.md §7.5
             // base case, checked in tests/harmonic_balance.rs).
             assert!(dashed && folds, "{name}: dashed {dashed} folds {folds}");

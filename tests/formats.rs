@@ -230,3 +230,39 @@ fn densest_bins_are_the_darkest_under_the_default_density_map() {
     // Empty bins are not drawn: the background (white) shows.
     assert_eq!(raster.scale.color(raster.colormap, 0.0), None);
 }
+
+/// Oracle: the scene's own `plot.vary.param`. A family's title must not state one fixed
+/// value of the parameter it varies ("several kd (... kd 20 ...)"): no "NAME VALUE" or
+/// "NAME = VALUE" with a single number after the varied name (a list of numbers, "kd =
+/// -0.5, 0, +0.5", names the family).
+#[test]
+fn family_titles_do_not_fix_the_varied_parameter() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    for entry in std::fs::read_dir(dir).expect("scenes/") {
+        let path = entry.expect("entry").path();
+        let table: toml::Table = std::fs::read_to_string(&path)
+            .expect("readable")
+            .parse()
+            .expect("TOML");
+        let Some(param) = table["plot"]
+            .get("vary")
+            .and_then(|v| v.get("param"))
+            .and_then(|p| p.as_str())
+        else {
+            continue;
+        };
+        let title = table.get("title").and_then(|t| t.as_str()).unwrap_or("");
+        let words: Vec<&str> = title
+            .split(|c: char| c.is_whitespace() || "(),:".contains(c))
+            .filter(|w| !w.is_empty() && *w != "=")
+            .collect();
+        let number = |w: &str| w.parse::<f64>().is_ok();
+        for (i, w) in words.iter().enumerate() {
+            // A single number after the name fixes it; a list of numbers names the family.
+            let next = words.get(i + 1).is_some_and(|w| number(w));
+            let list = words.get(i + 2).is_some_and(|w| number(w));
+            let fixed = *w == param && next && !list;
+            assert!(!fixed, "{}: title {title:?} fixes {param}", path.display());
+        }
+    }
+}

@@ -68,10 +68,26 @@ impl AxisSpec {
         }
     }
 
-    /// Axis label with unit, e.g. "kp [A/m]".
+    /// Axis label with unit in math markup, e.g. "$k_p$ [A/m]".
     pub fn label(&self) -> String {
         let unit = PARAMS[self.index()].unit;
-        format!("{} [{unit}]", self.param)
+        format!("{} [{unit}]", symbol(&self.param))
+    }
+}
+
+/// The math symbol of a model parameter for figure text: a letter with its index as a
+/// subscript ("kp" -> "$k_p$", "F0" -> "$F_0$", "c" -> "$c$"), Greek for "Omega"/"omega";
+/// longer names (e.g. "shock_force") stay as they are.
+pub fn symbol(name: &str) -> String {
+    let mut chars = name.chars();
+    match (name, chars.next(), chars.as_str()) {
+        ("Omega", ..) => "$Ω$".into(),
+        ("omega", ..) => "$ω$".into(),
+        (_, Some(c), "") if c.is_ascii_alphabetic() => format!("${c}$"),
+        (_, Some(c), rest) if c.is_ascii_alphabetic() && rest.len() == 1 => {
+            format!("${c}_{rest}$")
+        }
+        _ => name.to_string(),
     }
 }
 
@@ -91,7 +107,11 @@ mod tests {
         assert_eq!(a.value(0), 1000.0);
         assert_eq!(a.value(4), 2000.0);
         assert_eq!(a.value(1), 1250.0);
-        assert_eq!(a.label(), "kp [A/m]");
+        assert_eq!(a.label(), "$k_p$ [A/m]");
+        assert_eq!(symbol("F0"), "$F_0$");
+        assert_eq!(symbol("Omega"), "$Ω$");
+        assert_eq!(symbol("c"), "$c$");
+        assert_eq!(symbol("shock_force"), "shock_force");
         let bad = AxisSpec {
             steps: 0,
             ..a.clone()

@@ -35,10 +35,10 @@ impl StateVar {
     /// Axis label.
     pub fn label(self) -> &'static str {
         match self {
-            StateVar::U => "u = x/c0 [-]",
-            StateVar::Du => "u' = du/dtau [-]",
-            StateVar::V => "v = y/c0 [-]",
-            StateVar::Dv => "v' = dv/dtau [-]",
+            StateVar::U => "$u = x/c_0$ [-]",
+            StateVar::Du => "$u' = du/dτ$ [-]",
+            StateVar::V => "$v = y/c_0$ [-]",
+            StateVar::Dv => "$v' = dv/dτ$ [-]",
         }
     }
 }

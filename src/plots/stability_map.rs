@@ -8,7 +8,7 @@ use crate::analysis::stability::{coefficients, hurwitz, kd_crit, max_real_eigenv
 use crate::error::{Error, Result};
 use crate::model::{Params, Variant};
 use crate::output::Table;
-use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series, Stroke};
+use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -74,17 +74,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         .map(|k| cell(&at(k % nx, k / nx)))
         .collect();
     let values: Vec<f64> = cells.iter().map(|c| c.0).collect();
-    let mut mags: Vec<f64> = values
-        .iter()
-        .filter(|v| v.is_finite())
-        .map(|v| v.abs())
-        .collect();
-    mags.sort_by(f64::total_cmp);
-    let m = mags
-        .get(mags.len() * 98 / 100)
-        .copied()
-        .unwrap_or(1.0)
-        .max(1e-9);
+    let m = robust_range(&values);
     let half = |a: &AxisSpec, n: usize| {
         let d = if n > 1 {
             (a.range[1] - a.range[0]) / (n - 1) as f64
@@ -102,7 +92,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         values: values.clone(),
         colormap: Colormap::Diverging,
         scale: Scale::Linear { lo: -m, hi: m },
-        label: "max Re(eigenvalue) [1/s]".into(),
+        label: "largest Re $λ$ [1/s]".into(),
     };
     let mut layers = vec![Layer::Raster(raster)];
     layers.extend(boundary(spec, base));
@@ -117,20 +107,30 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let mut summary = vec![];
     if let Some(k) = kd_crit(base) {
         summary.push(format!("kd_crit = {k:.6} A s/m at the scene's parameters"));
-        let label = Some(format!("kd_crit = {k:.4} A s/m"));
-        if spec.x.param == "kd" {
-            layers.push(Layer::VLine {
-                x: k,
-                color: Rgb(20, 20, 20),
-                label,
-            });
-        } else if spec.y.param == "kd" {
-            let mut s = Series::new(label, vec![spec.x.range[0], spec.x.range[1]], vec![k, k]);
-            s.color = Some(Rgb(20, 20, 20));
-            s.stroke = Stroke::Dashed;
-            layers.push(Layer::Line(s));
+        // kd_crit belongs to the scene's other gains: a marker on the boundary curve there,
+        // not a line across the whole plane.
+        let at = match (spec.x.param.as_str(), spec.y.param.as_str()) {
+            ("kd", _) => Some((k, base.values[iy])),
+            (_, "kd") => Some((base.values[ix], k)),
+            _ => None,
+        };
+        if let Some((x, y)) = at {
+            let mut s = Series::new(
+                Some(format!(
+                    "$k_{{d,crit}}$ = {k:.4} A s/m at the scene's gains"
+                )),
+                vec![x],
+                vec![y],
+            );
+            s.color = Some(Rgb(213, 94, 0));
+            s.size = 9.0;
+            layers.push(Layer::Points(s));
         }
     }
+    summary.push(format!(
+        "colour range +-{} 1/s (90th percentile of |max Re|; larger values saturate)",
+        crate::number::shortest(m, 1e-3..1e6)
+    ));
     let panel = Panel {
         title: None,
         x: Axis::fixed(spec.x.label(), xr.0, xr.1),
@@ -171,13 +171,34 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
 /// The stability boundary: where one axis is kd, the Hurwitz curve D3 = 0 (kd_crit of the
 /// other axis) as a line; otherwise the points between neighbouring cells of a fine grid whose
 /// verdicts (sign of max Re) differ — D3 alone is not the boundary where a0 or a4 change sign.
+/// Half-width of the symmetric colour range: the 90th percentile of |value| over the finite
+/// cells, so that a far-away strip of large values does not wash out the rest (values
+/// beyond saturate); 1 if there are none.
+fn robust_range(values: &[f64]) -> f64 {
+    let mut mags: Vec<f64> = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .map(|v| v.abs())
+        .collect();
+    mags.sort_by(f64::total_cmp);
+    let q = match mags.len() {
+        0 => 1.0,
+        n => mags[(n * 9 / 10).min(n - 1)],
+    };
+    if q > 0.0 {
+        q
+    } else {
+        1.0
+    }
+}
+
 fn boundary(spec: &Spec, base: &Params) -> Vec<Layer> {
     let (ix, iy) = (spec.x.index(), spec.y.index());
     let style = |s: &mut Series| {
         s.color = Some(Rgb(20, 20, 20));
         s.size = 2.0;
     };
-    let label = Some("Hurwitz boundary D3 = 0".to_string());
+    let label = Some("$k_{d,crit}$: Hurwitz boundary $D_3 = 0$".to_string());
     let fine = 400u32;
     let sweep = |a: &AxisSpec, i: usize| -> Vec<(f64, Option<f64>)> {
         let fa = AxisSpec {
@@ -243,8 +264,32 @@ fn boundary(spec: &Spec, base: &Params) -> Vec<Layer> {
             }
         }
     }
-    let mut s = Series::new(Some("stability boundary (max Re = 0)".into()), xs, ys);
+    let mut s = Series::new(
+        Some("stability boundary (largest Re $λ$ = 0)".into()),
+        xs,
+        ys,
+    );
     style(&mut s);
     s.size = 1.5;
     vec![Layer::Points(s)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the 90th percentile worked out by hand: of |v| = 0.1 .. 1.0 (ten cells) and a
+    /// strip of one huge value, the sorted tenth of eleven magnitudes is 1.0, not the strip's
+    /// 1e3; NaN cells are ignored, and all-zero or empty input gives 1.
+    #[test]
+    fn colour_range_ignores_a_far_away_strip() {
+        let mut v: Vec<f64> = (1..=10)
+            .map(|i| i as f64 * if i % 2 == 0 { 0.1 } else { -0.1 })
+            .collect();
+        v.push(1e3);
+        v.push(f64::NAN);
+        assert_eq!(robust_range(&v), 1.0);
+        assert_eq!(robust_range(&[0.0, 0.0]), 1.0);
+        assert_eq!(robust_range(&[]), 1.0);
+    }
 }

@@ -32,16 +32,21 @@ pub enum Quantity {
 }
 
 impl Quantity {
-    /// Axis label with unit.
-    pub fn label(self) -> &'static str {
+    /// What it is, with its symbol (figure text, math markup).
+    pub fn name(self) -> &'static str {
         match self {
-            Quantity::Frame => "frame x [mm]",
-            Quantity::Body => "body z2 [mm]",
-            Quantity::Relative => "relative y [mm]",
-            Quantity::Gap => "gap [mm]",
-            Quantity::Current => "coil current [A]",
-            Quantity::Track => "track r [mm]",
+            Quantity::Frame => "frame $x$",
+            Quantity::Body => "body $z_2$",
+            Quantity::Relative => "relative $y$",
+            Quantity::Gap => "air gap $c_0 + r - x$",
+            Quantity::Current => "coil current $i$",
+            Quantity::Track => "track $r$",
         }
+    }
+
+    /// Axis label: the name with the unit.
+    pub fn label(self) -> String {
+        format!("{} [{}]", self.name(), self.column().1)
     }
 
     /// Name and unit for the CSV header.
@@ -234,7 +239,15 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     if !summary.is_empty() {
         table.notes.push(summary.join("; "));
     }
-    let time_axis = || Axis::fixed("time [s]", spec.t_start, spec.t_end);
+    // Figure text of the family labels (the CSV keeps the plain ones).
+    let legends: Vec<Option<String>> = sets
+        .iter()
+        .map(|(_, l)| {
+            let v = spec.vary.as_ref();
+            l.as_ref().map(|l| v.map_or(l.clone(), |v| v.legend(l)))
+        })
+        .collect();
+    let time_axis = || Axis::fixed("time $t$ [s]", spec.t_start, spec.t_end);
     let series = |run: &Run, qi: usize, label: Option<String>| {
         Layer::Line(Series::new(label, run.t.clone(), run.values[qi].clone()))
     };
@@ -242,10 +255,10 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     match spec.layout {
         Layout::PerQuantity => {
             for (qi, q) in spec.quantities.iter().enumerate() {
-                let mut layers: Vec<Layer> = sets
+                let mut layers: Vec<Layer> = legends
                     .iter()
                     .zip(&runs)
-                    .map(|((_, l), r)| series(r, qi, l.clone()))
+                    .map(|(l, r)| series(r, qi, l.clone()))
                     .collect();
                 layers.extend(marks.iter().cloned());
                 panels.push(panel(None, time_axis(), Axis::auto(q.label()), layers));
@@ -262,23 +275,24 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
                 let mut layers = vec![];
                 for &ri in &g {
                     for (qi, q) in spec.quantities.iter().enumerate() {
-                        let l = match &sets[ri].1 {
-                            Some(v) if g.len() > 1 => format!("{} ({v})", q.column().0),
-                            _ => q.column().0.to_string(),
+                        let l = match &legends[ri] {
+                            Some(v) if g.len() > 1 => format!("{} ({v})", q.name()),
+                            _ => q.name().to_string(),
                         };
                         layers.push(series(&runs[ri], qi, Some(l)));
                     }
                 }
                 layers.extend(marks.iter().cloned());
                 let title = if g.len() == 1 {
-                    sets[g[0]].1.clone()
+                    legends[g[0]].clone()
                 } else {
                     None
                 };
+                let names: Vec<&str> = spec.quantities.iter().map(|q| q.name()).collect();
                 panels.push(panel(
                     title,
                     time_axis(),
-                    Axis::auto(format!("[{unit}]")),
+                    Axis::auto(format!("{} [{unit}]", names.join(", "))),
                     layers,
                 ));
             }

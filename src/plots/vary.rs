@@ -1,7 +1,7 @@
 //! `vary`: one curve or series per value of a model parameter, shared by the kinds that draw
 //! families (time responses, amplitude-frequency curves).
 
-use super::axis::param_at;
+use super::axis::{param_at, symbol};
 use crate::analysis::stability::kd_crit;
 use crate::error::{Error, Result};
 use crate::model::{check_range, param_index, Params, Variant, PARAMS};
@@ -92,6 +92,22 @@ impl Vary {
             .collect())
     }
 
+    /// The figure text of a label of [`resolved`](Self::resolved): the parameter as its
+    /// math symbol and the value with its unit ("kd = 20" -> "$k_d$ = 20 A s/m").
+    pub fn legend(&self, label: &str) -> String {
+        let unit = param_index(&self.param).map_or("", |i| PARAMS[i].unit);
+        let body = label
+            .strip_prefix(&format!("{} = ", self.param))
+            .unwrap_or(label)
+            .replace("kd_crit", "$k_{d,crit}$");
+        let unit = if unit == "-" || unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        format!("{} = {body}{unit}", symbol(&self.param))
+    }
+
     /// The parameter sets of the family with their legend labels.
     pub fn params(&self, base: &Params) -> Result<Vec<(Params, Option<String>)>> {
         let i = param_index(&self.param)?;
@@ -132,6 +148,7 @@ mod tests {
         let r = v.resolved(&base).unwrap();
         assert!((r[0].0 - (-3.650358)).abs() < 1e-5, "{}", r[0].0);
         assert_eq!(r[1].1, "kd = kd_crit = -3.1504");
+        assert_eq!(v.legend(&r[1].1), "$k_d$ = $k_{d,crit}$ = -3.1504 A s/m");
         let k1 = Vary {
             param: "k1".into(),
             values: vec![1.5e6],

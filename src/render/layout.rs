@@ -379,7 +379,8 @@ fn labelled(ticks: Vec<f64>) -> Vec<(f64, String)> {
     ticks.into_iter().zip(labels).collect()
 }
 
-/// `text` shortened with "..." so that it is at most `max_w` pixels wide in `font`.
+/// `text` shortened with "..." so that it is at most `max_w` pixels wide in `font` (a math
+/// span cut open is closed).
 pub fn fit(font: &Font, text: &str, max_w: f64) -> String {
     if font.text_width(text) <= max_w {
         return text.to_string();
@@ -387,10 +388,36 @@ pub fn fit(font: &Font, text: &str, max_w: f64) -> String {
     let chars: Vec<char> = text.chars().collect();
     let mut keep = chars.len();
     loop {
-        let s: String = chars[..keep].iter().chain(&['.', '.', '.']).collect();
+        let mut s: String = chars[..keep].iter().collect();
+        // Close a math span that the cut left open, so the rest stays plain text.
+        if s.matches('$').count() % 2 == 1 {
+            s.push('$');
+        }
+        s.push_str("...");
         if keep == 0 || font.text_width(&s) <= max_w {
             return s;
         }
         keep -= 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: widths measured by the font itself; a cut inside "$...$" is closed, so the
+    /// markup parser sees a complete math span and no literal "$" is drawn.
+    #[test]
+    fn fit_shortens_and_keeps_math_spans_closed() {
+        let f = Font::new(Weight::Regular, 20.0);
+        let text = "forcing frequency $Ω = ω/ω_0$ [-]";
+        assert_eq!(fit(&f, text, 1e4), text);
+        let max = f.text_width("forcing frequency $Ω$...");
+        let cut = fit(&f, text, max);
+        assert!(f.text_width(&cut) <= max, "{cut}");
+        assert!(
+            cut.ends_with("...") && cut.matches('$').count() % 2 == 0,
+            "{cut}"
+        );
     }
 }

@@ -59,16 +59,16 @@ impl Observable {
         }
     }
 
-    /// Axis label (without unit).
+    /// Axis label without unit (figure text, math markup).
     pub fn label(self) -> &'static str {
         match self {
-            Observable::U => "u = x/c0",
-            Observable::Du => "u' = du/dtau",
-            Observable::V => "v = y/c0",
-            Observable::Dv => "v' = dv/dtau",
-            Observable::X => "frame displacement x",
-            Observable::Gap => "air gap c0 - x",
-            Observable::Z2 => "body displacement z2",
+            Observable::U => "$u = x/c_0$",
+            Observable::Du => "$u' = du/dτ$",
+            Observable::V => "$v = y/c_0$",
+            Observable::Dv => "$v' = dv/dτ$",
+            Observable::X => "frame displacement $x$",
+            Observable::Gap => "air gap $c_0 - x$",
+            Observable::Z2 => "body displacement $z_2$",
         }
     }
 

@@ -1,10 +1,14 @@
 //! The layers of one amplitude-frequency panel: per curve a solid stable and a dashed
-//! unstable line in the curve's palette colour, the sweep dots, and the fold markers.
+//! unstable line in the curve's palette colour, the sweep dots and the fold markers in the
+//! same colour; the legend says which line style means unstable.
 
 use super::Curve;
 use crate::analysis::harmonic_balance::HbSolution;
 use crate::render::colormap::palette;
 use crate::render::{Layer, Rgb, Series, Stroke};
+
+/// Colour of the legend entries that explain styles rather than name a curve.
+const NEUTRAL: Rgb = Rgb(80, 80, 80);
 
 /// Stable and unstable polylines of one curve: a segment is stable when both ends are;
 /// non-finite points break each line between its runs.
@@ -33,7 +37,8 @@ fn split_by_stability(xs: &[f64], ys: &[f64], stable: &[bool]) -> [(Vec<f64>, Ve
 pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
     let amp = |s: &HbSolution| [s.amplitude_u, s.amplitude_v][dof];
     let mut out = vec![];
-    let (mut fx, mut fy) = (vec![], vec![]);
+    let mut folds = vec![];
+    let mut any_unstable = false;
     for (ci, c) in curves.iter().enumerate() {
         let color = palette(ci);
         let pts = &c.branch.points;
@@ -41,7 +46,8 @@ pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
         let ys: Vec<f64> = pts.iter().map(amp).collect();
         let stable: Vec<bool> = pts.iter().map(|s| s.stable).collect();
         let [st, un] = split_by_stability(&xs, &ys, &stable);
-        let label = c.label.clone().or_else(|| Some("harmonic balance".into()));
+        let label = c.legend.clone().or_else(|| Some("harmonic balance".into()));
+        any_unstable |= !un.0.is_empty();
         for ((x, y), (stroke, label)) in [st, un]
             .into_iter()
             .zip([(Stroke::Solid, label), (Stroke::Dashed, None)])
@@ -54,6 +60,7 @@ pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
                 out.push(Layer::Line(s));
             }
         }
+        let (mut fx, mut fy) = (vec![], vec![]);
         for f in &c.branch.folds {
             let (a, b) = (&pts[f.index], &pts[f.index + 1]);
             let near = if (a.omega - f.omega).abs() < (b.omega - f.omega).abs() {
@@ -63,6 +70,12 @@ pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
             };
             fx.push(f.omega * c.factor);
             fy.push(amp(near));
+        }
+        if !fx.is_empty() {
+            let mut s = Series::new(None, fx, fy);
+            s.color = Some(color);
+            s.size = 8.0;
+            folds.push(s);
         }
         if let Some(sw) = &c.sweep {
             for (dir, pts, size, col) in [
@@ -82,12 +95,25 @@ pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
             }
         }
     }
-    if !fx.is_empty() {
-        let mut s = Series::new(Some("fold".into()), fx, fy);
-        s.color = Some(Rgb(200, 0, 0));
+    // The legend names the line style and the markers once, in a neutral colour.
+    if any_unstable {
+        let mut s = Series::new(Some("dashed: unstable (Floquet)".into()), vec![], vec![]);
+        s.color = Some(NEUTRAL);
+        s.stroke = Stroke::Dashed;
+        s.size = 2.0;
+        out.push(Layer::Line(s));
+    }
+    if !folds.is_empty() {
+        let mut s = Series::new(
+            Some("fold (saddle-node), curve colour".into()),
+            vec![],
+            vec![],
+        );
+        s.color = Some(NEUTRAL);
         s.size = 8.0;
         out.push(Layer::Points(s));
     }
+    out.extend(folds.into_iter().map(Layer::Points));
     out
 }
 

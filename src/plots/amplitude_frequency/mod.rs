@@ -21,9 +21,12 @@ use crate::model::{Derived, Maglev, Params, Variant};
 use crate::render::{Axis, Figure, Panel};
 use crate::scene::Scene;
 
-/// A computed curve: its branch, optional sweep, and frequency factor.
+/// A computed curve: its labels, branch, optional sweep, and frequency factor.
 struct Curve {
+    /// Plain label (tables, messages).
     label: Option<String>,
+    /// Figure text of the label (math markup, with the unit).
+    legend: Option<String>,
     factor: f64,
     branch: Branch,
     sweep: Option<UpDown>,
@@ -31,7 +34,13 @@ struct Curve {
 
 /// Continues the curve of parameter set `p` (and sweeps it, if asked); errors name the
 /// curve when it has a label.
-fn compute(spec: &Spec, p: &Params, ci: usize, label: Option<String>) -> Result<Curve> {
+fn compute(
+    spec: &Spec,
+    p: &Params,
+    ci: usize,
+    label: Option<String>,
+    legend: Option<String>,
+) -> Result<Curve> {
     let m = Maglev::new(Variant::Linearized, p);
     let co = ContinuationOptions {
         ds: ContinuationOptions::default().ds.min(spec.ds_max),
@@ -61,6 +70,7 @@ fn compute(spec: &Spec, p: &Params, ci: usize, label: Option<String>) -> Result<
     };
     Ok(Curve {
         label,
+        legend,
         factor: spec.frequency_unit.factor(Derived::new(p).w0),
         branch,
         sweep,
@@ -92,7 +102,14 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let curves = family(spec.vary.as_ref(), &scene.params)?
         .into_iter()
         .enumerate()
-        .map(|(ci, (p, label))| compute(spec, &p, ci, label))
+        .map(|(ci, (p, label))| {
+            let legend = spec
+                .vary
+                .as_ref()
+                .zip(label.as_ref())
+                .map(|(v, l)| v.legend(l));
+            compute(spec, &p, ci, label, legend)
+        })
         .collect::<Result<Vec<_>>>()?;
     let unit = spec.frequency_unit;
     let panel = |title: &str, dof: usize, ylabel: &str| Panel {
@@ -105,8 +122,8 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let figure = Figure {
         title: scene.title.clone(),
         panels: vec![
-            panel("(a) body", 1, "body amplitude |v| = |y|/c0 [-]"),
-            panel("(b) frame", 0, "frame amplitude |u| = |x|/c0 [-]"),
+            panel("(a) body", 1, "body amplitude $|v| = |y|/c_0$ [-]"),
+            panel("(b) frame", 0, "frame amplitude $|u| = |x|/c_0$ [-]"),
         ],
         columns: 2,
     };

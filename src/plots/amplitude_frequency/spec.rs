@@ -46,9 +46,9 @@ impl FrequencyUnit {
 
     pub(super) fn label(self) -> &'static str {
         match self {
-            FrequencyUnit::Normalised => "forcing frequency Omega = omega/w0 [-]",
-            FrequencyUnit::RadPerS => "forcing frequency omega [rad/s]",
-            FrequencyUnit::Hz => "forcing frequency [Hz]",
+            FrequencyUnit::Normalised => "forcing frequency $Ω = ω/ω_0$ [-]",
+            FrequencyUnit::RadPerS => "forcing frequency $ω$ [rad/s]",
+            FrequencyUnit::Hz => "forcing frequency $f$ [Hz]",
         }
     }
 

@@ -49,14 +49,14 @@ pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, engine: &Engin
                 values: r.histogram.iter().map(|&c| c as f64).collect(),
                 colormap: Colormap::Greys,
                 scale: Scale::Log { lo: 1.0, hi: top },
-                label: "samples per bin".into(),
+                label: "stroboscopic samples per bin [count]".into(),
             }));
         }
         Some(dirs) => {
             let dy = (y1 - y0) / spec.bins as f64;
             for (k, (h, label, color)) in [
-                (&dirs[0], "upward sweep", Rgb(31, 119, 180)),
-                (&dirs[1], "downward sweep", Rgb(255, 127, 14)),
+                (&dirs[0], "upward sweep", Rgb(0, 114, 178)),
+                (&dirs[1], "downward sweep", Rgb(213, 94, 0)),
             ]
             .into_iter()
             .enumerate()
@@ -87,9 +87,9 @@ pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, engine: &Engin
         (
             all,
             "diverged or rail contact (all initial states)",
-            Rgb(90, 90, 90),
+            Rgb(213, 94, 0),
         ),
-        (some, "some initial states diverged", Rgb(150, 170, 210)),
+        (some, "some initial states diverged", Rgb(86, 180, 233)),
     ] {
         for (a, b) in set {
             layers.push(Layer::Band {

@@ -251,20 +251,21 @@ const STATUS_NOTE: &str = "status: 0 periodic (period column), 1 chaotic, 2 quas
     (aperiodic, |lle| <= dead_band), 3 long period (none <= max_period, lle < -dead_band), \
     4 diverged, 5 rail contact; lle is empty for 4 and 5";
 
-/// Colours of P1..P12 in the period map.
+/// Colours of P1..P12 in the period map: Paul Tol's muted scheme (colour-blind safe) and
+/// three of his light colours, distinct from the chaotic red and quasi-periodic sand.
 const PERIOD_COLORS: [Rgb; 12] = [
-    Rgb(31, 119, 180),
-    Rgb(255, 127, 14),
-    Rgb(44, 160, 44),
-    Rgb(148, 103, 189),
-    Rgb(140, 86, 75),
-    Rgb(227, 119, 194),
-    Rgb(188, 189, 34),
-    Rgb(23, 190, 207),
-    Rgb(174, 199, 232),
-    Rgb(255, 187, 120),
-    Rgb(152, 223, 138),
-    Rgb(197, 176, 213),
+    Rgb(0x33, 0x22, 0x88),
+    Rgb(0x88, 0xcc, 0xee),
+    Rgb(0x44, 0xaa, 0x99),
+    Rgb(0x11, 0x77, 0x33),
+    Rgb(0x99, 0x99, 0x33),
+    Rgb(0xdd, 0xcc, 0x77),
+    Rgb(0xcc, 0x66, 0x77),
+    Rgb(0x88, 0x22, 0x55),
+    Rgb(0xaa, 0x44, 0x99),
+    Rgb(0xee, 0x88, 0x66),
+    Rgb(0xbb, 0xcc, 0x33),
+    Rgb(0xff, 0xaa, 0xbb),
 ];
 
 /// Category of a cell in the period map: P1..Pn, longer, chaotic, quasi-periodic, diverged,
@@ -355,7 +356,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
                         lo: -limit,
                         hi: limit,
                     },
-                    label: "largest Lyapunov exponent [1/s]".into(),
+                    label: "largest Lyapunov exponent $λ_{max}$ [1/s]".into(),
                 },
             )
         }
@@ -371,7 +372,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
                     values: r.iter().map(|c| category(c.class, shown) as f64).collect(),
                     colormap: Colormap::Viridis,
                     scale: Scale::Categorical { labels, colors },
-                    label: "period / class".into(),
+                    label: "stroboscopic period / class".into(),
                 },
             )
         }
