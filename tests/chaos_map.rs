@@ -156,7 +156,7 @@ fn kp_kd_map_has_the_known_classes_and_matches_single_points() {
         Scale::Linear { lo, hi } => assert!(hi > 0.0 && lo == -hi),
         ref s => panic!("{s:?}"),
     }
-    assert_eq!(ras.label, "largest Lyapunov exponent [1/s]");
+    assert_eq!(ras.label, "largest Lyapunov exponent $λ_{max}$ [1/s]");
 
     // The backend asked for ran and says so.
     let prov = |r: &Rendered, key: &str| {
