@@ -5,7 +5,7 @@
 //! scene file (TOML) --scene::load--> Scene (validated once: params, plot spec, image)
 //!   --plots::build--> analysis on the CPU (integrate, analysis) or a parameter sweep on
 //!                     the GPU (gpu) / CPU (sweep)
-//!   --> (Figure, Table) --render--> PNG bytes --output--> <name>.png, .csv, .scene.toml
+//!   --> (Figure, Table) --render--> SVG -> PNG/PDF --output--> <name>.png|svg|pdf, .csv, .scene.toml
 //!                                                         (each written atomically)
 //! ```
 //! - [`model`]: SI parameters with provenance, derived quantities, the normalised
@@ -18,7 +18,8 @@
 //!   [`bench`](mod@bench): GPU vs CPU throughput.
 //! - [`scene`]: scene files, `--set` overrides, validation, resolved scenes; [`plots`]: one
 //!   builder per scene kind; [`cli`]: the commands.
-//! - [`render`]: a `Figure` (panels, axes, layers) drawn into an RGBA `Canvas`.
+//! - [`render`]: a `Figure` (panels, axes, layers) written as one SVG, rasterised to PNG
+//!   (resvg) and converted to PDF (svg2pdf) with the embedded fonts.
 //! - [`output`]: PNG and NumPy encoding, CSV tables, atomic writes of a run's files;
 //!   [`number`]: numbers as people read them.
 
