@@ -110,12 +110,13 @@ fn gpu_f32_matches_cpu_and_model_md_at_p1_points() {
             assert_eq!(g.apparent_period(col), Some(1), "{obs:?} {:?}", g.tail[col]);
             let (gv, cv) = (*g.tail[col].last().unwrap(), *c.tail[col].last().unwrap());
             assert!(
-                (gv - cv).abs() < f32_tol,
-                "{obs:?} col {col}: gpu {gv} cpu {cv}"
+                (gv - w[k]).abs() < 0.5e-4 + f32_tol,
+                "{obs:?} col {col}: gpu {gv}, MODEL.md {}",
+                w[k]
             );
             assert!(
-                (gv - w[k]).abs() < 0.5e-4 + f32_tol,
-                "{obs:?} col {col}: gpu {gv}"
+                (gv - cv).abs() < f32_tol,
+                "{obs:?} col {col}: gpu {gv} cpu {cv}"
             );
         }
     }
