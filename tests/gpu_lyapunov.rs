@@ -105,8 +105,8 @@ fn linear_case_exponent_equals_the_largest_eigenvalue_real_part() {
 /// code), as for the CPU in tests/lyapunov.rs: at rest with F0 = 0 the tangent grows exactly
 /// as that map's powers, here over 40 + 200 periods, growing (kd = kd_crit - 0.5) and
 /// decaying (default kd), both models. A period counted twice or lost at either end of the
-/// window moves the exponent by about 1e-3 relative; allowed: 1e-9 in f64 (measured 1.3e-13),
-/// 5e-5 in f32 (measured 9e-6).
+/// window (as when one renormalisation in ten is skipped) moves the exponent by about 2 %;
+/// allowed: 1e-9 in f64 (measured 1.3e-13), 5e-5 in f32 (measured 9e-6).
 #[test]
 fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
     let sp = spec(100, 40, 200);

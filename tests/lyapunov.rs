@@ -96,8 +96,8 @@ fn linear_case_exponent_equals_largest_eigenvalue_real_part() {
 /// full one has the same Jacobian at rest), renormalised every period and every 7th. The
 /// windows are short (40 + 200 periods) so that the oscillating part of a single vector's
 /// growth (both pairs complex) stays visible: a period counted twice or lost at either end
-/// moves the exponent by about 1e-3 relative, against 1e-9 allowed (rounding; 1e-7 for the
-/// full model, whose Jacobian is taken by central differences).
+/// (as when one renormalisation in ten is skipped) moves the exponent by about 2 %, against
+/// 1e-9 allowed (rounding; 1e-7 for the full model, whose Jacobian is central differences).
 #[test]
 fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
     for kd in [KD_CRIT - 0.5, -0.9] {
