@@ -13,9 +13,6 @@ pub const MAX_STEM: usize = MAX_FILE_NAME - 32;
 
 /// Validates a parsed scene file.
 pub fn validate(f: SceneFile) -> Result<Scene> {
-    if f.title.trim().is_empty() {
-        return Err(Error::invalid("title", "must not be empty"));
-    }
     let stem_ok = !f.output.is_empty()
         && f.output.len() <= MAX_STEM
         && f.output
@@ -32,8 +29,7 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
             ),
         });
     }
-    check_range("image.width", f.image.width as f64, 160.0, 8000.0)?;
-    check_range("image.height", f.image.height as f64, 120.0, 8000.0)?;
+    let image = f.image.resolve()?;
     let params = params_from_map(&f.params)?;
     check_model(&params, f.model, "params.ka")?;
     let plot = f.plot.validate(&params, f.model)?;
@@ -44,7 +40,7 @@ pub fn validate(f: SceneFile) -> Result<Scene> {
         backend: f.backend,
         precision: f.precision,
         params,
-        image: f.image,
+        image,
         plot,
     })
 }
