@@ -57,7 +57,11 @@ fn amplitude_frequency_scenes_build() {
             assert!(dashed && folds, "{name}: dashed {dashed} folds {folds}");
         }
         assert!(out.table.columns[0].values.len() > 50 * curves, "{name}");
-        assert_eq!(out.extra.len(), usize::from(spec.sweep.is_some()), "{name}");
+        assert_eq!(
+            out.tables.len(),
+            usize::from(spec.sweep.is_some()),
+            "{name}"
+        );
     }
     let scene = load(SCENES[1], &["plot.harmonics=3", "plot.time_samples=16"]).unwrap();
     let out = build(&scene, &RunContext::default()).unwrap();

@@ -127,10 +127,10 @@ fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
     );
     assert_eq!(npy.len() % 64, (40 * 12 * 4) % 64);
     let points = std::fs::read_to_string(out.join("small.points.csv")).unwrap();
-    let rows = points.lines().filter(|l| !l.starts_with('#')).count();
+    let rows = points.lines().count();
     // Header plus every sample of every instance (stopped ones have fewer).
     assert!(rows > 1 && rows <= 1 + 12 * 2 * 20, "{rows} rows");
-    assert!(points.contains("kp [A/m],ic [-],n [-],u [-],du [-],v [-],dv [-]"));
+    assert!(points.starts_with("kp_A_per_m,ic,n,u,du,v,dv\n"));
     let big = dir.join("big");
     let (code, _, err) = run(&[
         "render",

@@ -113,8 +113,8 @@ fn kp_kd_map_has_the_known_classes_and_matches_single_points() {
         period_tol: 1e-5,
         dead_band: 1e-3,
     };
-    let kps = column(&r, "x");
-    let kds = column(&r, "y");
+    let kps = column(&r, "kp");
+    let kds = column(&r, "kd");
     for j in 0..ny {
         for i in 0..nx {
             let c = j * nx + i;

@@ -46,13 +46,10 @@ fn png_size(path: &Path) -> (u32, u32) {
     (info.width, info.height)
 }
 
-/// The CSV's header: its first line that is not a `#` note.
+/// The CSV's header: its first line.
 fn csv_header(path: &Path) -> String {
     let text = std::fs::read_to_string(path).expect("csv exists");
-    text.lines()
-        .find(|l| !l.starts_with('#'))
-        .expect("a header line")
-        .to_string()
+    text.lines().next().expect("a header line").to_string()
 }
 
 /// Oracle: the embedded default scene's own image size (loaded through the library) and the
@@ -72,13 +69,9 @@ fn render_default_writes_png_csv_and_a_resolved_scene_that_renders_again() {
     let header = csv_header(&out.join(format!("{stem}.csv")));
     let columns: Vec<&str> = header.split(',').collect();
     assert!(columns.len() >= 2, "header {header:?}");
-    for c in &columns {
-        let unit = c.split_once(" [").map(|(_, u)| u);
-        assert!(
-            unit.is_some_and(|u| u.ends_with(']') && u.len() > 1),
-            "column {c:?} lacks a [unit]"
-        );
-    }
+    // The swept parameter's column carries its unit (MODEL.md: kp in A/m).
+    assert_eq!(columns[0], "kp_A_per_m", "header {header:?}");
+    assert!(out.join(format!("{stem}.zarr/zarr.json")).is_file());
     let resolved_path = out.join(format!("{stem}.scene.toml"));
     let resolved: toml::Table = std::fs::read_to_string(&resolved_path)
         .expect("resolved scene exists")

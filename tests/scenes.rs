@@ -7,7 +7,7 @@ use maglev_bif::scene::{resolved_toml, Scene};
 use std::path::PathBuf;
 
 /// Every `scenes/*.toml`, sorted.
-fn scene_files() -> Vec<PathBuf> {
+pub(crate) fn scene_files() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("scenes/ exists")
@@ -20,7 +20,7 @@ fn scene_files() -> Vec<PathBuf> {
 }
 
 /// The scene file as a TOML table.
-fn table_of(path: &PathBuf) -> toml::Table {
+pub(crate) fn table_of(path: &PathBuf) -> toml::Table {
     std::fs::read_to_string(path)
         .expect("readable")
         .parse()
@@ -30,7 +30,7 @@ fn table_of(path: &PathBuf) -> toml::Table {
 /// `--set` overrides that make `scene` cheap enough for CI: a small image and, where its
 /// kind has them, fewer periods, steps, harmonics or grid points. A new kind must add its
 /// reduction here.
-fn reduction(scene: &toml::Table) -> Vec<String> {
+pub(crate) fn reduction(scene: &toml::Table) -> Vec<String> {
     let plot = scene["plot"].as_table().expect("[plot]");
     let kind = plot["kind"].as_str().expect("plot.kind");
     let mut set = vec!["image.width=320", "image.height=200"];
@@ -107,18 +107,16 @@ fn every_scene_validates_and_renders_at_reduced_size() {
         }
         assert!(!r.table.columns.is_empty(), "{name}: empty table");
         let csv = r.table.to_csv();
-        let header = csv.lines().find(|l| !l.starts_with('#')).expect("header");
+        let header = csv.lines().next().expect("header");
         assert_eq!(header.split(',').count(), r.table.columns.len(), "{name}");
         assert!(
             header
                 .split(',')
-                .all(|c| c.ends_with(']') && c.contains(" [")),
-            "{name}: header {header:?} lacks units"
+                .all(|c| !c.is_empty() && c.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')),
+            "{name}: header {header:?} is not one line of identifiers"
         );
-        assert!(
-            csv.lines().filter(|l| !l.starts_with('#')).count() > 1,
-            "{name}: no data rows"
-        );
+        assert!(!csv.contains('#'), "{name}: the CSV has comment lines");
+        assert!(csv.lines().count() > 1, "{name}: no data rows");
         let canvas = maglev_bif::render::draw(&r.figure, scene.image.width, scene.image.height);
         assert_eq!((canvas.width(), canvas.height()), (320, 200), "{name}");
         let inked = canvas

@@ -5,6 +5,7 @@ mod bifurcation;
 mod chaos_map;
 mod cli;
 mod common;
+mod data_files;
 mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;

@@ -75,11 +75,22 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
         ],
     );
     let stem = &scene.output;
+    let data = data_file(&rendered, scene, &resolved)?;
     let mut files = vec![
         (format!("{stem}.png"), png),
         (format!("{stem}.csv"), rendered.table.to_csv().into_bytes()),
         (format!("{stem}.scene.toml"), resolved.into_bytes()),
     ];
+    files.extend(
+        rendered
+            .tables
+            .iter()
+            .map(|(suffix, t)| (format!("{stem}{suffix}"), t.to_csv().into_bytes())),
+    );
+    files.extend(
+        data.into_iter()
+            .map(|(path, b)| (format!("{stem}.zarr/{path}"), b)),
+    );
     files.extend(
         rendered
             .extra
@@ -93,6 +104,37 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
         }
     }
     Ok(paths.iter().map(|p| p.display().to_string()).collect())
+}
+
+/// The files of `<stem>.zarr`: the figure's dataset with the title, the tool, every scene
+/// setting and parameter, and the notes of every table as attributes.
+fn data_file(
+    rendered: &crate::plots::Rendered,
+    scene: &Scene,
+    resolved: &str,
+) -> Result<Vec<(String, Vec<u8>)>> {
+    use crate::output::{scene_attrs, zarr_store, Dataset};
+    let mut ds = rendered
+        .data
+        .clone()
+        .unwrap_or_else(|| Dataset::from_table(&rendered.table));
+    let mut attrs = scene_attrs(resolved);
+    attrs.insert("title".into(), scene.title.clone().into());
+    attrs.insert(
+        "source".into(),
+        concat!("maglev-bif ", env!("CARGO_PKG_VERSION")).into(),
+    );
+    attrs.insert(
+        "csv".into(),
+        format!("{}.csv: the same data as a table", scene.output).into(),
+    );
+    attrs.append(&mut ds.attrs);
+    ds.attrs = attrs;
+    for (suffix, t) in &rendered.tables {
+        let key = format!("notes{}", suffix.trim_end_matches(".csv"));
+        ds.add_notes(&key, &t.notes);
+    }
+    zarr_store(&ds)
 }
 
 fn describe_backend(scene: &Scene) -> String {

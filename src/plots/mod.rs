@@ -14,7 +14,7 @@ pub mod vary;
 use crate::engine::{Backend, Precision};
 use crate::error::Result;
 use crate::model::{Params, Variant};
-use crate::output::Table;
+use crate::output::{Dataset, Table};
 use crate::render::Figure;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -89,6 +89,12 @@ pub struct Rendered {
     pub figure: Figure,
     /// Raw data written as `<stem>.csv`.
     pub table: Table,
+    /// The data file's content (`<stem>.zarr`); `None`: the table as one dimension
+    /// ([`Dataset::from_table`]). The scene is added as attributes when it is written.
+    pub data: Option<Dataset>,
+    /// Further tables written as CSV: (suffix appended to the stem, e.g. ".points.csv",
+    /// table); their notes go into the data file's attributes.
+    pub tables: Vec<(String, Table)>,
     /// Extra files beside the PNG: (suffix appended to the stem, e.g. ".npy", bytes).
     pub extra: Vec<(String, Vec<u8>)>,
     /// Lines printed after rendering (divergence counts, detected periods ...).
@@ -103,6 +109,8 @@ impl Rendered {
         Rendered {
             figure,
             table,
+            data: None,
+            tables: vec![],
             extra: vec![],
             summary: vec![],
             provenance: vec![],

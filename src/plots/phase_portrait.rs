@@ -251,8 +251,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         columns: 2,
     };
     let mut out = Rendered::new(figure, data);
-    out.extra
-        .push((".poincare.csv".into(), points.to_csv().into_bytes()));
+    out.tables.push((".poincare.csv".into(), points));
     out.summary.push(format!("Poincare section: {period_text}"));
     Ok(out)
 }

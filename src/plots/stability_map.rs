@@ -145,6 +145,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         .with(&spec.x.param, crate::model::PARAMS[ix].unit, xs)
         .with(&spec.y.param, crate::model::PARAMS[iy].unit, ys)
         .with("max_re", "1/s", values)
+        .long_name("largest real part of the eigenvalues of the equilibrium")
         .with(
             "stable",
             "-",
@@ -157,13 +158,17 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
                 })
                 .collect(),
         )
-        .with("D3", "kg^6/s^6", cells.iter().map(|c| c.1).collect());
+        .long_name("1 where the equilibrium is asymptotically stable, else 0")
+        .with("D3", "kg^6/s^6", cells.iter().map(|c| c.1).collect())
+        .long_name("Hurwitz determinant D3 (zero at the Hopf boundary)");
     let figure = Figure {
         title: scene.title.clone(),
         panels: vec![panel],
         columns: 1,
     };
+    let data = crate::output::Dataset::from_grid(&table, nx, ny);
     let mut out = Rendered::new(figure, table);
+    out.data = Some(data);
     out.summary = summary;
     Ok(out)
 }

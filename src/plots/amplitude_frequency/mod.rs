@@ -113,8 +113,8 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let (curve_table, summary) = table::curve_table(&curves, spec);
     let mut out = Rendered::new(figure, curve_table);
     if spec.sweep.is_some() {
-        let csv = table::sweep_table(&curves).to_csv().into_bytes();
-        out.extra.push((".sweep.csv".into(), csv));
+        out.tables
+            .push((".sweep.csv".into(), table::sweep_table(&curves)));
     }
     out.summary = summary;
     out.provenance.push((

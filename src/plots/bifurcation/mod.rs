@@ -15,7 +15,7 @@ use crate::output::npy_bytes_u32;
 use crate::scene::Scene;
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use figure::{figure, stopped};
-use table::{check_points, points, table};
+use table::{check_points, dataset, points, table};
 
 /// Runs the sweep and builds the figure, the per-column table, `<stem>.npy` (the u32
 /// histogram, rows x columns, row 0 = lowest y; `.up.npy` / `.down.npy` for continuation)
@@ -41,6 +41,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         figure(scene, spec, &r, &engine),
         table(spec, &sweep, &r, &engine),
     );
+    out.data = Some(dataset(spec, &out.table, &r));
     let (rows, cols) = (spec.bins as usize, spec.x.steps as usize);
     out.extra
         .push((".npy".into(), npy_bytes_u32(rows, cols, &r.histogram)?));
@@ -51,10 +52,8 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
             .push((".down.npy".into(), npy_bytes_u32(rows, cols, down)?));
     }
     if ctx.points {
-        out.extra.push((
-            ".points.csv".into(),
-            points(&sweep, &measure, ctx)?.to_csv().into_bytes(),
-        ));
+        out.tables
+            .push((".points.csv".into(), points(&sweep, &measure, ctx)?));
     }
     let used = match &engine {
         Engine::Gpu { precision, .. } => precision_name(*precision),

@@ -5,7 +5,7 @@ use crate::analysis::orbit::strobe_samples;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::PARAMS;
-use crate::output::Table;
+use crate::output::{Dataset, Table, Values, Variable};
 use crate::plots::RunContext;
 use crate::sweep::{OrbitMeasure, OrbitResult, Sweep, X0};
 use rayon::prelude::*;
@@ -33,12 +33,19 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, engine: &Engine
                 }
             }),
         )
+        .long_name("distinct stroboscopic points in the tail (apparent period)")
         .with("min", unit, num(&|c| c.min.unwrap_or(f64::NAN)))
+        .long_name("smallest sample of the column")
         .with("max", unit, num(&|c| c.max.unwrap_or(f64::NAN)))
+        .long_name("largest sample of the column")
         .with("ok", "-", num(&|c| c.ok as f64))
+        .long_name("instances bounded to the end")
         .with("diverged", "-", num(&|c| c.diverged as f64))
+        .long_name("instances that diverged")
         .with("contact", "-", num(&|c| c.contact as f64))
-        .with("outside", "-", num(&|c| c.out_of_range as f64));
+        .long_name("instances that touched the rail")
+        .with("outside", "-", num(&|c| c.out_of_range as f64))
+        .long_name("samples outside the y range (not binned)");
     if r.by_direction.is_some() {
         for (k, name) in [(0, "period_up"), (1, "period_down")] {
             let p = (0..spec.x.steps)
@@ -47,7 +54,9 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, engine: &Engine
                         .map_or(f64::NAN, |p| p as f64)
                 })
                 .collect();
-            t = t.with(name, "periods", p);
+            t = t
+                .with(name, "periods", p)
+                .long_name(&format!("apparent period of the {} sweep", &name[7..]));
         }
     }
     t.notes = vec![
@@ -76,6 +85,48 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, engine: &Engine
         );
     }
     t
+}
+
+/// The diagram's dataset: the per-column table over the swept parameter plus the histogram
+/// `count` (`count_up`, `count_down` for continuation) over (observable bin centre, swept
+/// parameter), row 0 = lowest y.
+pub(super) fn dataset(spec: &Spec, table: &Table, r: &OrbitResult) -> Dataset {
+    let mut ds = Dataset::from_table(table);
+    let (bins, cols) = (spec.bins as usize, spec.x.steps as usize);
+    let (lo, hi) = r.y_range;
+    let width = (hi - lo) / bins as f64;
+    let centres = (0..bins).map(|k| lo + (k as f64 + 0.5) * width).collect();
+    let y = spec.observable.name();
+    let x = ds.variables[0].dims[0].clone();
+    let mut coord = Variable::new(
+        y,
+        &[y],
+        &[bins],
+        Values::F64(centres),
+        spec.observable.unit(),
+        &format!("{} (histogram bin centre)", spec.observable.label()),
+    );
+    coord.attrs.insert("bin_width".into(), width.into());
+    coord
+        .attrs
+        .insert("range".into(), serde_json::json!([lo, hi]));
+    ds.variables.push(coord);
+    let mut counts = vec![("count", "all", &r.histogram)];
+    if let Some([up, down]) = &r.by_direction {
+        counts.push(("count_up", "the upward sweep's", up));
+        counts.push(("count_down", "the downward sweep's", down));
+    }
+    for (name, whose, h) in counts {
+        ds.variables.push(Variable::new(
+            name,
+            &[y, &x],
+            &[bins, cols],
+            Values::U32(h.clone()),
+            "-",
+            &format!("stroboscopic samples per bin of {whose} instances"),
+        ));
+    }
+    ds
 }
 
 pub(super) fn check_points(sweep: &Sweep, m: &OrbitMeasure) -> Result<()> {

@@ -12,7 +12,7 @@ use crate::analysis::orbit::Strobe;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, State, Variant, PARAMS};
-use crate::output::{npy_bytes_f64, Table};
+use crate::output::{npy_bytes_f64, Dataset, Table};
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale};
 use crate::scene::{check_model, Scene};
 use cells::{compute_cells, CellJob, CellResult};
@@ -398,22 +398,28 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     let ys = (0..ny as u32).flat_map(|j| std::iter::repeat_n(spec.y.value(j), nx));
     let unit = |a: &AxisSpec| PARAMS[a.index()].unit;
     let mut table = Table::default()
-        .with("x", unit(&spec.x), xs.collect())
-        .with("y", unit(&spec.y), ys.collect())
+        .with(&spec.x.param, unit(&spec.x), xs.collect())
+        .with(&spec.y.param, unit(&spec.y), ys.collect())
         .with("lle", "1/s", lle.clone())
+        .long_name("largest Lyapunov exponent (largest over the initial states)")
         .with("lle_tau", "1/tau", r.iter().map(|c| c.lle).collect())
+        .long_name("largest Lyapunov exponent per normalised time")
         .with("period", "periods", period.clone())
+        .long_name("detected period in forcing periods (empty: none)")
         .with(
             "status",
             "-",
             r.iter().map(|c| status_code(c.class)).collect(),
         )
+        .long_name("class code (see the notes)")
         .with(
             "attractors",
             "-",
             r.iter().map(|c| c.attractors as f64).collect(),
         )
-        .with("escaped", "-", r.iter().map(|c| c.escaped as f64).collect());
+        .long_name("distinct bounded attractors")
+        .with("escaped", "-", r.iter().map(|c| c.escaped as f64).collect())
+        .long_name("initial states that diverged or touched the rail");
     table.notes = vec![
         format!(
             "x = {}, y = {}; rows ordered by y, then x",
@@ -425,7 +431,9 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
             .into(),
         format!("backend: {}", run.backend_used),
     ];
+    let data = Dataset::from_grid(&table, nx, ny);
     let mut out = Rendered::new(figure, table);
+    out.data = Some(data);
     out.extra
         .push((".lle.npy".into(), npy_bytes_f64(ny, nx, &lle)?));
     out.extra
