@@ -1,6 +1,6 @@
 //! Output files: PNG and NumPy encodings in memory, CSV tables, the self-describing data
-//! file (a [`Dataset`] as a Zarr v3 store), and the atomic writing of all files of a run
-//! (temp files in the same directory, renamed only when all are written).
+//! file (a [`Dataset`] as a Zarr v3 store), and output sets written as transactions (a run's
+//! files replace the previous set of their stem whole or not at all).
 
 mod atomic;
 mod dataset;
@@ -9,7 +9,7 @@ mod npy;
 mod table;
 mod zarr;
 
-pub use atomic::write_atomic;
+pub use atomic::{abandon_pending, sweep_stale, write_set, MAX_FILE_NAME};
 pub use dataset::{scene_attrs, Dataset, Values, Variable};
 pub use image::png_bytes;
 pub use npy::{npy_bytes_f64, npy_bytes_u32};
