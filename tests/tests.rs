@@ -6,6 +6,7 @@ mod chaos_map;
 mod cli;
 mod common;
 mod data_files;
+mod formats;
 mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;

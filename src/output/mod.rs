@@ -11,7 +11,7 @@ mod zarr;
 
 pub use atomic::{abandon_pending, sweep_stale, write_set, MAX_FILE_NAME};
 pub use dataset::{scene_attrs, Dataset, Values, Variable};
-pub use image::png_bytes;
+pub use image::{png_bytes, png_rgba};
 pub use npy::{npy_bytes_f64, npy_bytes_u32};
 pub use table::{identifier, Column, Table};
 pub use zarr::zarr_store;
