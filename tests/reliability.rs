@@ -213,7 +213,8 @@ fn temp_files_do_not_survive_a_double_signal_and_are_swept_after_sigkill() {
             "temps.csv",
             "temps.npy",
             "temps.png",
-            "temps.scene.toml"
+            "temps.scene.toml",
+            "temps.zarr"
         ]
     );
     std::fs::remove_dir_all(&dir).unwrap();
@@ -273,7 +274,8 @@ fn duplicate_stems_are_refused_and_a_new_set_replaces_the_old_one_whole() {
             "cont.csv",
             "cont.npy",
             "cont.png",
-            "cont.scene.toml"
+            "cont.scene.toml",
+            "cont.zarr"
         ]
     );
     std::fs::remove_dir_all(&dir).unwrap();

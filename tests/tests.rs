@@ -5,6 +5,7 @@ mod bifurcation;
 mod chaos_map;
 mod cli;
 mod common;
+mod data_files;
 mod expr;
 mod formats;
 mod gpu_lyapunov;
