@@ -266,3 +266,43 @@ fn family_titles_do_not_fix_the_varied_parameter() {
         }
     }
 }
+
+/// Oracle: the files in the output folder. `--format svg,pdf,svg` writes the SVG and the PDF
+/// once each and no PNG; the SVG parses and the PDF passes pdfinfo.
+#[test]
+fn format_flag_writes_exactly_the_asked_formats() {
+    let dir = std::env::temp_dir().join(format!("maglev-bif-formats-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/stability_map_kd_kp.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
+        .args(["render", "--quiet", "--format", "svg,pdf,svg", "--out"])
+        .arg(&dir)
+        .arg(&scene)
+        .args(["--set", "plot.x.steps=12", "--set", "plot.y.steps=10"])
+        .output()
+        .expect("the binary runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .expect("out dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    names.sort();
+    let stem = "stability_map_kd_kp";
+    let want: Vec<String> = ["csv", "pdf", "scene.toml", "svg"]
+        .iter()
+        .map(|e| format!("{stem}.{e}"))
+        .collect();
+    assert_eq!(names, want);
+    let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).expect("svg");
+    assert_valid_svg(stem, &svg);
+    assert_valid_pdf(
+        stem,
+        &std::fs::read(dir.join(format!("{stem}.pdf"))).expect("pdf"),
+    );
+    std::fs::remove_dir_all(&dir).expect("clean up");
+}

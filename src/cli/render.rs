@@ -54,8 +54,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             scene.precision = p;
         }
         if !args.formats.is_empty() {
-            scene.image.formats.clone_from(&args.formats);
-            scene.image.formats.dedup();
+            scene.image.formats.clear();
+            for &f in &args.formats {
+                if !scene.image.formats.contains(&f) {
+                    scene.image.formats.push(f);
+                }
+            }
         }
         let written = render_scene(&scene, &ctx, args)?;
         if !args.quiet {
@@ -162,8 +166,9 @@ fn figure_files(
             Format::Png => {
                 let pixels = render::draw(&figure, &page)?;
                 checkpoint(&ctx.cancel, "drawing")?;
+                let title = render::markup::plain(&scene.title);
                 let text = [
-                    ("Title", scene.title.as_str()),
+                    ("Title", title.as_str()),
                     ("Software", software),
                     ("maglev-bif.scene", resolved),
                 ];
