@@ -52,14 +52,16 @@ fn manifest_name(stem: &str) -> String {
 }
 
 /// Writes the output set `stem` into `dir` (created if needed) and returns the paths of its
-/// files. `files` are (file name, bytes); the set replaces the previous set of `stem` whole:
-/// files the old manifest names and the new set does not produce are removed. `cancel` is
-/// checked before each file is written and before the commit.
+/// files. `files` are (file name, bytes), or (`folder/relative/path`, bytes) for the files of
+/// a directory store (e.g. Zarr): a folder is one member of the set, written into a temp
+/// folder and renamed into place whole like a file. The set replaces the previous set of
+/// `stem` whole: members the old manifest names and the new set does not produce are
+/// removed. `cancel` is checked before each member is written and before the commit.
 ///
 /// # Errors
-/// [`Error::Invalid`] for a name that is empty, `.`/`..`, hidden, contains a path separator,
-/// is longer than [`MAX_FILE_NAME`] bytes or appears twice, and for a target that is a
-/// folder; [`Error::Interrupted`] when `cancel` is set; [`Error::Io`] with the path involved
+/// [`Error::Invalid`] for a name that is empty, `.`/`..`, hidden, contains a path separator
+/// (beyond a folder's), is longer than [`MAX_FILE_NAME`] bytes or appears twice, and for a
+/// file whose target is a folder; [`Error::Interrupted`] when `cancel` is set; [`Error::Io`] with the path involved
 /// for any file-system failure. On every error the folder holds the old set unchanged.
 pub fn write_set(
     dir: &Path,
@@ -67,29 +69,17 @@ pub fn write_set(
     files: &[(String, Vec<u8>)],
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
-    let mut seen = BTreeSet::new();
-    for (name, _) in files {
-        check_name(name)?;
-        if !seen.insert(name.as_str()) {
-            return Err(Error::invalid(
-                "output file name",
-                format!("'{name}' appears twice in one output set"),
-            ));
-        }
-    }
+    let mut all = members(files)?;
+    let seen: BTreeSet<&str> = all.iter().map(|(n, _)| *n).collect();
     check_name(stem)?;
     fs::create_dir_all(dir).map_err(|source| io(dir, source))?;
     let manifest = manifest_name(stem);
-    let mut listing: String = files.iter().map(|(n, _)| format!("{n}\n")).collect();
+    let mut listing: String = all.iter().map(|(n, _)| format!("{n}\n")).collect();
     listing.insert_str(0, "# maglev-bif output set: the files written together\n");
-    let mut all: Vec<(&str, &[u8])> = files
-        .iter()
-        .map(|(n, b)| (n.as_str(), b.as_slice()))
-        .collect();
-    all.push((&manifest, listing.as_bytes()));
-    for (name, _) in &all {
+    all.push((&manifest, Member::File(listing.as_bytes())));
+    for (name, member) in &all {
         let target = dir.join(name);
-        if target.is_dir() {
+        if matches!(member, Member::File(_)) && target.is_dir() {
             return Err(Error::invalid(
                 "output file name",
                 format!(
@@ -102,7 +92,7 @@ pub fn write_set(
     let call = CALLS.fetch_add(1, Ordering::Relaxed);
     let pid = std::process::id();
     let mut temps = Vec::with_capacity(all.len());
-    for (name, bytes) in &all {
+    for (name, member) in &all {
         let result = checkpoint(cancel, "write").and_then(|()| {
             let tmp = dir.join(format!(".{name}.tmp-{pid}-{call}"));
             // Under the lock, so that a quit on a second signal removes it once written.
@@ -110,7 +100,10 @@ pub fn write_set(
                 .entry(call)
                 .or_default()
                 .push(Pending::Temp(tmp.clone()));
-            write_synced(&tmp, bytes).map_err(|source| io(&tmp, source))?;
+            match member {
+                Member::File(bytes) => write_synced(&tmp, bytes).map_err(|e| io(&tmp, e))?,
+                Member::Folder(files) => write_folder(&tmp, files)?,
+            }
             Ok(tmp)
         });
         match result {
@@ -146,17 +139,85 @@ pub fn write_set(
     // Committed: the moved-aside originals are no longer needed.
     for p in pending.drain(..) {
         if let Pending::Moved { backup, .. } = p {
-            let _ = fs::remove_file(backup);
+            let _ = remove_any(&backup);
         }
     }
-    Ok(files.iter().map(|(n, _)| dir.join(n)).collect())
+    Ok(all[..all.len() - 1]
+        .iter()
+        .map(|(n, _)| dir.join(n))
+        .collect())
+}
+
+/// One member of a set: a file, or a folder with its files by relative path.
+enum Member<'a> {
+    File(&'a [u8]),
+    Folder(Vec<(&'a str, &'a [u8])>),
+}
+
+/// `files` grouped into the set's members (a folder's files under its name), in order of
+/// first appearance; every name checked and unique.
+fn members(files: &[(String, Vec<u8>)]) -> Result<Vec<(&str, Member<'_>)>> {
+    let bad = |name: &str, why: &str| Error::invalid("output file name", format!("'{name}' {why}"));
+    let mut seen = BTreeSet::new();
+    let mut out: Vec<(&str, Member)> = Vec::new();
+    for (path, bytes) in files {
+        if !seen.insert(path.as_str()) {
+            return Err(bad(path, "appears twice in one output set"));
+        }
+        let (top, rel) = match path.split_once('/') {
+            Some((top, rel)) => (top, Some(rel)),
+            None => (path.as_str(), None),
+        };
+        check_name(top)?;
+        if let Some(rel) = rel {
+            let part_ok =
+                |p: &str| !p.is_empty() && p != "." && p != ".." && !p.contains(['\\', '\0']);
+            if !rel.split('/').all(part_ok) {
+                return Err(bad(
+                    path,
+                    "must be folder/relative/path without empty, '.' or '..' parts",
+                ));
+            }
+        }
+        match (out.iter_mut().find(|(n, _)| *n == top), rel) {
+            (None, None) => out.push((top, Member::File(bytes))),
+            (None, Some(rel)) => out.push((top, Member::Folder(vec![(rel, bytes)]))),
+            (Some((_, Member::Folder(v))), Some(rel)) => v.push((rel, bytes)),
+            _ => return Err(bad(top, "is both a file and a folder of one output set")),
+        }
+    }
+    Ok(out)
+}
+
+/// Writes a folder's files under `root` (created) and syncs them and their folders.
+fn write_folder(root: &Path, files: &[(&str, &[u8])]) -> Result<()> {
+    let mut dirs = BTreeSet::from([root.to_path_buf()]);
+    for (rel, bytes) in files {
+        let path = root.join(rel);
+        let parent = path.parent().unwrap_or(root).to_path_buf();
+        fs::create_dir_all(&parent).map_err(|e| io(&parent, e))?;
+        write_synced(&path, bytes).map_err(|e| io(&path, e))?;
+        dirs.insert(parent);
+    }
+    for d in dirs {
+        sync_dir(&d).map_err(|e| io(&d, e))?;
+    }
+    Ok(())
+}
+
+/// Removes a file or a folder with everything in it.
+fn remove_any(path: &Path) -> std::io::Result<()> {
+    match fs::symlink_metadata(path) {
+        Ok(m) if m.is_dir() => fs::remove_dir_all(path),
+        _ => fs::remove_file(path),
+    }
 }
 
 /// Moves the old files aside, renames the temps into place and syncs the folder; records
 /// each step in `pending` so that [`undo`] can reverse it.
 fn commit(
     dir: &Path,
-    all: &[(&str, &[u8])],
+    all: &[(&str, Member)],
     temps: &[PathBuf],
     stale: &[String],
     pid: u32,
@@ -194,7 +255,7 @@ fn commit(
 fn undo(pending: &mut Vec<Pending>) {
     for p in pending.iter() {
         if let Pending::Temp(t) = p {
-            let _ = fs::remove_file(t);
+            let _ = remove_any(t);
         }
     }
     for p in pending.drain(..) {
@@ -239,7 +300,7 @@ pub fn sweep_stale(dir: &Path) -> usize {
         let done = if kind == "bak" && fs::symlink_metadata(&target).is_err() {
             fs::rename(&path, &target)
         } else {
-            fs::remove_file(&path)
+            remove_any(&path)
         };
         touched += usize::from(done.is_ok());
     }
@@ -373,7 +434,7 @@ mod tests {
         fs::write(d.join("a.csv"), [2]).unwrap();
         let tmp_png = d.join(".a.png.tmp-1-1");
         fs::write(&tmp_png, [9]).unwrap();
-        let all: Vec<(&str, &[u8])> = vec![("a.png", &[9]), ("a.csv", &[9])];
+        let all = vec![("a.png", Member::File(&[9])), ("a.csv", Member::File(&[9]))];
         let temps = vec![tmp_png.clone(), d.join(".a.csv.tmp-missing")];
         let mut pending = vec![Pending::Temp(tmp_png)];
         assert!(commit(&d, &all, &temps, &[], 1, 1, &mut pending).is_err());
@@ -399,13 +460,52 @@ mod tests {
     fn bad_names_are_rejected_before_writing() {
         let d = scratch("names");
         let long = "x".repeat(MAX_FILE_NAME + 1);
-        for bad in ["", "..", "x/y", ".hidden", long.as_str()] {
+        for bad in ["", "..", "x//y", "x/../y", "/x", ".hidden", long.as_str()] {
             let e = write_set(&d, "a", &set(&[(bad, &[])]), &GO).unwrap_err();
             assert!(e.to_string().starts_with("output file name"), "{e}");
         }
         let dup = set(&[("a", &[]), ("a", &[])]);
         assert!(write_set(&d, "a", &dup, &GO).is_err());
+        let both = set(&[("a", &[]), ("a/b", &[])]);
+        assert!(write_set(&d, "a", &both, &GO).is_err());
         assert!(!d.exists());
+    }
+
+    /// Oracle: the directory listings and the bytes read back: a folder is one member,
+    /// replaced whole (its stale file is gone), restored whole when a later member fails,
+    /// and removed when a new set no longer produces it.
+    #[test]
+    fn folders_are_members_replaced_whole() {
+        let d = scratch("folder");
+        let first = set(&[
+            ("a.zarr/zarr.json", b"{}"),
+            ("a.zarr/c/0/1", &[1, 2]),
+            ("a.csv", b"x"),
+        ]);
+        let paths = write_set(&d, "a", &first, &GO).unwrap();
+        assert_eq!(paths, vec![d.join("a.zarr"), d.join("a.csv")]);
+        assert_eq!(fs::read(d.join("a.zarr/c/0/1")).unwrap(), [1, 2]);
+        assert_eq!(
+            fs::read_to_string(d.join(".a.set")).unwrap().lines().nth(1),
+            Some("a.zarr")
+        );
+        write_set(
+            &d,
+            "a",
+            &set(&[("a.zarr/zarr.json", b"[]"), ("a.csv", b"y")]),
+            &GO,
+        )
+        .unwrap();
+        assert_eq!(names(&d), [".a.set", "a.csv", "a.zarr"]);
+        assert_eq!(names(&d.join("a.zarr")), ["zarr.json"]);
+        fs::create_dir(d.join("a.npy")).unwrap();
+        let failing = set(&[("a.zarr/zarr.json", b"new"), ("a.npy", &[3])]);
+        assert!(write_set(&d, "a", &failing, &GO).is_err());
+        assert_eq!(fs::read(d.join("a.zarr/zarr.json")).unwrap(), b"[]");
+        fs::remove_dir(d.join("a.npy")).unwrap();
+        write_set(&d, "a", &set(&[("a.csv", b"z")]), &GO).unwrap();
+        assert_eq!(names(&d), [".a.set", "a.csv"]);
+        fs::remove_dir_all(&d).unwrap();
     }
 
     /// Oracle: names written by hand; pid 0 is never a user process on Linux.
