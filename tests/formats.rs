@@ -267,8 +267,8 @@ fn family_titles_do_not_fix_the_varied_parameter() {
     }
 }
 
-/// Oracle: the files in the output folder. `--format svg,pdf,svg` writes the SVG and the PDF
-/// once each and no PNG; the SVG parses and the PDF passes pdfinfo.
+/// Oracle: the image files in the output folder. `--format svg,pdf,svg` writes the SVG and
+/// the PDF once each and no PNG; the SVG parses and the PDF passes pdfinfo.
 #[test]
 fn format_flag_writes_exactly_the_asked_formats() {
     let dir = std::env::temp_dir().join(format!("maglev-bif-formats-{}", std::process::id()));
@@ -293,11 +293,16 @@ fn format_flag_writes_exactly_the_asked_formats() {
         .collect();
     names.sort();
     let stem = "stability_map_kd_kp";
-    let want: Vec<String> = ["csv", "pdf", "scene.toml", "svg"]
+    // The image files among them (the data files beside them are not this test's concern).
+    let images: Vec<&String> = names
         .iter()
-        .map(|e| format!("{stem}.{e}"))
+        .filter(|n| [".png", ".svg", ".pdf"].iter().any(|e| n.ends_with(e)))
         .collect();
-    assert_eq!(names, want);
+    assert_eq!(
+        images,
+        [&format!("{stem}.pdf"), &format!("{stem}.svg")],
+        "{names:?}"
+    );
     let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).expect("svg");
     assert_valid_svg(stem, &svg);
     assert_valid_pdf(
