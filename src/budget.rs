@@ -143,7 +143,7 @@ pub fn scene_cost(scene: &Scene, points: bool) -> Cost {
             let periods = s.transient_periods as f64 + s.samples as f64;
             let inst = cols * ics;
             let hist = s.bins as f64 * cols * 4.0 * if continuation { 3.0 } else { 1.0 };
-            let tails = inst * s.tail as f64 * 8.0;
+            let tails = inst * s.tail() as f64 * 8.0;
             let pts = if points {
                 inst * s.samples as f64 * 48.0
             } else {

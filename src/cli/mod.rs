@@ -1,4 +1,4 @@
-//! Command line: `render`, `stability`, `lyapunov`, `params`, `devices`, `bench` (clap derive). `run` dispatches; `main`
+//! Command line: `render`, `stability`, `lyapunov`, `params`, `schema`, `devices`, `bench` (clap derive). `run` dispatches; `main`
 //! prints the error chain and maps user errors to exit code 2.
 
 mod bench;
@@ -40,6 +40,13 @@ pub enum Command {
     Lyapunov(LyapunovArgs),
     /// Print every model parameter with its default, unit, allowed range and provenance.
     Params,
+    /// List every scene field with its type, default, allowed range and meaning: the fields
+    /// of every scene and those of KIND (time_response, phase_portrait, stability_map,
+    /// amplitude_frequency, chaos_map, bifurcation; all kinds without KIND).
+    Schema {
+        /// Scene kind (`plot.kind`); all kinds when omitted.
+        kind: Option<String>,
+    },
     /// List every GPU adapter with its backend, device type, f64 and timestamp support and
     /// key limits (pick one with --adapter NAME or MAGLEV_ADAPTER).
     Devices,
@@ -181,6 +188,10 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Lyapunov(args) => lyapunov::run(&args),
         Command::Params => {
             print!("{}", params::table());
+            Ok(())
+        }
+        Command::Schema { kind } => {
+            print!("{}", crate::scene::schema::text(kind.as_deref())?);
             Ok(())
         }
         Command::Devices => bench::devices(),

@@ -4,6 +4,7 @@
 mod file;
 mod image;
 mod resolved;
+pub mod schema;
 mod validate;
 
 pub use file::{apply_override, parse, SceneFile};

@@ -82,9 +82,10 @@ pub struct Spec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y_range: Option<[f64; 2]>,
     /// Last samples per instance searched for distinct points (the apparent period),
-    /// 2..=min(samples, 1024).
-    #[serde(default = "defaults::tail")]
-    pub tail: u32,
+    /// 2..=min(samples, 1024); default: 64, or `samples` when fewer (filled in by
+    /// `validate`, so a short run need not set it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tail: Option<u32>,
 }
 
 mod defaults {
@@ -104,8 +105,8 @@ mod defaults {
     pub fn bins() -> u32 {
         600
     }
-    pub fn tail() -> u32 {
-        64
+    pub fn tail(samples: u32) -> u32 {
+        64u32.min(samples).max(2)
     }
 }
 
@@ -118,7 +119,7 @@ fn check_state(field: &str, s: &[f64; 4]) -> Result<()> {
 
 impl Spec {
     /// Checks every field and that every column is a valid model; errors name `plot.<field>`.
-    pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
+    pub fn validate(mut self, params: &Params, variant: Variant) -> Result<Spec> {
         crate::plots::reject_pulse_inputs(params, "bifurcation")?;
         self.x.validate("plot.x", MAX_COLUMNS)?;
         check_range("plot.x.steps", self.x.steps as f64, 2.0, MAX_COLUMNS as f64)?;
@@ -156,10 +157,11 @@ impl Spec {
         )?;
         check_range("plot.bins", self.bins as f64, 2.0, 4096.0)?;
         let max_tail = self.samples.clamp(2, 1024) as f64;
-        if !(2.0..=max_tail).contains(&(self.tail as f64)) {
+        let tail = *self.tail.get_or_insert(defaults::tail(self.samples));
+        if !(2.0..=max_tail).contains(&(tail as f64)) {
             return Err(Error::OutOfRange {
                 field: "plot.tail".into(),
-                value: self.tail.to_string(),
+                value: tail.to_string(),
                 allowed: format!("2..={max_tail}, at most plot.samples and 1024"),
             });
         }
@@ -224,9 +226,14 @@ impl Spec {
             observable: self.observable,
             bins: self.bins,
             y_range: self.y_range.map(|[lo, hi]| (lo, hi)),
-            tail: self.tail,
+            tail: self.tail(),
         };
         (sweep, measure)
+    }
+
+    /// Samples searched for distinct points (the default before `validate` fills it in).
+    pub fn tail(&self) -> u32 {
+        self.tail.unwrap_or_else(|| defaults::tail(self.samples))
     }
 
     /// Column edges: half a step beyond the first and last value.

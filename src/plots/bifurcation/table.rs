@@ -70,7 +70,7 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, engine: &Engine
             "distinct: stroboscopic points in the last {} samples of the column's bounded \
              instances, merged closer than 1e-4 of the y range (the apparent period for a \
              single attractor); empty when every instance stopped",
-            spec.tail
+            spec.tail()
         ),
         "min, max: over all samples of the column; outside: samples beyond the y range (not \
          drawn)"
