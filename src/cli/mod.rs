@@ -1,4 +1,4 @@
-//! Command line: `render`, `stability`, `lyapunov`, `params`, `devices`, `bench` (clap derive). `run` dispatches; `main`
+//! Command line: `render`, `stability`, `lyapunov`, `params`, `schema`, `devices`, `bench` (clap derive). `run` dispatches; `main`
 //! prints the error chain and maps user errors to exit code 2.
 
 mod bench;
@@ -46,6 +46,13 @@ pub enum Command {
     /// Inspect a model: `model show NAME|FILE` prints its equations and parameters.
     #[command(subcommand)]
     Model(ModelCommand),
+    /// List every scene field with its type, default, allowed range and meaning: the fields
+    /// of every scene and those of KIND (time_response, phase_portrait, stability_map,
+    /// amplitude_frequency, chaos_map, bifurcation; all kinds without KIND).
+    Schema {
+        /// Scene kind (`plot.kind`); all kinds when omitted.
+        kind: Option<String>,
+    },
     /// List every GPU adapter with its backend, device type, f64 and timestamp support and
     /// key limits (pick one with --adapter NAME or MAGLEV_ADAPTER).
     Devices,
@@ -210,6 +217,10 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Model(ModelCommand::Show { model, wgsl }) => {
             print!("{}", models::show(&model, wgsl)?);
+            Ok(())
+        }
+        Command::Schema { kind } => {
+            print!("{}", crate::scene::schema::text(kind.as_deref())?);
             Ok(())
         }
         Command::Devices => bench::devices(),
