@@ -377,7 +377,7 @@ fn lyapunov_command_reports_the_spectrum_and_names_bad_flags() {
     use maglev_bif::cli::{run, Cli};
     crate::common::gpu();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args(["lyapunov", "--set", "kp=4500", "--periods", "200"])
+        .args(["lyapunov", "--set", "kp=4500", "--periods", "300"])
         .args(["--transient", "50", "--json"])
         .output()
         .unwrap();
@@ -405,7 +405,7 @@ fn lyapunov_command_reports_the_spectrum_and_names_bad_flags() {
     assert_eq!(v["class"], "chaotic", "{v}");
     let ky = v["kaplan_yorke"].as_f64().unwrap();
     assert!((ky - kaplan_yorke_by_definition(&e)).abs() < 1e-12, "{v}");
-    assert_eq!(v["periods"], 200);
+    assert_eq!(v["periods"], 300);
 
     let cli = |args: &[&str]| {
         let mut all = vec!["maglev-bif", "lyapunov"];

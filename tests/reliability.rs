@@ -367,3 +367,116 @@ fn oversized_inputs_and_runs_are_refused_before_allocation_or_work() {
     assert_eq!(snapshot(&out), BTreeMap::new());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Oracle: F0 = 0 leaves the stable equilibrium (the `stability` verdict of the default
+/// gains) at rest, a P1 orbit. One averaged period cannot tell that from chaos: the class is
+/// "undetermined" with the reason, not "chaotic" with a dimension; 2000 periods give P1
+/// (issue 9 case 6). Both commands search periods up to the same limit.
+#[test]
+fn a_too_short_lyapunov_window_is_undetermined_not_chaotic() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = Command::new(BIN)
+            .args(["lyapunov", "--set", "F0=0", "--json"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let short = json(&["--periods", "1", "--transient", "0"]);
+    assert_eq!(short["class"], "undetermined", "{short}");
+    assert!(
+        short["class_reason"]
+            .as_str()
+            .unwrap()
+            .contains("--periods 300"),
+        "{short}"
+    );
+    assert!(short["kaplan_yorke"].is_null(), "{short}");
+    let long = json(&["--periods", "2000"]);
+    assert_eq!(long["class"], "P1", "{long}");
+    assert_eq!(long["max_period"], maglev_bif::analysis::period::MAX_PERIOD);
+}
+
+/// Oracle: the field each input gets wrong, written by hand. Every message names the
+/// source (`--set`, `--out`) or the scene's own field path, ranges agree, numbers are short,
+/// and path problems are found before the compute (issue 9 case 7).
+#[test]
+fn errors_name_the_set_the_field_and_the_path_before_any_work() {
+    let dir = temp_dir("messages");
+    let (scene, out) = (dir.join("s.toml"), dir.join("out"));
+    std::fs::write(&scene, small_bifurcation("msg")).unwrap();
+    let long = format!("output={}", "a".repeat(240));
+    let cases: [(&[&str], &str); 8] = [
+        (
+            &["--set", "plot.samples=abc"],
+            "--set plot.samples=abc: invalid type",
+        ),
+        (
+            &["--set", "plot.x.range=[1.0, 2.0, 3.0]"],
+            "--set plot.x.range=[1.0, 2.0, 3.0]: invalid length 3",
+        ),
+        (
+            &["--set", "plot.x.steps=0"],
+            "plot.x.steps = 0 is out of range (2..=20000)",
+        ),
+        (
+            &["--set", "plot.x.steps=1"],
+            "plot.x.steps = 1 is out of range (2..=20000)",
+        ),
+        (
+            &["--set", "plot.x.steps=20000", "--set", "plot.bins=4096"],
+            "plot.bins = 4096 bins x 20000 columns",
+        ),
+        (
+            &["--set", "params.kp=1e308"],
+            "params.kp = 1e308 is out of range",
+        ),
+        (
+            &["--set", "params.m1=1e-300"],
+            "params.m1 = 1e-300 is out of range",
+        ),
+        (&["--set", &long], "output = \"aaaa"),
+    ];
+    for (extra, want) in cases {
+        let mut a = vec!["--quiet", "--out", s(&out)];
+        a.extend(extra);
+        a.push(s(&scene));
+        let r = render(&a);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{extra:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{extra:?}: {stderr}");
+        assert!(
+            stderr.contains(want),
+            "{extra:?}: {stderr:?} lacks {want:?}"
+        );
+        assert!(stderr.len() < 400, "{extra:?}: {stderr}");
+    }
+    assert!(!out.exists(), "validation errors create nothing");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let r = render(&["--quiet", "--out", s(&file), s(&scene)]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--out") && stderr.contains("is a file, not a folder"),
+        "{stderr}"
+    );
+    // A read-only folder (root writes anyway, so only checked for other users).
+    // SAFETY: geteuid has no preconditions.
+    if unsafe { libc::geteuid() } != 0 {
+        use std::os::unix::fs::PermissionsExt;
+        let ro = dir.join("ro");
+        std::fs::create_dir(&ro).unwrap();
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+        let r = render(&["--quiet", "--out", s(&ro), s(&scene)]);
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert!(stderr.contains("--out: cannot write into"), "{stderr}");
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

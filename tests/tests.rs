@@ -6,6 +6,7 @@ mod chaos_map;
 mod cli;
 mod common;
 mod formats;
+mod fuzz;
 mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;

@@ -3,6 +3,10 @@
 
 use crate::model::State;
 
+/// The longest period every command searches for (phase portraits, `lyapunov`), in forcing
+/// periods; a window needs `2 * MAX_PERIOD` samples to rule out every period up to it.
+pub const MAX_PERIOD: usize = 150;
+
 /// The smallest period `P <= max_period` of `samples`, or `None` (aperiodic, or too few
 /// samples to tell: at least `2 P` samples are needed to accept `P`).
 ///

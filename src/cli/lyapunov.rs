@@ -3,6 +3,7 @@
 
 use crate::analysis::lyapunov::LyapunovSpec;
 use crate::analysis::orbit::Strobe;
+use crate::analysis::period::MAX_PERIOD;
 use crate::analysis::spectrum::{lyapunov_spectrum, Spectrum};
 use crate::error::Result;
 use crate::model::{check_range, Derived, Maglev, State, Variant};
@@ -49,9 +50,6 @@ pub struct LyapunovArgs {
     pub budget: super::BudgetArgs,
 }
 
-/// Largest period searched for; at most half the averaging window.
-const MAX_PERIOD: u32 = 64;
-
 /// Computes and prints the spectrum.
 pub fn run(args: &LyapunovArgs) -> Result<()> {
     check_range("--periods", args.periods as f64, 1.0, 1e7)?;
@@ -80,13 +78,18 @@ pub fn run(args: &LyapunovArgs) -> Result<()> {
             transient_periods: args.transient,
             samples: args.periods,
         },
-        max_period: MAX_PERIOD.min(args.periods / 2).max(1) as usize,
+        max_period: MAX_PERIOD.min(args.periods as usize / 2).max(1),
         period_tol: 1e-5,
         dead_band: 1e-3,
     };
     let m = Maglev::new(variant, &params);
     let s = lyapunov_spectrum(&m, Derived::new(&params).w0, State::zeros(), &spec)?;
+    let undetermined = undetermined(&s, args.periods);
     if args.json {
+        let (class, kaplan_yorke) = match &undetermined {
+            Some(_) => ("undetermined".to_string(), None),
+            None => (s.class.to_string(), Some(s.kaplan_yorke)),
+        };
         let v = serde_json::json!({
             "model": variant.name(),
             "initial_state": "rest",
@@ -97,24 +100,47 @@ pub fn run(args: &LyapunovArgs) -> Result<()> {
             "exponents": s.exponents,
             "exponents_per_s": s.per_s,
             "period": s.period,
-            "class": s.class.to_string(),
-            "kaplan_yorke": s.kaplan_yorke,
+            "class": class,
+            "class_reason": undetermined,
+            "kaplan_yorke": kaplan_yorke,
         });
         println!("{v}");
     } else {
-        print!("{}", text(&s, variant, &spec));
+        print!("{}", text(&s, variant, &spec, undetermined.as_deref()));
     }
     Ok(())
 }
 
+/// Why the class cannot be decided, when it cannot: no period was found in a window too short
+/// to rule out every period up to [`MAX_PERIOD`] (and too short for the exponents to settle).
+fn undetermined(s: &Spectrum, periods: u32) -> Option<String> {
+    let needed = 2 * MAX_PERIOD as u32;
+    (s.period.is_none() && periods < needed).then(|| {
+        format!(
+            "{periods} averaged periods cannot tell a period up to {MAX_PERIOD} from chaos; \
+             use --periods {needed} or more"
+        )
+    })
+}
+
 /// The report as text.
-fn text(s: &Spectrum, variant: Variant, spec: &LyapunovSpec) -> String {
+fn text(s: &Spectrum, variant: Variant, spec: &LyapunovSpec, undetermined: Option<&str>) -> String {
     let st = &spec.strobe;
     let row = |v: &[f64; 4]| {
         v.iter()
             .map(|x| format!("{x:>+12.6}"))
             .collect::<Vec<_>>()
             .join(" ")
+    };
+    let (class, dimension) = match undetermined {
+        Some(why) => (format!("undetermined ({why})"), "undetermined".to_string()),
+        None => (
+            s.class.to_string(),
+            format!(
+                "{:.4} (of the stroboscopic map; the flow's is one more)",
+                s.kaplan_yorke
+            ),
+        ),
     };
     let period = match s.period {
         Some(k) => format!("{k} forcing periods"),
@@ -124,8 +150,8 @@ fn text(s: &Spectrum, variant: Variant, spec: &LyapunovSpec) -> String {
         "Lyapunov spectrum, {} model, from rest: {} periods after {} transient, T/{} RK4 steps\n\
          \x20 exponents [1/tau]: {}\n\
          \x20 exponents [1/s]:   {}\n\
-         \x20 period: {period}; class: {}\n\
-         \x20 Kaplan-Yorke dimension: {:.4} (of the stroboscopic map; the flow's is one more)\n\
+         \x20 period: {period}; class: {class}\n\
+         \x20 Kaplan-Yorke dimension: {dimension}\n\
          \x20 chaotic exponents scatter by about 2.5/sqrt(N) = {:.1} % (N = {} periods)\n",
         variant.name(),
         st.samples,
@@ -133,8 +159,6 @@ fn text(s: &Spectrum, variant: Variant, spec: &LyapunovSpec) -> String {
         st.steps_per_period,
         row(&s.exponents),
         row(&s.per_s),
-        s.class,
-        s.kaplan_yorke,
         250.0 / (st.samples as f64).sqrt(),
         st.samples,
     )

@@ -310,7 +310,7 @@ pub fn check_range(field: &str, value: f64, min: f64, max: f64) -> Result<(), Er
     } else {
         Err(Error::OutOfRange {
             field: field.to_string(),
-            value: value.to_string(),
+            value: human(value),
             allowed: format!("{}..={}", human(min), human(max)),
         })
     }

@@ -33,7 +33,7 @@ pub fn param_at(field: &str, name: &str) -> Result<usize> {
 impl AxisSpec {
     /// Checks the parameter name, the range against the parameter's allowed range, and
     /// `1 <= steps <= max_steps`; `field` is the path used in errors (e.g. "plot.x").
-    pub fn validate(&self, field: &str, max_steps: u32) -> Result<()> {
+    pub fn validate(&self, field: &str, min_steps: u32, max_steps: u32) -> Result<()> {
         let i = param_at(field, &self.param)?;
         let spec = &PARAMS[i];
         for (k, v) in self.range.iter().enumerate() {
@@ -48,7 +48,7 @@ impl AxisSpec {
         check_range(
             &format!("{field}.steps"),
             self.steps as f64,
-            1.0,
+            min_steps as f64,
             max_steps as f64,
         )
     }
@@ -87,7 +87,7 @@ mod tests {
             range: [1000.0, 2000.0],
             steps: 5,
         };
-        a.validate("plot.x", 100).unwrap();
+        a.validate("plot.x", 1, 100).unwrap();
         assert_eq!(a.value(0), 1000.0);
         assert_eq!(a.value(4), 2000.0);
         assert_eq!(a.value(1), 1250.0);
@@ -97,7 +97,7 @@ mod tests {
             ..a.clone()
         };
         assert!(bad
-            .validate("plot.x", 100)
+            .validate("plot.x", 1, 100)
             .unwrap_err()
             .to_string()
             .contains("plot.x.steps"));
@@ -106,7 +106,7 @@ mod tests {
             ..a.clone()
         };
         assert!(bad
-            .validate("plot.x", 100)
+            .validate("plot.x", 1, 100)
             .unwrap_err()
             .to_string()
             .contains("plot.x.param"));
@@ -114,13 +114,13 @@ mod tests {
             range: [2.0, 1.0],
             ..a.clone()
         };
-        assert!(bad.validate("plot.x", 100).is_err());
+        assert!(bad.validate("plot.x", 1, 100).is_err());
         let bad = AxisSpec {
             range: [-1.0, 1.0],
             ..a
         };
         assert!(bad
-            .validate("plot.x", 100)
+            .validate("plot.x", 1, 100)
             .unwrap_err()
             .to_string()
             .contains("plot.x.range[0]"));

@@ -4,7 +4,7 @@
 
 use super::Rendered;
 use crate::analysis::orbit::{cos_table, step_periods};
-use crate::analysis::period::detect_period;
+use crate::analysis::period::{detect_period, MAX_PERIOD};
 use crate::error::{Error, Result};
 use crate::model::{check_range, Derived, Maglev, Params, State, Variant};
 use crate::output::Table;
@@ -173,10 +173,10 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
             |x| long_section.push(*x),
         )?;
     }
-    let period = detect_period(&long_section, 1e-5, 150);
+    let period = detect_period(&long_section, 1e-5, MAX_PERIOD);
     let period_text = match period {
         Some(p) => format!("period {p}"),
-        None => "aperiodic (no period <= 150)".to_string(),
+        None => format!("aperiodic (no period <= {MAX_PERIOD})"),
     };
     let h = m.c.period() / spec.steps_per_period as f64;
     let col = |v: &[State], i: usize| v.iter().map(|x| x[i]).collect::<Vec<_>>();

@@ -59,7 +59,38 @@ pub fn parse(origin: &str, text: &str, overrides: &[String]) -> Result<SceneFile
         path: origin.to_string(),
         message: e.to_string(),
     })?;
-    deserialize(origin, &merged)
+    deserialize(origin, &merged).map_err(|e| blame(e, origin, text, overrides))
+}
+
+/// The error of a merged scene, told where it came from: a `--set` whose path is the field
+/// (or inside it) is named as `--set KEY=VALUE`; otherwise the file's own error, with its
+/// own line numbers (the merged text's lines mean nothing to the user).
+fn blame(e: Error, origin: &str, text: &str, overrides: &[String]) -> Error {
+    let Error::Scene { message, .. } = &e else {
+        return e;
+    };
+    let rest = message
+        .split_once(": ")
+        .filter(|(l, _)| l.starts_with("line "))
+        .map_or(message.as_str(), |(_, r)| r);
+    if let Some((field, detail)) = rest.split_once(": ") {
+        let set = overrides.iter().rev().find(|o| {
+            let key = o.split_once('=').map_or("", |(k, _)| k.trim());
+            key == field
+                || key.starts_with(&format!("{field}."))
+                || field.starts_with(&format!("{key}."))
+        });
+        if let Some(o) = set {
+            return Error::invalid(format!("--set {o}"), detail);
+        }
+    }
+    match deserialize(origin, text) {
+        Err(own) => own,
+        Ok(_) => Error::Scene {
+            path: format!("{origin} with --set"),
+            message: rest.to_string(),
+        },
+    }
 }
 
 /// Deserialises scene text; an error inside `[plot]` is re-read through the kind's own spec
@@ -249,7 +280,8 @@ mod tests {
         // Through an override the error points into the merged text, which names the field.
         let e = parse("s", &format!("{head}{plot}"), &["image.height=1.5".into()]).unwrap_err();
         assert!(
-            e.to_string().contains(": image.height: invalid type"),
+            e.to_string()
+                .starts_with("--set image.height=1.5: invalid type"),
             "{e}"
         );
     }

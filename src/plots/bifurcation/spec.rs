@@ -120,8 +120,7 @@ impl Spec {
     /// Checks every field and that every column is a valid model; errors name `plot.<field>`.
     pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
         crate::plots::reject_pulse_inputs(params, "bifurcation")?;
-        self.x.validate("plot.x", MAX_COLUMNS)?;
-        check_range("plot.x.steps", self.x.steps as f64, 2.0, MAX_COLUMNS as f64)?;
+        self.x.validate("plot.x", 2, MAX_COLUMNS)?;
         match &self.x0 {
             InitialStates::Named(_) => {}
             InitialStates::List(v) => {
@@ -155,6 +154,10 @@ impl Spec {
             max_n,
         )?;
         check_range("plot.bins", self.bins as f64, 2.0, 4096.0)?;
+        // The sweep's own limits (histogram cells ...), named as the scene names them.
+        self.sweep(params, variant)
+            .1
+            .validate("plot", self.x.steps)?;
         let max_tail = self.samples.clamp(2, 1024) as f64;
         if !(2.0..=max_tail).contains(&(self.tail as f64)) {
             return Err(Error::OutOfRange {

@@ -151,8 +151,7 @@ impl Spec {
             ));
         }
         for (name, axis) in [("plot.x", &self.x), ("plot.y", &self.y)] {
-            axis.validate(name, 2000)?;
-            check_range(&format!("{name}.steps"), axis.steps as f64, 2.0, 2000.0)?;
+            axis.validate(name, 2, 2000)?;
         }
         let n = self.x0.states().len();
         check_range("plot.x0 (number of states)", n as f64, 1.0, 16.0)?;
