@@ -130,11 +130,8 @@ fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
     );
     assert_eq!(npy.len() % 64, (40 * 12 * 4) % 64);
     let points = std::fs::read_to_string(out.join("small.points.csv")).unwrap();
-    let mut lines = points.lines().filter(|l| !l.starts_with('#'));
-    assert_eq!(
-        lines.next(),
-        Some("kp [A/m],ic [-],n [-],u [-],du [-],v [-],dv [-]")
-    );
+    let mut lines = points.lines();
+    assert_eq!(lines.next(), Some("kp_A_per_m,ic,n,u,du,v,dv"));
     // Every sample of every instance, in order: per (kp, ic) the sample numbers run 0, 1, ...
     // and stop at 20 for the completed instances (fewer for stopped ones); as many complete
     // instances as the per-column table counts "ok".
@@ -157,9 +154,9 @@ fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
     assert!(runs.iter().all(|(_, c)| *c <= 20), "{runs:?}");
     let complete = runs.iter().filter(|(_, c)| *c == 20).count();
     let table = std::fs::read_to_string(out.join("small.csv")).unwrap();
-    let mut rows = table.lines().filter(|l| !l.starts_with('#'));
+    let mut rows = table.lines();
     let header: Vec<&str> = rows.next().unwrap().split(',').collect();
-    let ok = header.iter().position(|h| h.starts_with("ok ")).unwrap();
+    let ok = header.iter().position(|h| *h == "ok").unwrap();
     let ok: f64 = rows
         .map(|l| l.split(',').nth(ok).unwrap().parse::<f64>().unwrap())
         .sum();
