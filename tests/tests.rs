@@ -8,6 +8,7 @@ mod common;
 mod data_files;
 mod expr;
 mod formats;
+mod fuzz;
 mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;
