@@ -1,26 +1,8 @@
 //! The expression language: parser and error positions, symbolic derivatives, the register
 //! tape (scalar and lanes) and its simplifications.
 
+use crate::common::Rng;
 use maglev_bif::expr::{parse, Graph, Id, Tape};
-
-/// splitmix64: a small deterministic generator for random expressions and points.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 const VARS: [&str; 3] = ["x", "y", "p"];
 

@@ -2,25 +2,10 @@
 //! (`Coeffs::new`, `Maglev::deriv`, `Maglev::jacobian`, `excitation`, `stop`), and the
 //! compiler's error positions.
 
+use crate::common::Rng;
 use maglev_bif::model::{
     self, excitation, Coeffs, Derived, Maglev, Params, State, Stop, Variant, PARAMS,
 };
-
-/// splitmix64 for random parameter points, states and times.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// A random parameter set around the defaults, with shock and bump switched on and, every
 /// third time, an explicit equilibrium current.

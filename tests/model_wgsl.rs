@@ -3,7 +3,7 @@
 //! computes (f64 to 1e-12, f32 to f32 accuracy); the f64 software transcendentals match
 //! Rust's std.
 
-use crate::common::gpu;
+use crate::common::{gpu, Rng};
 use maglev_bif::engine::Precision;
 use maglev_bif::expr::wgsl::Float;
 use maglev_bif::gpu::probe::{probe, probe_source, ProbePoint};
@@ -85,20 +85,6 @@ fn generated_wgsl_of_every_bundled_model_validates_in_both_precisions() {
                 );
             }
         }
-    }
-}
-
-/// splitmix64.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
     }
 }
 
