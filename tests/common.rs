@@ -158,3 +158,19 @@ impl Rng {
         lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+/// The JSON that `maglev-bif lyapunov ARGS --json` prints (the command must succeed).
+pub fn lyapunov_json(args: &[&str]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
+        .arg("lyapunov")
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}

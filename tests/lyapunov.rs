@@ -376,17 +376,14 @@ fn lyapunov_command_reports_the_spectrum_and_names_bad_flags() {
     use clap::Parser;
     use maglev_bif::cli::{run, Cli};
     crate::common::gpu();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args(["lyapunov", "--set", "kp=4500", "--periods", "300"])
-        .args(["--transient", "50", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = crate::common::lyapunov_json(&[
+        "--set",
+        "kp=4500",
+        "--periods",
+        "300",
+        "--transient",
+        "50",
+    ]);
     let list = |key: &str| -> Vec<f64> {
         let a = v[key].as_array().unwrap_or_else(|| panic!("{key}: {v}"));
         a.iter().map(|x| x.as_f64().unwrap()).collect()

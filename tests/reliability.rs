@@ -6,6 +6,7 @@
 //! pause (`MAGLEV_BIF_TEST_PAUSE=<phase>`, see `maglev_bif::cancel`) prints a marker on
 //! stderr and waits for its cancel flag; the test signals once it has read the marker.
 
+use crate::common::lyapunov_json;
 use maglev_bif::cancel::TEST_PAUSE_ENV;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
@@ -376,20 +377,7 @@ fn oversized_inputs_and_runs_are_refused_before_allocation_or_work() {
 /// (issue 9 case 6). Both commands search periods up to the same limit.
 #[test]
 fn a_too_short_lyapunov_window_is_undetermined_not_chaotic() {
-    let json = |args: &[&str]| -> serde_json::Value {
-        let out = Command::new(BIN)
-            .args(["lyapunov", "--set", "F0=0", "--json"])
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
-    let short = json(&["--periods", "1", "--transient", "0"]);
+    let short = lyapunov_json(&["--set", "F0=0", "--periods", "1", "--transient", "0"]);
     assert_eq!(short["class"], "undetermined", "{short}");
     assert!(
         short["class_reason"]
@@ -399,7 +387,7 @@ fn a_too_short_lyapunov_window_is_undetermined_not_chaotic() {
         "{short}"
     );
     assert!(short["kaplan_yorke"].is_null(), "{short}");
-    let long = json(&["--periods", "2000"]);
+    let long = lyapunov_json(&["--set", "F0=0", "--periods", "2000"]);
     assert_eq!(long["class"], "P1", "{long}");
     assert_eq!(long["max_period"], maglev_bif::analysis::period::MAX_PERIOD);
 }
