@@ -174,3 +174,19 @@ pub fn lyapunov_json(args: &[&str]) -> serde_json::Value {
     );
     serde_json::from_slice(&out.stdout).unwrap()
 }
+
+/// Asserts that window-wise chaotic exponents agree with an independent estimate of the
+/// same windows: `diff[k]` is window k's exponent minus the oracle's. The paired bias must
+/// lie within 4 standard errors of the differences (plus 1e-5 of the mean), and that band
+/// must be under 0.1 % of the mean exponent, so a 1 % bias cannot pass.
+pub fn assert_windows_match_oracle(kp: f64, exponents: &[f64], diff: &[f64]) {
+    let (mean, _) = mean_std(exponents);
+    let (bias, spread) = mean_std(diff);
+    let band = 4.0 * spread / (diff.len() as f64).sqrt() + 1e-5 * mean;
+    assert!(mean > 3e-3, "kp {kp}: windows {exponents:?}");
+    assert!(
+        bias.abs() <= band,
+        "kp {kp}: bias {bias}, band {band}, {diff:?}"
+    );
+    assert!(band < 1e-3 * mean, "kp {kp}: band {band} vs {mean}");
+}

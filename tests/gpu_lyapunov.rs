@@ -3,7 +3,8 @@
 //! map's per-cell function (`compute_cells`).
 
 use crate::common::{
-    exact_linear_exponent, gpu, mean_std, params, two_trajectory_exponent, window_starts, KD_CRIT,
+    assert_windows_match_oracle, exact_linear_exponent, gpu, params, two_trajectory_exponent,
+    window_starts, KD_CRIT,
 };
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
@@ -168,15 +169,7 @@ fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
             exponents.push(lle);
             diff.push(lle - two_trajectory_exponent(&m, *s0, 200, 300));
         }
-        let (mean, _) = mean_std(&exponents);
-        let (bias, spread) = mean_std(&diff);
-        let band = 4.0 * spread / (diff.len() as f64).sqrt() + 1e-5 * mean;
-        assert!(mean > 3e-3, "kp {kp}: windows {exponents:?}");
-        assert!(
-            bias.abs() <= band,
-            "kp {kp}: bias {bias}, band {band}, {diff:?}"
-        );
-        assert!(band < 1e-3 * mean, "kp {kp}: band {band} vs {mean}");
+        assert_windows_match_oracle(kp, &exponents, &diff);
     }
 }
 

@@ -2,7 +2,8 @@
 //! eigenvalues, the divergence of the field, Floquet multipliers, MODEL.md §7.3-7.9.
 
 use crate::common::{
-    exact_linear_exponent, mean_std, params, two_trajectory_exponent, window_starts, KD_CRIT,
+    assert_windows_match_oracle, exact_linear_exponent, params, two_trajectory_exponent,
+    window_starts, KD_CRIT,
 };
 use maglev_bif::analysis::lyapunov::{
     largest_lyapunov, largest_lyapunov_every, Class, Lyapunov, LyapunovSpec,
@@ -175,15 +176,7 @@ fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
             tangent.push(lle);
             diff.push(lle - two);
         }
-        let (mean, _) = mean_std(&tangent);
-        let (bias, spread) = mean_std(&diff);
-        let band = 4.0 * spread / (diff.len() as f64).sqrt() + 1e-5 * mean;
-        assert!(mean > 3e-3, "kp {kp}: windows {tangent:?}");
-        assert!(
-            bias.abs() <= band,
-            "kp {kp}: bias {bias}, band {band}, {diff:?}"
-        );
-        assert!(band < 1e-3 * mean, "kp {kp}: band {band} vs {mean}");
+        assert_windows_match_oracle(kp, &tangent, &diff);
     }
 }
 
