@@ -6,7 +6,7 @@
 //! (`CI` set) they fail.
 
 use maglev_bif::plots::{build, RunContext};
-use maglev_bif::render::{self, Layer, Rasters};
+use maglev_bif::render::{self, Figure, Layer, Raster, Rasters};
 use maglev_bif::scene::Scene;
 use std::path::PathBuf;
 use std::process::Command;
@@ -129,20 +129,25 @@ fn bifurcation_pdf_keeps_axis_label_and_ticks_as_text() {
     assert!(ticks.iter().all(|t| t % step == 0), "{ticks:?}");
 }
 
-/// Oracle: the acceptance bound of issue 10: the PDF of Figure 13 at 85 mm wide (its full
-/// 1500 x 800 histogram embedded at one pixel per bin) stays under 1 MB.
-#[test]
-fn fig13_pdf_at_85_mm_is_under_one_megabyte() {
-    let scene = fig13(&["image.style='one-column'"]);
-    let r = build(&scene, &RunContext::default()).expect("builds");
-    let raster = r.figure.panels[0]
+/// The density histogram of a diagram's first panel.
+fn histogram(figure: &Figure) -> &Raster {
+    figure.panels[0]
         .layers
         .iter()
         .find_map(|l| match l {
             Layer::Raster(r) => Some(r),
             _ => None,
         })
-        .expect("a histogram");
+        .expect("a histogram")
+}
+
+/// Oracle: the acceptance bound of issue 10: the PDF of Figure 13 at 85 mm wide (its full
+/// 1500 x 800 histogram embedded at one pixel per bin) stays under 1 MB.
+#[test]
+fn fig13_pdf_at_85_mm_is_under_one_megabyte() {
+    let scene = fig13(&["image.style='one-column'"]);
+    let r = build(&scene, &RunContext::default()).expect("builds");
+    let raster = histogram(&r.figure);
     assert_eq!((raster.nx, raster.ny), (1500, 800));
     let svg = render::svg(&r.figure, &scene.image.page(), Rasters::Native);
     let pdf = render::pdf(&svg).expect("pdf");
@@ -196,14 +201,7 @@ fn paper_size_png_has_the_pixels_and_the_dpi() {
 fn densest_bins_are_the_darkest_under_the_default_density_map() {
     let scene = fig13(&["plot.x.steps=60", "plot.bins=48"]);
     let r = build(&scene, &RunContext::default()).expect("builds");
-    let raster = r.figure.panels[0]
-        .layers
-        .iter()
-        .find_map(|l| match l {
-            Layer::Raster(r) => Some(r),
-            _ => None,
-        })
-        .expect("a histogram");
+    let raster = histogram(&r.figure);
     let luma = |v: f64| {
         let c = raster.scale.color(raster.colormap, v).expect("a colour");
         0.2126 * c.0 as f64 + 0.7152 * c.1 as f64 + 0.0722 * c.2 as f64
