@@ -664,3 +664,17 @@ fn models_and_model_show_commands() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Oracle: the test's own by-name mapping `generic_values` (independent of the library's).
+#[test]
+fn variant_models_and_params_values_for_match_the_by_name_mapping() {
+    let mut r = Rng(11);
+    for variant in [Variant::Linearized, Variant::Full] {
+        let m = variant.model();
+        assert_eq!(m.name(), format!("maglev_{}", variant.name()));
+        for k in 0..20 {
+            let p = random_params(&mut r, k);
+            assert_eq!(p.values_for(m), generic_values(m, &p));
+        }
+    }
+}

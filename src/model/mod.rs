@@ -37,3 +37,36 @@ impl Maglev {
         }
     }
 }
+
+impl Variant {
+    /// The bundled model file of this magnet model, compiled once per process
+    /// (`models/maglev_linearized.toml`, `models/maglev_full.toml`).
+    pub fn model(self) -> &'static Model {
+        static MODELS: [std::sync::OnceLock<Model>; 2] =
+            [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
+        let (slot, name) = match self {
+            Variant::Linearized => (&MODELS[0], "maglev_linearized"),
+            Variant::Full => (&MODELS[1], "maglev_full"),
+        };
+        slot.get_or_init(|| bundled(name).expect("bundled maglev models compile"))
+    }
+}
+
+impl Params {
+    /// The values in `model`'s parameter order, matched by name; `i0` is 0 when it is
+    /// derived from the weight balance (the model files' convention).
+    ///
+    /// # Panics
+    /// If `model` declares a parameter that the maglev table does not have (only the
+    /// bundled maglev models are meant here).
+    pub fn values_for(&self, model: &Model) -> Vec<f64> {
+        model
+            .params()
+            .iter()
+            .map(|d| match d.name.name.as_str() {
+                "i0" => self.i0.unwrap_or(0.0),
+                n => self.values[param_index(n).expect("a maglev parameter")],
+            })
+            .collect()
+    }
+}
