@@ -470,3 +470,98 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The header cells and the rows of numbers of a CSV the tool wrote.
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path:?}: {e}"));
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+/// Oracle: T = 2 pi / Omega, and the two kinds read against each other. The P2 orbit of
+/// MODEL.md §7.9 (kp = 7640) after a transient of 7 periods, so that consecutive samples
+/// differ and a sample one period off cannot pass: the diagram's `--points` sample n and the
+/// phase portrait's Poincare point n are the same state, and that state is the portrait's
+/// trajectory at tau = (7 + n + 1) T (issue 9 case 8).
+#[test]
+fn a_diagram_column_and_a_phase_portrait_sample_the_same_states_at_the_same_times() {
+    let dir = temp_dir("strobe");
+    let out = dir.join("out");
+    let (transient, samples, steps) = (7usize, 6usize, 40usize);
+    let head = "[params]\nkp = 7640.0\nF0 = 1.1e7\nkd = -0.9\nOmega = 3.4\n\
+                [image]\nwidth = 320\nheight = 200\n[plot]\n";
+    let diagram = dir.join("diagram.toml");
+    std::fs::write(
+        &diagram,
+        format!(
+            "title = \"d\"\noutput = \"diagram\"\nbackend = \"cpu\"\n{head}kind = \"bifurcation\"\n\
+             x = {{ param = \"kp\", range = [7640.0, 7650.0], steps = 2 }}\n\
+             transient_periods = {transient}\nsamples = {samples}\nsteps_per_period = {steps}\n"
+        ),
+    )
+    .unwrap();
+    let portrait = dir.join("portrait.toml");
+    std::fs::write(
+        &portrait,
+        format!(
+            "title = \"p\"\noutput = \"portrait\"\n{head}kind = \"phase_portrait\"\n\
+             transient_periods = {transient}\nperiods = {samples}\nsteps_per_period = {steps}\n\
+             poincare_periods = 0\n"
+        ),
+    )
+    .unwrap();
+    let r = render(&[
+        "--quiet",
+        "--points",
+        "--out",
+        s(&out),
+        s(&diagram),
+        s(&portrait),
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+
+    let (head_d, points) = read_csv(&out.join("diagram.points.csv"));
+    assert_eq!(head_d, ["kp_A_per_m", "ic", "n", "u", "du", "v", "dv"]);
+    let column: Vec<&Vec<f64>> = points.iter().filter(|r| r[0] == 7640.0).collect();
+    let (head_p, section) = read_csv(&out.join("portrait.poincare.csv"));
+    assert_eq!(head_p, ["n", "tau", "u", "du", "v", "dv"]);
+    let (_, traj) = read_csv(&out.join("portrait.csv"));
+    assert_eq!(column.len(), samples);
+    assert_eq!(section.len(), samples);
+    assert_eq!(traj.len(), samples * steps + 1);
+    let period = 2.0 * std::f64::consts::PI / 3.4;
+    let close = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= 1e-12 * x.abs().max(1.0))
+    };
+    for n in 0..samples {
+        let (d, p, t) = (column[n], &section[n], &traj[(n + 1) * steps]);
+        assert_eq!((d[2], p[0]), (n as f64, n as f64), "sample index");
+        assert!(
+            close(&d[3..7], &p[2..6]),
+            "sample {n}: diagram {d:?}, portrait {p:?}"
+        );
+        assert!(
+            close(&t[1..5], &p[2..6]),
+            "sample {n}: trajectory {t:?}, portrait {p:?}"
+        );
+        let tau = (transient + n + 1) as f64 * period;
+        assert!(
+            (p[1] - tau).abs() < 1e-9 * tau && (t[0] - tau).abs() < 1e-9 * tau,
+            "{p:?} {t:?}"
+        );
+    }
+    // The samples move: a one-period shift would not match.
+    assert!(!close(&section[0][2..6], &section[1][2..6]));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

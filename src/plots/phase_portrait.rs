@@ -1,6 +1,10 @@
 //! `kind = "phase_portrait"`: after a transient, the trajectory in a pair of state variables
 //! as a thin line with the stroboscopic Poincare points overlaid as dots; optionally a second
 //! panel with the Poincare section alone over many more periods (paper figures 14-16).
+//!
+//! Samples follow the one stroboscopic convention of every kind ([`STROBOSCOPIC`]): the
+//! Poincare point `n` is the state at the end of period `transient_periods + n + 1`, the same
+//! state as sample `n` of a bifurcation column.
 
 use super::Rendered;
 use crate::analysis::orbit::{cos_table, step_periods};
@@ -9,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::model::{check_range, Derived, Maglev, Params, State, Variant};
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
+use crate::scene::schema::STROBOSCOPIC;
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 
@@ -149,8 +154,9 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         |_| {},
     )?;
     let (ix, iy) = (spec.x.index(), spec.y.index());
+    // The line starts where the transient ends; the points are the ends of kept periods.
     let mut traj: Vec<State> = vec![s];
-    let mut section: Vec<State> = vec![s];
+    let mut section: Vec<State> = Vec::with_capacity(spec.periods as usize);
     run_periods(
         &m,
         &mut s,
@@ -206,7 +212,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         panels.push(Panel {
             title: Some(format!(
                 "Poincare section, {} periods: {period_text}",
-                long_section.len() - 1
+                long_section.len()
             )),
             x: Axis::auto(spec.x.label()),
             y: Axis::auto(spec.y.label()),
@@ -219,7 +225,8 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
             legend: false,
         });
     }
-    let tau0 = spec.transient_periods as f64 * m.c.period();
+    let t_period = m.c.period();
+    let tau0 = spec.transient_periods as f64 * t_period;
     let data = Table::default()
         .with(
             "tau",
@@ -233,17 +240,24 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let mut points = Table::default()
         .with(
             "n",
-            "period",
+            "-",
+            (0..long_section.len()).map(|n| n as f64).collect(),
+        )
+        .long_name("sample index after the transient")
+        .with(
+            "tau",
+            "-",
             (0..long_section.len())
-                .map(|i| (spec.transient_periods as usize + i) as f64)
+                .map(|n| tau0 + (n + 1) as f64 * t_period)
                 .collect(),
         )
+        .long_name("normalised time of the sample, (transient_periods + n + 1) T")
         .with("u", "-", col(&long_section, 0))
         .with("du", "-", col(&long_section, 1))
         .with("v", "-", col(&long_section, 2))
         .with("dv", "-", col(&long_section, 3));
     points.notes.push(format!(
-        "stroboscopic section at forcing phase 0; {period_text}"
+        "stroboscopic section, {period_text}; samples {STROBOSCOPIC}"
     ));
     let figure = Figure {
         title: scene.title.clone(),

@@ -34,6 +34,13 @@ const fn f(
     }
 }
 
+/// What `transient_periods` and the stroboscopic samples mean, the same in every kind (orbit
+/// sweeps on CPU and GPU, chaos maps, `lyapunov`, phase portraits, frequency sweeps).
+pub const STROBOSCOPIC: &str = "with transient_periods = N, forcing \
+    periods 1..=N are integrated and discarded; sample n (n = 0, 1, ...) is the state at the \
+    end of period N + n + 1, at forcing phase 0, time (N + n + 1) T with T = 2 pi / Omega \
+    (normalised); the state at N T, where the transient ends, is not a sample";
+
 /// Every scene kind, as `plot.kind` spells it.
 pub const KINDS: [&str; 6] = [
     "time_response",
@@ -196,7 +203,7 @@ const PHASE_PORTRAIT: &[Field] = &[
         "integer",
         "1000",
         "0..=1e6",
-        "forcing periods integrated and discarded first",
+        "forcing periods discarded first (see stroboscopic samples below)",
     ),
     f(
         "plot.periods",
@@ -373,7 +380,7 @@ const AMPLITUDE_FREQUENCY: &[Field] = &[
         "integer",
         "60",
         "0..=1e5",
-        "periods discarded at each frequency",
+        "periods discarded at each frequency (see stroboscopic samples below)",
     ),
     f(
         "plot.sweep.measure_periods",
@@ -422,7 +429,7 @@ const CHAOS_MAP: &[Field] = &[
         "integer",
         "300",
         "0..=1e6",
-        "forcing periods discarded first",
+        "forcing periods discarded first (see stroboscopic samples below)",
     ),
     f(
         "plot.periods",
@@ -525,7 +532,7 @@ const BIFURCATION: &[Field] = &[
         "integer",
         "1000",
         "0..=1e6",
-        "forcing periods discarded first",
+        "forcing periods discarded first (see stroboscopic samples below)",
     ),
     f(
         "plot.samples",
@@ -599,7 +606,10 @@ pub fn text(kind: Option<&str>) -> crate::Result<String> {
         out.push_str(&format!("\nkind = \"{k}\":\n"));
         table(&mut out, plot_fields(k).expect("known kind"));
     }
-    out.push_str("\nUnknown fields are rejected; `--set PATH=VALUE` overrides any field.\n");
+    out.push_str(&format!(
+        "\nStroboscopic samples (every kind): {STROBOSCOPIC}.\n"
+    ));
+    out.push_str("Unknown fields are rejected; `--set PATH=VALUE` overrides any field.\n");
     Ok(out)
 }
 
