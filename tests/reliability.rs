@@ -371,6 +371,69 @@ fn oversized_inputs_and_runs_are_refused_before_allocation_or_work() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Oracle: the field each scene's list was written into, and the kernel's peak resident size
+/// of the child (VmHWM). Scenes under the 1 MiB file limit whose lists, fields or nesting
+/// would parse into hundreds of MB (a 500 000-number range peaked at 148 MB) are refused by a
+/// count on the text before parsing, naming the field and the limit (issue 9: list lengths
+/// checked while parsing).
+#[test]
+fn scenes_of_huge_lists_under_the_file_limit_are_refused_before_parsing() {
+    let dir = temp_dir("lists");
+    let out = dir.join("out");
+    let head = "title = \"t\"\noutput = \"o\"\n";
+    let bif = "[plot]\nkind = \"bifurcation\"\n";
+    let axis = "x = { param = \"kp\", range = [8000.0, 9000.0], steps = 6 }\n";
+    let cases = [
+        (
+            format!(
+                "{head}{bif}{axis}x0 = [{}]\n",
+                vec!["[0,0,0,0]"; 100_000].join(",")
+            ),
+            "line 6: plot.x0: more than 4096 fields and list elements",
+        ),
+        (
+            format!(
+                "{head}{bif}x = {{ param = \"kp\", steps = 6, range = [{}] }}\n",
+                vec!["0"; 500_000].join(",")
+            ),
+            "line 5: plot.x: more than 4096",
+        ),
+        (
+            format!(
+                "{head}[image]\nformats = [{}]\n{bif}{axis}",
+                vec!["\"png\""; 150_000].join(",")
+            ),
+            "line 4: image.formats: more than 4096",
+        ),
+        (
+            format!(
+                "{head}[plot]\nkind = \"time_response\"\n{}",
+                (0..90_000).map(|k| format!("k{k}=1\n")).collect::<String>()
+            ),
+            "plot.k4092: more than 4096",
+        ),
+        (
+            format!(
+                "{head}{bif}{axis}x0 = {}{}\n",
+                "[".repeat(400_000),
+                "]".repeat(400_000)
+            ),
+            "line 6: plot.x0: lists nested more than 8 deep",
+        ),
+    ];
+    for (i, (text, want)) in cases.iter().enumerate() {
+        assert!(text.len() < 1 << 20, "case {i} is {} bytes", text.len());
+        let scene = dir.join(format!("list{i}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        let (code, stderr, peak) = run_measured(&["render", "--out", s(&out), s(&scene)]);
+        assert_eq!(code, Some(2), "case {i}: {stderr}");
+        assert!(stderr.contains(want), "case {i}: {stderr:?} lacks {want:?}");
+        assert!(peak < 100 << 20, "case {i} peaked at {peak} bytes");
+    }
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Oracle: F0 = 0 leaves the stable equilibrium (the `stability` verdict of the default
 /// gains) at rest, a P1 orbit. One averaged period cannot tell that from chaos: the class is
 /// "undetermined" with the reason, not "chaotic" with a dimension; 2000 periods give P1
@@ -401,14 +464,14 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
     let (scene, out) = (dir.join("s.toml"), dir.join("out"));
     std::fs::write(&scene, small_bifurcation("msg")).unwrap();
     let long = format!("output={}", "a".repeat(240));
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 10] = [
         (
             &["--set", "plot.samples=abc"],
             "--set plot.samples=abc: invalid type",
         ),
         (
             &["--set", "plot.x.range=[1.0, 2.0, 3.0]"],
-            "--set plot.x.range=[1.0, 2.0, 3.0]: invalid length 3",
+            "--set plot.x.range=[1.0, 2.0, 3.0]: 3 numbers given, takes 2",
         ),
         (
             &["--set", "plot.x.steps=0"],
@@ -431,6 +494,15 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
             "params.m1 = 1e-300 is out of range",
         ),
         (&["--set", &long], "output = \"aaaa"),
+        // Keys the file does not have, which no field of the error names.
+        (
+            &["--set", "colour=red"],
+            "--set colour=red: unknown field `colour`",
+        ),
+        (
+            &["--set", "plot.samples=9", "--set", "image.colour=1"],
+            "--set image.colour=1: unknown field `colour`",
+        ),
     ];
     for (extra, want) in cases {
         let mut a = vec!["--quiet", "--out", s(&out)];
@@ -446,6 +518,18 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
         );
         assert!(stderr.len() < 400, "{extra:?}: {stderr}");
     }
+    // A 3-element range in the file names the field and what it takes.
+    let three = dir.join("three.toml");
+    let text = small_bifurcation("msg")
+        .replace("range = [8000.0, 9000.0]", "range = [8000.0, 9000.0, 1.0]");
+    std::fs::write(&three, text).unwrap();
+    let r = render(&["--quiet", "--out", s(&out), s(&three)]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("plot.x.range: 3 numbers given, takes 2"),
+        "{stderr}"
+    );
     assert!(!out.exists(), "validation errors create nothing");
     let file = dir.join("a-file");
     std::fs::write(&file, "x").unwrap();

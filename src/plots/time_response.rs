@@ -143,6 +143,14 @@ impl Spec {
                 "list at least one quantity",
             ));
         }
+        if let Some(k) =
+            (1..self.quantities.len()).find(|&k| self.quantities[..k].contains(&self.quantities[k]))
+        {
+            return Err(Error::invalid(
+                format!("plot.quantities[{k}]"),
+                "repeats an earlier quantity; list each at most once (up to 6)",
+            ));
+        }
         for (i, v) in self.x0_si.iter().enumerate() {
             check_range(&format!("plot.x0_si[{i}]"), *v, -10.0, 10.0)?;
         }

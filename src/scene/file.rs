@@ -1,6 +1,7 @@
 //! `SceneFile`: the literal TOML of a scene, and `--set` overrides applied to it by dotted path.
 
 use super::image::ImageFile;
+use super::lists::too_big;
 use crate::engine::{Backend, Precision};
 use crate::error::{Error, Result};
 use crate::model::Variant;
@@ -46,33 +47,56 @@ pub struct SceneFile {
 /// Parses scene text, applies `overrides` (`dotted.path=VALUE`), and deserialises it.
 /// `origin` names the file in errors.
 pub fn parse(origin: &str, text: &str, overrides: &[String]) -> Result<SceneFile> {
+    check_list_lengths(origin, text, overrides)?;
     if overrides.is_empty() {
         // Straight from the file, so that error positions are the file's own lines.
         return deserialize(origin, text);
     }
+    let merged = merge(origin, text, overrides)?;
+    deserialize(origin, &merged).map_err(|e| blame(e, origin, text, overrides))
+}
+
+/// Refuses a scene or `--set` value whose lists are too long or too deeply nested
+/// ([`super::lists`]), before anything is parsed, naming the list.
+fn check_list_lengths(origin: &str, text: &str, overrides: &[String]) -> Result<()> {
+    if let Some((at, why)) = too_big(text) {
+        let line = text[..at].matches('\n').count() + 1;
+        let field = field_at(text, at).map_or(String::new(), |f| format!("{f}: "));
+        return Err(Error::Scene {
+            path: origin.to_string(),
+            message: format!("line {line}: {field}{why}"),
+        });
+    }
+    for (key, value) in overrides.iter().filter_map(|o| o.split_once('=')) {
+        if let Some((_, why)) = too_big(&format!("v = {value}")) {
+            return Err(Error::invalid(format!("--set {}", key.trim()), why));
+        }
+    }
+    Ok(())
+}
+
+/// The scene text with `overrides` applied, re-serialised: errors then point into this merged
+/// text, which names every field.
+fn merge(origin: &str, text: &str, overrides: &[String]) -> Result<String> {
     let mut table: toml::Table = text.parse().map_err(|e| toml_error(origin, text, &e))?;
     for o in overrides {
         apply_override(&mut table, o)?;
     }
-    // Re-serialise: errors then point into this merged text, which names every field.
-    let merged = toml::to_string(&table).map_err(|e| Error::Scene {
+    toml::to_string(&table).map_err(|e| Error::Scene {
         path: origin.to_string(),
         message: e.to_string(),
-    })?;
-    deserialize(origin, &merged).map_err(|e| blame(e, origin, text, overrides))
+    })
 }
 
 /// The error of a merged scene, told where it came from: a `--set` whose path is the field
 /// (or inside it) is named as `--set KEY=VALUE`; otherwise the file's own error, with its
-/// own line numbers (the merged text's lines mean nothing to the user).
+/// own line numbers (the merged text's lines mean nothing to the user); and when the file
+/// alone is fine, the first `--set` that breaks it (e.g. an unknown top-level field).
 fn blame(e: Error, origin: &str, text: &str, overrides: &[String]) -> Error {
     let Error::Scene { message, .. } = &e else {
         return e;
     };
-    let rest = message
-        .split_once(": ")
-        .filter(|(l, _)| l.starts_with("line "))
-        .map_or(message.as_str(), |(_, r)| r);
+    let rest = without_line(message);
     if let Some((field, detail)) = rest.split_once(": ") {
         let set = overrides.iter().rev().find(|o| {
             let key = o.split_once('=').map_or("", |(k, _)| k.trim());
@@ -84,13 +108,33 @@ fn blame(e: Error, origin: &str, text: &str, overrides: &[String]) -> Error {
             return Error::invalid(format!("--set {o}"), detail);
         }
     }
-    match deserialize(origin, text) {
-        Err(own) => own,
-        Ok(_) => Error::Scene {
+    if let Err(own) = deserialize(origin, text) {
+        return own;
+    }
+    let first_bad = (1..=overrides.len()).find_map(|n| {
+        let e = deserialize(origin, &merge(origin, text, &overrides[..n]).ok()?).err()?;
+        match e {
+            Error::Scene { message, .. } => {
+                Some((&overrides[n - 1], without_line(&message).to_string()))
+            }
+            _ => None,
+        }
+    });
+    match first_bad {
+        Some((o, detail)) => Error::invalid(format!("--set {o}"), detail),
+        None => Error::Scene {
             path: format!("{origin} with --set"),
             message: rest.to_string(),
         },
     }
+}
+
+/// `message` without its leading "line N: ".
+fn without_line(message: &str) -> &str {
+    message
+        .split_once(": ")
+        .filter(|(l, _)| l.starts_with("line "))
+        .map_or(message, |(_, r)| r)
 }
 
 /// Deserialises scene text; an error inside `[plot]` is re-read through the kind's own spec
@@ -98,7 +142,10 @@ fn blame(e: Error, origin: &str, text: &str, overrides: &[String]) -> Error {
 fn deserialize(origin: &str, text: &str) -> Result<SceneFile> {
     toml::from_str(text).map_err(|e| {
         let generic = toml_error(origin, text, &e);
-        let (Some(detail), Error::Scene { message, .. }) = (plot_error(text), &generic) else {
+        let Error::Scene { message, .. } = &generic else {
+            return generic;
+        };
+        let Some(detail) = plot_error(text, message) else {
             return generic;
         };
         // Keep the "line N" of the generic message (the [plot] table's position).
@@ -118,18 +165,94 @@ fn deserialize(origin: &str, text: &str) -> Result<SceneFile> {
 }
 
 /// The error of the `[plot]` table read alone as its kind's spec, naming `plot.<field>`.
-fn plot_error(text: &str) -> Option<String> {
+/// `message` is the error of the whole scene.
+fn plot_error(text: &str, message: &str) -> Option<String> {
     let table: toml::Table = text.parse().ok()?;
     let mut plot = table.get("plot")?.as_table()?.clone();
     let kind = plot.remove("kind")?.as_str()?.to_string();
     let sub = toml::to_string(&plot).ok()?;
-    let e = crate::plots::spec_error(&kind, &sub)?;
+    let Some(e) = crate::plots::spec_error(&kind, &sub) else {
+        return long_array(&table, message);
+    };
     let field = e
         .span()
         .and_then(|s| field_at(&sub, s.start.min(sub.len())));
     let field = field.map_or("plot".to_string(), |f| format!("plot.{f}"));
     let message = e.message().trim().replace('\n', " ");
     Some(format!("{field}: {message}"))
+}
+
+/// Arrays tried by [`long_array`]; a scene has a handful of fixed-size arrays.
+const LONG_ARRAY_CANDIDATES: usize = 32;
+
+/// One step of a path into a TOML value: a key or an array index.
+#[derive(Clone)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// A fixed-size array inside `[plot]` given too many numbers ("invalid length 3, expected 2
+/// elements"): the tagged `Plot` enum reports it without a position and the spec read alone
+/// silently drops the extra numbers, so each array of that length is cut to the expected one
+/// until the error goes away; that array is named, e.g. "plot.x.range: 3 numbers given,
+/// takes 2".
+fn long_array(table: &toml::Table, message: &str) -> Option<String> {
+    let (given, rest) = message
+        .split_once("invalid length ")?
+        .1
+        .split_once(", expected ")?;
+    let given: usize = given.parse().ok()?;
+    let takes: usize = rest.split(' ').next()?.parse().ok()?;
+    let mut found = Vec::new();
+    arrays_of_len(table.get("plot")?, &mut Vec::new(), given, &mut found);
+    found.into_iter().find_map(|path| {
+        let mut t = table.clone();
+        let mut node = t.get_mut("plot")?;
+        for step in &path {
+            node = match step {
+                Step::Key(k) => node.get_mut(k.as_str())?,
+                Step::Index(i) => node.get_mut(*i)?,
+            };
+        }
+        node.as_array_mut()?.truncate(takes);
+        let still = toml::from_str::<SceneFile>(&toml::to_string(&t).ok()?)
+            .err()
+            .is_some_and(|e| e.message().contains(&format!("invalid length {given}")));
+        let name: String = path
+            .iter()
+            .map(|s| match s {
+                Step::Key(k) => format!(".{k}"),
+                Step::Index(i) => format!("[{i}]"),
+            })
+            .collect();
+        (!still).then(|| format!("plot{name}: {given} numbers given, takes {takes}"))
+    })
+}
+
+/// Collects into `out` the paths (below `path`) of every array of `len` elements in `v`.
+fn arrays_of_len(v: &toml::Value, path: &mut Vec<Step>, len: usize, out: &mut Vec<Vec<Step>>) {
+    if out.len() >= LONG_ARRAY_CANDIDATES {
+        return;
+    }
+    let children: Vec<(Step, &toml::Value)> = match v {
+        toml::Value::Array(a) => {
+            if a.len() == len {
+                out.push(path.clone());
+            }
+            a.iter()
+                .enumerate()
+                .map(|(i, x)| (Step::Index(i), x))
+                .collect()
+        }
+        toml::Value::Table(t) => t.iter().map(|(k, x)| (Step::Key(k.clone()), x)).collect(),
+        _ => return,
+    };
+    for (step, child) in children {
+        path.push(step);
+        arrays_of_len(child, path, len, out);
+        path.pop();
+    }
 }
 
 /// One line naming the problem: "line N: [field: ]message".
@@ -271,6 +394,13 @@ mod tests {
             (
                 format!("colour = 1\n{plot}"),
                 "line 3: unknown field `colour`",
+            ),
+            // A fixed-size array with too many numbers, which the tagged plot table reports
+            // without a position.
+            (
+                "[plot]\nkind = 'bifurcation'\nx = { param = 'kp', range = [1.0, 2.0, 3.0], steps = 3 }\n"
+                    .into(),
+                "line 3: plot.x.range: 3 numbers given, takes 2",
             ),
         ];
         for (body, want) in cases {

@@ -3,6 +3,7 @@
 
 mod file;
 mod image;
+mod lists;
 mod resolved;
 pub mod schema;
 mod validate;

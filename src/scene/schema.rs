@@ -174,7 +174,7 @@ const TIME_RESPONSE: &[Field] = &[
         "plot.quantities",
         "[\"frame\" | \"body\" | \"relative\" | \"gap\" | \"current\" | \"track\", ...]",
         "[\"frame\", \"body\"]",
-        "at least one",
+        "1 to 6, each at most once",
         "quantities drawn, in SI units (lengths in mm)",
     ),
     f(
