@@ -26,6 +26,7 @@ struct Header {
     step_begin: u32,
     step_end: u32,
     mode: u32,
+    points: u32,
 }
 
 // Per-instance progress; must match `Track` in src/gpu/layout.rs.

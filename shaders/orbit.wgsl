@@ -9,7 +9,9 @@
 // once the y range is known); the others are binned at once. A stopped instance keeps its
 // last good state and its status, and is skipped afterwards. Samples of stopped instances
 // are never drawn: `bin_pilot` skips them, and the host runs those that stopped later again
-// in MODE_SUBTRACT, which takes their samples back out.
+// in MODE_SUBTRACT, which takes their samples back out. With `hd.points` set (`--points`)
+// every sample's state is also stored in `points` (instance-major, `samples` per instance);
+// unset, the buffer is a placeholder and the only cost is one uniform test per sample.
 //
 // Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
 // loops counted. Per dispatch an invocation runs at most MAX_STEPS_PER_DISPATCH (24 000)
@@ -27,6 +29,7 @@
 // Entry k: cos(Omega tau) at the start, middle and end of step k of a period (uniform: all
 // invocations read the same entry; ~20 % faster than a storage array on lavapipe).
 @group(0) @binding(8) var<uniform> table: array<vec4<real>, TABLE_LEN>;
+@group(0) @binding(9) var<storage, read_write> points: array<vec4<real>>;
 
 // Coefficients of a column: the SI parameters with the swept one replaced.
 fn column_coeffs(col: u32) -> Coeffs {
@@ -128,8 +131,9 @@ fn mark_stop(l: Lane, was_live: bool, p: u32) -> Lane {
     return r;
 }
 
-// Records sample j of a live lane: extremes, pilot or histogram, tail. In MODE_SUBTRACT
-// every sample (the pilot's too: the range is known by then) leaves the histogram again.
+// Records sample j of a live lane: extremes, pilot or histogram, tail, and with `hd.points`
+// its state. In MODE_SUBTRACT every sample (the pilot's too: the range is known by then)
+// leaves the histogram again.
 fn sample_lane(c: Coeffs, l: Lane, j: u32) -> Lane {
     if (!l.live) {
         return l;
@@ -146,6 +150,9 @@ fn sample_lane(c: Coeffs, l: Lane, j: u32) -> Lane {
     let tail_from = hd.samples - hd.tail;
     if (j >= tail_from) {
         tail[l.li * max(hd.tail, 1u) + (j - tail_from)] = y;
+    }
+    if (hd.points != 0u && hd.mode == MODE_RECORD) {
+        points[l.li * hd.samples + j] = l.s;
     }
     return r;
 }

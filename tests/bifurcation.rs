@@ -112,9 +112,8 @@ fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
         "render",
         "--quiet",
         "--points",
-        // The points are computed on the CPU whatever the backend; on the CPU the table
-        // comes from the same f64 run, so their instances match (in f32 an instance at the
-        // divergence boundary can end differently).
+        // The points come from the backend that drew the diagram (tests/points.rs holds the
+        // GPU's to the CPU's); here the CPU's, checked against the table of the same run.
         "--backend",
         "cpu",
         scene.to_str().unwrap(),

@@ -171,6 +171,7 @@ fn header_and_track_layouts_match_rust() {
         ("step_begin", std::mem::offset_of!(Header, step_begin)),
         ("step_end", std::mem::offset_of!(Header, step_end)),
         ("mode", std::mem::offset_of!(Header, mode)),
+        ("points", std::mem::offset_of!(Header, points)),
     ];
     let wgsl: Vec<(&str, usize)> = members
         .iter()

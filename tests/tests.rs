@@ -18,6 +18,7 @@ mod lyapunov;
 mod model;
 mod model_def;
 mod model_wgsl;
+mod points;
 mod reference;
 mod reliability;
 mod render;

@@ -108,7 +108,12 @@ pub struct RenderArgs {
         value_name = "FORMATS"
     )]
     pub formats: Vec<crate::scene::Format>,
-    /// Also write per-point raw data where the plot kind supports it (small sweeps).
+    /// Also write per-point data where the plot kind supports it. Bifurcation diagrams:
+    /// `<stem>.points.csv` with every stroboscopic state (kp, ic, n, u, du, v, dv) as the
+    /// backend that drew the diagram computed it (the GPU's own samples in its precision,
+    /// or the CPU's in f64; named in the data file's `notes.points` and
+    /// `provenance.points_backend`); at most 200 000 points (columns x initial states x
+    /// samples) and, on the GPU, the adapter's storage-binding size.
     #[arg(long)]
     pub points: bool,
     /// Hide progress bars and the summary lines.

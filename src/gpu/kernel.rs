@@ -273,7 +273,13 @@ impl Batches {
         let limits = &ctx.summary;
         let wg = WORKGROUP as u64;
         let widest = strides.iter().map(|s| s.1).max().unwrap_or(16);
-        let by_limit = (limits.max_storage_binding / widest) / wg * wg;
+        // One batch when the whole run fits a binding, else multiples of a workgroup (their
+        // offsets then meet the binding alignment).
+        let by_limit = if instances * widest <= limits.max_storage_binding {
+            instances.next_multiple_of(wg)
+        } else {
+            (limits.max_storage_binding / widest) / wg * wg
+        };
         let wanted = tuning
             .batch
             .map_or(u64::MAX, |b| (b.max(1) as u64).next_multiple_of(wg));

@@ -38,8 +38,10 @@ pub struct Header {
     /// One past the last global step of this dispatch.
     pub step_end: u32,
     /// `MODE_RECORD`, or `MODE_SUBTRACT` to re-run stopped instances and take their
-    /// samples back out of the histogram (also pads the record to 64 bytes).
+    /// samples back out of the histogram.
     pub mode: u32,
+    /// 1 to record every sample's state in the `points` buffer (`--points`), else 0.
+    pub points: u32,
 }
 
 /// Per-instance progress (`struct Track` in `shaders/common.wgsl`).

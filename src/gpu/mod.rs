@@ -13,4 +13,4 @@ pub mod shader;
 pub use context::{list_adapters, AdapterSummary, Context, ADAPTER_ENV};
 pub use kernel::Tuning;
 pub use lyapunov::{run_lyapunov, LyapunovRun, TangentInstance};
-pub use orbit::{run_orbits, MAX_STEPS_PER_DISPATCH};
+pub use orbit::{run_orbits, run_orbits_with_points, MAX_STEPS_PER_DISPATCH};

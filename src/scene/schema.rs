@@ -565,6 +565,14 @@ const BIFURCATION: &[Field] = &[
     ),
 ];
 
+/// What `render --points` adds to a bifurcation diagram (a flag, not a scene field).
+const BIFURCATION_POINTS: &str = "  render --points (flag)
+      writes <output>.points.csv: every stroboscopic state (parameter, ic, n, u, du, v, dv)
+      from the backend that drew the diagram (GPU: its own samples, in its precision);
+      at most 200000 points = plot.x.steps x initial states x plot.samples, and on the GPU
+      the adapter's storage-binding size
+";
+
 /// The `[plot]` fields of `kind` (without `plot.kind`); `None` for an unknown kind.
 pub fn plot_fields(kind: &str) -> Option<&'static [Field]> {
     Some(match kind {
@@ -598,6 +606,9 @@ pub fn text(kind: Option<&str>) -> crate::Result<String> {
     for k in kinds {
         out.push_str(&format!("\nkind = \"{k}\":\n"));
         table(&mut out, plot_fields(k).expect("known kind"));
+        if k == "bifurcation" {
+            out.push_str(BIFURCATION_POINTS);
+        }
     }
     out.push_str("\nUnknown fields are rejected; `--set PATH=VALUE` overrides any field.\n");
     Ok(out)

@@ -14,7 +14,7 @@ use super::shader::orbit_source;
 use super::Context;
 use crate::engine::Precision;
 use crate::error::{Error, Result};
-use crate::model::Variant;
+use crate::model::{State, Variant};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep, X0};
 use std::sync::Arc;
 
@@ -38,7 +38,7 @@ fn pipelines(
     use wgpu::BufferBindingType::{Storage, Uniform};
     let mut bindings = vec![Uniform, Storage { read_only: true }];
     bindings.extend([Storage { read_only: false }; 6]);
-    bindings.push(Uniform);
+    bindings.extend([Uniform, Storage { read_only: false }]);
     kernel::pipelines(
         ctx,
         &format!("orbit {precision:?} {} {lanes}", variant.name()),
@@ -63,6 +63,36 @@ pub fn run_orbits(
     measure: &OrbitMeasure,
     progress: &Progress,
 ) -> Result<OrbitResult> {
+    run(ctx, precision, tuning, sweep, measure, progress, false).map(|(r, _)| r)
+}
+
+/// [`run_orbits`] that also records the stroboscopic state of every sample it takes (the
+/// GPU's own points, for `--points`): per instance, oldest first, `samples_taken` of them.
+///
+/// # Errors
+/// Those of [`run_orbits`]; [`Error::Invalid`] naming `--points` when the points exceed the
+/// adapter's storage-binding limit (checked before any work).
+pub fn run_orbits_with_points(
+    ctx: &Context,
+    precision: Precision,
+    tuning: &Tuning,
+    sweep: &Sweep,
+    measure: &OrbitMeasure,
+    progress: &Progress,
+) -> Result<(OrbitResult, Vec<Vec<State>>)> {
+    let (r, points) = run(ctx, precision, tuning, sweep, measure, progress, true)?;
+    Ok((r, points.unwrap_or_default()))
+}
+
+fn run(
+    ctx: &Context,
+    precision: Precision,
+    tuning: &Tuning,
+    sweep: &Sweep,
+    measure: &OrbitMeasure,
+    progress: &Progress,
+    points: bool,
+) -> Result<(OrbitResult, Option<Vec<Vec<State>>>)> {
     sweep.validate("sweep")?;
     measure.validate("measure", sweep.x.steps)?;
     // The forcing table holds 2 N half-step values in a fixed-size uniform buffer.
@@ -87,5 +117,5 @@ pub fn run_orbits(
     }
     let lanes = tuning.check(ctx, MAX_STEPS_PER_DISPATCH)?;
     let pipes = pipelines(ctx, precision, sweep.variant, lanes)?;
-    plan::Run::new(ctx, precision, tuning, sweep, measure, pipes)?.execute(progress)
+    plan::Run::new(ctx, precision, tuning, sweep, measure, pipes, points)?.execute(progress)
 }

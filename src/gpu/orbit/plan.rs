@@ -3,7 +3,7 @@
 
 use super::MAX_STEPS_PER_DISPATCH;
 use crate::engine::Precision;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gpu::kernel::{
     encode, forcing_table, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
@@ -22,6 +22,7 @@ pub(super) const TRACK: usize = 1;
 pub(super) const EXTENT: usize = 2;
 pub(super) const PILOT: usize = 3;
 pub(super) const TAIL: usize = 4;
+pub(super) const POINTS: usize = 5;
 
 /// What the errors for exceeded adapter limits say.
 const LIMIT_WORDS: (&str, &str) = (
@@ -48,6 +49,8 @@ pub(super) struct Run<'a> {
     pub(super) chunk: u32,
     pub(super) lanes: u32,
     pub(super) real: u64,
+    /// Whether every sample's state is recorded (`--points`).
+    pub(super) points: bool,
 }
 
 impl<'a> Run<'a> {
@@ -58,11 +61,18 @@ impl<'a> Run<'a> {
         sweep: &'a Sweep,
         measure: &'a OrbitMeasure,
         pipes: Arc<Pipelines>,
+        points: bool,
     ) -> Result<Run<'a>> {
         let real = real_bytes(precision);
         let n_inst = sweep.instances() as u64;
         let pilot = measure.pilot();
         let s = &measure.strobe;
+        // One state per sample and instance with `--points`, else a placeholder record.
+        let point_stride = 4 * real * if points { s.samples as u64 } else { 1 };
+        if points {
+            let limit = ctx.summary.max_storage_binding;
+            check_points_size(n_inst * s.samples as u64, real, limit, &ctx.summary.name)?;
+        }
         let table = forcing_table(
             ctx,
             precision,
@@ -96,6 +106,7 @@ impl<'a> Run<'a> {
             ("extent", 2 * real),
             ("pilot", pilot.max(1) as u64 * real),
             ("tail", measure.tail.max(1) as u64 * real),
+            ("points", point_stride),
         ];
         let slots = [
             Slot::Header,
@@ -107,6 +118,7 @@ impl<'a> Run<'a> {
             Slot::Instances(TAIL),
             Slot::Whole(&bufs.hist),
             Slot::Whole(&table),
+            Slot::Instances(POINTS),
         ];
         let batches = Batches::new(
             ctx,
@@ -135,6 +147,7 @@ impl<'a> Run<'a> {
             step_begin: 0,
             step_end: 0,
             mode: MODE_RECORD,
+            points: u32::from(points),
         };
         Ok(Run {
             ctx,
@@ -148,6 +161,7 @@ impl<'a> Run<'a> {
             chunk: tuning.chunk(n_inst, 1 << 27, MAX_STEPS_PER_DISPATCH),
             lanes: tuning.lanes(ctx),
             real,
+            points,
         })
     }
 
@@ -198,5 +212,44 @@ impl<'a> Run<'a> {
         self.ctx
             .queue
             .write_buffer(&self.bufs.consts, R_Y_LO as u64 * self.real, &bytes);
+    }
+}
+
+/// Refuses `--points` when `points` stroboscopic states (4 reals of `real` bytes each)
+/// exceed `limit`, adapter `adapter`'s storage-binding size, naming the allowed number.
+fn check_points_size(points: u64, real: u64, limit: u64, adapter: &str) -> Result<()> {
+    let per_point = 4 * real;
+    if points * per_point <= limit {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "--points",
+        format!(
+            "{points} stroboscopic states need {} bytes on the GPU, above adapter \
+             '{adapter}''s storage-binding limit of {limit} bytes (at most {} points in \
+             {}-bit precision); reduce plot.x.steps, the initial states or plot.samples, or \
+             use --backend cpu",
+            points * per_point,
+            limit / per_point,
+            8 * real
+        ),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the arithmetic by hand: 1000 f64 states are 32 000 bytes.
+    #[test]
+    fn points_beyond_the_binding_limit_are_refused_naming_the_flag_and_the_allowed_count() {
+        assert!(check_points_size(1000, 8, 32_000, "a").is_ok());
+        let e = check_points_size(1001, 8, 32_000, "a")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--points") && e.contains("at most 1000 points") && e.contains("32032"),
+            "{e}"
+        );
     }
 }

@@ -1,13 +1,14 @@
 //! Executing a GPU orbit run: chunked dispatches, the pilot range, the subtraction of
 //! stopped instances and the readback into an `OrbitResult`.
 
-use super::plan::{Run, EXTENT, STATE, TAIL, TRACK};
+use super::plan::{Run, EXTENT, POINTS, STATE, TAIL, TRACK};
 use super::{ADVANCE, BIN_PILOT};
 use crate::error::Result;
 use crate::gpu::kernel::{decode, Batch};
 use crate::gpu::layout::{
     Header, Track, MODE_SUBTRACT, STATUS_CONTACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
 };
+use crate::model::State;
 use crate::sweep::{auto_range, OrbitResult, Progress, Status};
 
 impl Run<'_> {
@@ -36,7 +37,11 @@ impl Run<'_> {
         ))
     }
 
-    pub(super) fn execute(self, progress: &Progress) -> Result<OrbitResult> {
+    /// Runs the sweep; with `points` also returns every recorded stroboscopic state.
+    pub(super) fn execute(
+        self,
+        progress: &Progress,
+    ) -> Result<(OrbitResult, Option<Vec<Vec<State>>>)> {
         let s = self.measure.strobe;
         let n = s.steps_per_period;
         let pilot = self.measure.pilot();
@@ -61,8 +66,29 @@ impl Run<'_> {
         }
         bar.finish_and_clear();
         let tracks = self.tracks()?;
+        let points = match self.points {
+            true => Some(self.recorded_points(&tracks)?),
+            false => None,
+        };
         self.subtract_stopped(&tracks, progress)?;
-        self.collect(range, tracks)
+        Ok((self.collect(range, tracks)?, points))
+    }
+
+    /// The states of the samples every instance took (`tracks` before `subtract_stopped`),
+    /// oldest first: exactly those its histogram counted, when it completed.
+    fn recorded_points(&self, tracks: &[Track]) -> Result<Vec<Vec<State>>> {
+        let values = decode(self.precision, &self.read_per_instance(POINTS)?);
+        let stride = 4 * self.measure.strobe.samples as usize;
+        Ok(tracks
+            .iter()
+            .zip(values.chunks_exact(stride))
+            .map(|(t, v)| {
+                v[..4 * t.taken as usize]
+                    .chunks_exact(4)
+                    .map(State::from_column_slice)
+                    .collect()
+            })
+            .collect())
     }
 
     /// Dispatches `advance` with `header` over global steps [a, b) in chunks.

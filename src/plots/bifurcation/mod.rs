@@ -15,11 +15,12 @@ use crate::output::npy_bytes_u32;
 use crate::scene::Scene;
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use figure::{figure, stopped};
-use table::{check_points, dataset, points, table};
+use table::{check_points, cpu_points, dataset, points, table};
 
 /// Runs the sweep and builds the figure, the per-column table, `<stem>.npy` (the u32
 /// histogram, rows x columns, row 0 = lowest y; `.up.npy` / `.down.npy` for continuation)
-/// and, with `--points`, `<stem>.points.csv`.
+/// and, with `--points`, `<stem>.points.csv`: the stroboscopic states that the backend which
+/// drew the diagram computed (the GPU's own in its precision, or the CPU's in f64).
 pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     let (sweep, measure) = spec.sweep(&scene.params, scene.model);
     let continuation = sweep.x0 == X0::Continue;
@@ -36,7 +37,26 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         visible: ctx.progress,
         cancel: Some(ctx.cancel.clone()),
     };
-    let r = engine.run_orbits(&sweep, &measure, &progress)?;
+    let (r, recorded) = match (&engine, ctx.points) {
+        (_, false) => (engine.run_orbits(&sweep, &measure, &progress)?, None),
+        (
+            Engine::Gpu {
+                ctx: gpu,
+                precision,
+                tuning,
+            },
+            true,
+        ) => {
+            let (r, p) = crate::gpu::run_orbits_with_points(
+                gpu, *precision, tuning, &sweep, &measure, &progress,
+            )?;
+            (r, Some(p))
+        }
+        (Engine::Cpu, true) => {
+            let r = engine.run_orbits(&sweep, &measure, &progress)?;
+            (r, Some(cpu_points(&sweep, &measure, ctx)?))
+        }
+    };
     let mut out = Rendered::new(
         figure(scene, spec, &r, &engine),
         table(spec, &sweep, &r, &engine),
@@ -51,9 +71,9 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         out.extra
             .push((".down.npy".into(), npy_bytes_u32(rows, cols, down)?));
     }
-    if ctx.points {
+    if let Some(states) = &recorded {
         out.tables
-            .push((".points.csv".into(), points(&sweep, &measure, ctx)?));
+            .push((".points.csv".into(), points(&sweep, states, &engine)));
     }
     let used = match &engine {
         Engine::Gpu { precision, .. } => precision_name(*precision),
@@ -76,6 +96,10 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
             format!("{rows} rows (row 0 = lowest y) x {cols} columns, u32, in <output>.npy"),
         ),
     ];
+    if recorded.is_some() {
+        out.provenance
+            .push(("points_backend".into(), engine.describe()));
+    }
     Ok(out)
 }
 

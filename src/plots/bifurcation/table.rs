@@ -4,7 +4,7 @@ use super::spec::{Spec, MAX_POINTS};
 use crate::analysis::orbit::strobe_samples;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::model::PARAMS;
+use crate::model::{State, PARAMS};
 use crate::output::{Dataset, Table, Values, Variable};
 use crate::plots::RunContext;
 use crate::sweep::{OrbitMeasure, OrbitResult, Sweep, X0};
@@ -149,10 +149,15 @@ pub(super) fn check_points(sweep: &Sweep, m: &OrbitMeasure) -> Result<()> {
     Ok(())
 }
 
-/// Every stroboscopic state of every instance, recomputed on the CPU in f64 (same protocol).
-pub(super) fn points(sweep: &Sweep, m: &OrbitMeasure, ctx: &RunContext) -> Result<Table> {
+/// Every stroboscopic state of every instance on the CPU in f64: the samples
+/// `sweep::cpu::run_orbits` takes (the same `strobe_samples`), recomputed.
+pub(super) fn cpu_points(
+    sweep: &Sweep,
+    m: &OrbitMeasure,
+    ctx: &RunContext,
+) -> Result<Vec<Vec<State>>> {
     let ics = sweep.x0.states();
-    let rows: Vec<Vec<[f64; 7]>> = (0..sweep.instances())
+    let states: Vec<Vec<State>> = (0..sweep.instances())
         .into_par_iter()
         .map(|i| {
             if ctx.cancel.load(std::sync::atomic::Ordering::Relaxed) {
@@ -160,19 +165,31 @@ pub(super) fn points(sweep: &Sweep, m: &OrbitMeasure, ctx: &RunContext) -> Resul
             }
             let (col, ic) = ((i / ics.len()) as u32, i % ics.len());
             let model = crate::model::Maglev::new(sweep.variant, &sweep.params(col));
-            let (samples, _) = strobe_samples(&model, ics[ic], &m.strobe);
-            let x = sweep.x.value(col);
-            samples
-                .iter()
-                .enumerate()
-                .map(|(n, s)| [x, ic as f64, n as f64, s[0], s[1], s[2], s[3]])
-                .collect()
+            strobe_samples(&model, ics[ic], &m.strobe).0
         })
         .collect();
     if ctx.cancel.load(std::sync::atomic::Ordering::Relaxed) {
         return Err(Error::Interrupted);
     }
-    let flat: Vec<[f64; 7]> = rows.into_iter().flatten().collect();
+    Ok(states)
+}
+
+/// The `--points` table: every recorded stroboscopic state (`states` per instance, oldest
+/// first) with its column value, initial state and sample number; the notes name the
+/// backend that computed them.
+pub(super) fn points(sweep: &Sweep, states: &[Vec<State>], engine: &Engine) -> Table {
+    let ics = sweep.ics();
+    let flat: Vec<[f64; 7]> = states
+        .iter()
+        .enumerate()
+        .flat_map(|(i, samples)| {
+            let (x, ic) = (sweep.x.value((i / ics) as u32), (i % ics) as f64);
+            samples
+                .iter()
+                .enumerate()
+                .map(move |(n, s)| [x, ic, n as f64, s[0], s[1], s[2], s[3]])
+        })
+        .collect();
     let col = |k: usize| flat.iter().map(|r| r[k]).collect();
     let name = PARAMS[sweep.x.param].name;
     let mut t = Table::default()
@@ -184,9 +201,11 @@ pub(super) fn points(sweep: &Sweep, m: &OrbitMeasure, ctx: &RunContext) -> Resul
         .with("v", "-", col(5))
         .with("dv", "-", col(6));
     t.notes = vec![
-        "stroboscopic states (normalised), sample n after the transient, recomputed on the \
-         CPU in f64 with the diagram's protocol"
+        "stroboscopic states (normalised), sample n after the transient, of every instance \
+         (a stopped one up to its stop); those of completed instances within the y range \
+         are exactly the samples the histogram counts"
             .into(),
+        format!("computed by: {}", engine.describe()),
     ];
-    Ok(t)
+    t
 }
