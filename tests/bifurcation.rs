@@ -221,3 +221,76 @@ fn devices_and_bench_report_the_adapter_and_the_rates() {
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("--map-side"), "{err}");
 }
+
+/// Oracle: the keys `bench --json` documents, the run's own sizes, and the definitions of
+/// its derived figures (GFLOP/s = rate x flops per step; ratios of the listed rates). No
+/// timing is asserted.
+#[test]
+fn bench_json_parses_and_has_every_figure() {
+    let (code, out, err) = run(&[
+        "bench",
+        "--json",
+        "--size",
+        "256",
+        "--periods",
+        "17",
+        "--map-side",
+        "4",
+        "--map-periods",
+        "10",
+    ]);
+    assert_eq!(code, Some(0), "{err}");
+    let j: serde_json::Value = serde_json::from_str(&out).expect("stdout is one JSON object");
+    assert!(j["adapter"]["name"]
+        .as_str()
+        .unwrap()
+        .contains(&crate::common::gpu().summary.name));
+    assert_eq!(j["adapter"]["device_type"], "Cpu");
+    for key in [
+        "cpu_model",
+        "threads",
+        "f64_lanes",
+        "clock_ghz",
+        "peak_f64_gflops",
+        "peak_f32_gflops",
+    ] {
+        assert!(!j["machine"][key].is_null(), "machine.{key}: {j}");
+    }
+    let flops = j["model"]["flops_per_rk4_step"].as_f64().unwrap();
+    assert!(flops > 0.0 && j["model"]["flops_per_tangent_rk4_step"].as_f64().unwrap() > flops);
+    assert_eq!(j["sweep"]["instances"], 256);
+    let rates = j["sweep"]["rates"].as_array().unwrap();
+    let kinds: Vec<(&str, &str, Option<u64>)> = rates
+        .iter()
+        .map(|r| {
+            (
+                r["backend"].as_str().unwrap(),
+                r["precision"].as_str().unwrap(),
+                r["threads"].as_u64(),
+            )
+        })
+        .collect();
+    let threads = j["machine"]["threads"].as_u64();
+    assert_eq!(
+        kinds,
+        [
+            ("gpu", "f32", None),
+            ("cpu", "f64", threads),
+            ("cpu", "f64", Some(1))
+        ]
+    );
+    for r in rates {
+        let rate = r["instance_steps_per_s"].as_f64().unwrap();
+        assert_eq!(r["instance_steps"], 256 * 17 * 200);
+        assert!((r["gflops"].as_f64().unwrap() - rate * flops / 1e9).abs() <= 1e-9 * rate);
+        assert!(r["percent_of_peak"].as_f64().unwrap() > 0.0, "{r}");
+    }
+    let rate = |i: usize| rates[i]["instance_steps_per_s"].as_f64().unwrap();
+    let ratio = j["sweep"]["ratios"]["gpu_over_cpu"].as_f64().unwrap();
+    assert!((ratio - rate(0) / rate(1)).abs() <= 1e-9 * ratio);
+    assert!(!j["sweep"]["ratios"]["gpu_over_cpu_single"].is_null());
+    assert_eq!(j["map"]["cells"], 16);
+    assert_eq!(j["map"]["rates"].as_array().unwrap().len(), 2);
+    assert!(!j["map"]["ratios"]["gpu_over_cpu"].is_null());
+    assert!(!j["map"]["cells_per_s"]["gpu"].is_null());
+}

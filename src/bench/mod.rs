@@ -1,8 +1,12 @@
 //! Throughput benchmarks: the same orbit sweep on the GPU backend and on the CPU backend
 //! (all cores, and one thread), in one process; the Lyapunov map in `map`.
 
+mod json;
+mod machine;
 mod map;
 
+pub use json::bench_json;
+pub use machine::{rk4_step_flops, tangent_step_flops, Machine};
 pub use map::{run_map_bench, MapBenchReport, MapBenchSize};
 
 use crate::analysis::orbit::Strobe;

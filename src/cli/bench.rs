@@ -1,7 +1,9 @@
 //! `maglev-bif devices` and `maglev-bif bench`: the GPU adapters, and the same sweep and the
 //! same Lyapunov map timed on the GPU and the CPU backends.
 
-use crate::bench::{run_bench, run_map_bench, BenchSize, MapBenchSize};
+use crate::bench::{
+    bench_json, rk4_step_flops, run_bench, run_map_bench, BenchSize, Machine, MapBenchSize,
+};
 use crate::engine::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::{list_adapters, Context};
@@ -34,6 +36,12 @@ pub struct BenchArgs {
     /// Skip the Lyapunov-map case.
     #[arg(long)]
     pub no_map: bool,
+    /// Print every figure as one JSON object on stdout instead of the text report: the
+    /// adapter, the machine (CPU model, threads, lanes, clock, f64/f32 peak), flops per RK4
+    /// step counted from the model's tape, and per case one rate per backend and precision
+    /// (seconds, instance-steps/s, GFLOP/s, % of peak) with the ratios.
+    #[arg(long)]
+    pub json: bool,
     /// Work budget (every case counted: the sweep on the GPU, all threads and one thread;
     /// the map, state and tangent, on the GPU and the CPU).
     #[command(flatten)]
@@ -81,9 +89,31 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         map.map()?;
     }
     let report = run_bench(&ctx, args.precision, size, !args.no_single_thread)?;
+    let map = match args.no_map {
+        true => None,
+        false => Some(run_map_bench(&ctx, args.precision, map)?),
+    };
+    let machine = Machine::detect(report.threads);
+    if args.json {
+        let json = bench_json(&report, map.as_ref(), &ctx.summary.device_type, &machine);
+        println!("{json:#}");
+        return Ok(());
+    }
     println!("{report}");
-    if !args.no_map {
-        println!("{}", run_map_bench(&ctx, args.precision, map)?);
+    let flops = rk4_step_flops(crate::model::Variant::Linearized.model());
+    println!(
+        "machine: {}, {} threads, {} f64 lanes at {:.2} GHz: f64 peak {:.1} GFLOP/s ({} FMA \
+         units per core assumed); {flops} flops per RK4 step: cpu at {:.2} % of the f64 peak",
+        machine.cpu_model,
+        machine.threads,
+        machine.f64_lanes,
+        machine.clock_ghz,
+        machine.peak_f64_gflops,
+        machine.fma_units,
+        machine.percent_of_peak(report.cpu.rate(), flops, true)
+    );
+    if let Some(map) = map {
+        println!("{map}");
     }
     Ok(())
 }

@@ -1,0 +1,161 @@
+//! What a benchmark's rates are measured against: the floating-point operations of one RK4
+//! step, counted from a compiled model's tape, and the CPU's peak (model name, threads,
+//! vector width, clock) as read from the running machine.
+
+use crate::expr::{Instr, Op, Tape};
+use crate::model::compile::{G_RHS, G_RHS_JACOBIAN};
+use crate::model::Model;
+
+/// Floating-point operations of `instrs`: every arithmetic instruction (`+ - * /`,
+/// negation, min, max, and each power or elementary function as one); comparisons, logic
+/// and selections are not counted.
+fn flops(instrs: &[Instr]) -> u64 {
+    instrs
+        .iter()
+        .filter(|i| {
+            matches!(
+                i.op,
+                Op::Neg
+                    | Op::Add
+                    | Op::Sub
+                    | Op::Mul
+                    | Op::Div
+                    | Op::Pow
+                    | Op::Unary(_)
+                    | Op::Min
+                    | Op::Max
+            )
+        })
+        .count() as u64
+}
+
+/// Flops of the classical RK4 combination of `n` components around 4 evaluations: the three
+/// stage states x + c h k (2 n each) and x + h/6 (k1 + 2 k2 + 2 k3 + k4) (7 n).
+fn rk4_combination(n: u64) -> u64 {
+    3 * 2 * n + 7 * n
+}
+
+/// Flops of one RK4 step of `model`'s state: 4 right-hand sides (the tape's body; the
+/// per-instance prelude and the forcing cosines, which come from a table, excluded) plus
+/// the combination.
+pub fn rk4_step_flops(model: &Model) -> u64 {
+    let tape: &Tape = model.tape();
+    4 * flops(&tape.groups[G_RHS].body) + rk4_combination(model.n_states() as u64)
+}
+
+/// Flops of one RK4 step of the state with one tangent vector (the Lyapunov map): 4
+/// evaluations of the right-hand side with its Jacobian, 4 Jacobian-vector products
+/// (n (2 n - 1) each) and the combination of both vectors.
+pub fn tangent_step_flops(model: &Model) -> u64 {
+    let n = model.n_states() as u64;
+    let tape = model.tape();
+    4 * (flops(&tape.groups[G_RHS_JACOBIAN].body) + n * (2 * n - 1)) + rk4_combination(2 * n)
+}
+
+/// The CPU the benchmark ran on and its nominal peak.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Machine {
+    /// `model name` of /proc/cpuinfo ("unknown" elsewhere).
+    pub cpu_model: String,
+    /// Rayon threads (the CPU backend's parallelism).
+    pub threads: usize,
+    /// f64 lanes of the widest vector unit detected (AVX-512: 8, AVX2: 4, else 2).
+    pub f64_lanes: u32,
+    /// Clock in GHz: the largest `cpu MHz` of /proc/cpuinfo (2.0 when unknown).
+    pub clock_ghz: f64,
+    /// FMA units per core assumed (2, as on current server cores).
+    pub fma_units: u32,
+    /// Peak f64 GFLOP/s: threads x lanes x 2 (an FMA is 2 flops) x FMA units x clock.
+    pub peak_f64_gflops: f64,
+    /// Peak f32 GFLOP/s (twice the lanes).
+    pub peak_f32_gflops: f64,
+}
+
+impl Machine {
+    /// The running machine with `threads` threads.
+    pub fn detect(threads: usize) -> Machine {
+        let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+        let field = |name: &'static str| {
+            cpuinfo.lines().filter_map(move |l| {
+                let (k, v) = l.split_once(':')?;
+                (k.trim() == name).then(|| v.trim().to_string())
+            })
+        };
+        let cpu_model = field("model name")
+            .next()
+            .unwrap_or_else(|| "unknown".into());
+        let clock_ghz = field("cpu MHz")
+            .filter_map(|v| v.parse::<f64>().ok())
+            .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+            .map_or(2.0, |mhz| mhz / 1000.0);
+        let f64_lanes = vector_lanes();
+        let fma_units = 2;
+        let peak = peak_gflops(threads, f64_lanes, fma_units, clock_ghz);
+        Machine {
+            cpu_model,
+            threads,
+            f64_lanes,
+            clock_ghz,
+            fma_units,
+            peak_f64_gflops: peak,
+            peak_f32_gflops: 2.0 * peak,
+        }
+    }
+
+    /// Percent of the peak in f64 (`f64`) or f32 that `rate` steps/s of `flops` each reach.
+    pub fn percent_of_peak(&self, rate: f64, flops: u64, f64: bool) -> f64 {
+        let peak = match f64 {
+            true => self.peak_f64_gflops,
+            false => self.peak_f32_gflops,
+        };
+        100.0 * rate * flops as f64 / (peak * 1e9)
+    }
+}
+
+/// GFLOP/s of `threads` cores with `fma_units` FMA units of `lanes` lanes at `ghz` (an
+/// FMA counts 2 flops).
+fn peak_gflops(threads: usize, lanes: u32, fma_units: u32, ghz: f64) -> f64 {
+    threads as f64 * lanes as f64 * 2.0 * fma_units as f64 * ghz
+}
+
+#[cfg(target_arch = "x86_64")]
+fn vector_lanes() -> u32 {
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        8
+    } else if std::arch::is_x86_feature_detected!("avx2") {
+        4
+    } else {
+        2
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn vector_lanes() -> u32 {
+    2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the example machine, 2 AVX-512 cores (2 FMA units) at 2 GHz, has a
+    /// 128 GFLOP/s f64 peak, which 1.28e9 steps/s of 100 flops fill.
+    #[test]
+    fn peak_is_cores_lanes_fma_units_and_clock() {
+        let m = Machine {
+            peak_f64_gflops: peak_gflops(2, 8, 2, 2.0),
+            ..Machine::detect(2)
+        };
+        assert_eq!(m.peak_f64_gflops, 128.0);
+        assert!((m.percent_of_peak(1.28e9, 100, true) - 100.0).abs() < 1e-9);
+    }
+
+    /// Oracle: the Lorenz right-hand side counted by hand: sigma (y - x) is 2 operations,
+    /// x (rho - z) - y 3, x y - beta z 3; 4 x 8 plus the combination of 3 components
+    /// (3 x 2 x 3 + 7 x 3 = 39) is 71.
+    #[test]
+    fn rk4_flops_of_lorenz_counted_by_hand() {
+        let lorenz = crate::model::bundled("lorenz").unwrap();
+        assert_eq!(rk4_step_flops(&lorenz), 71);
+    }
+}
