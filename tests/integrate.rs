@@ -1,7 +1,9 @@
 //! RK4 and Dormand-Prince 5(4) against closed forms, each other and a known blow-up time.
 
 use crate::common::linear_system;
-use maglev_bif::integrate::{integrate_rk4, Dopri5, Driven, Outcome, System, Tolerances};
+use maglev_bif::integrate::{
+    integrate_rk4, integrate_rk4_flow, Dopri5, Driven, Outcome, System, Tolerances,
+};
 use maglev_bif::model::{Maglev, Params, State, Stop, Variant};
 use maglev_bif::Error;
 use nalgebra::{Complex, Matrix4, SVector, Vector4};
@@ -253,5 +255,147 @@ fn dopri5_rejects_bad_settings() {
     match run(short, 9.0, &[]) {
         Err(Error::IntegrationFailed { t, .. }) => assert!(t > 0.0 && t < 9.0, "t = {t}"),
         other => panic!("expected a spent budget, got {other:?}"),
+    }
+}
+
+/// Six uncoupled oscillators q_k'' = -(k w)^2 q_k as one 12-state model file.
+fn oscillators() -> maglev_bif::model::Model {
+    let mut states = String::new();
+    let mut rhs = String::new();
+    for k in 1..=6 {
+        states += &format!("q{k} = {{ unit = \"-\", doc = \"position {k}\" }}\n");
+        states += &format!("p{k} = {{ unit = \"-\", doc = \"rate {k}\" }}\n");
+        rhs += &format!("q{k} = \"p{k}\"\np{k} = \"-({k} * w)^2 * q{k}\"\n");
+    }
+    let text = format!(
+        "[model]\nname = \"oscillators\"\ntitle = \"six oscillators\"\n\
+         description = \"test\"\nsource = \"test\"\n\n[states]\n{states}\n[parameters]\n\
+         w = {{ default = 0.5, min = 0.0, max = 10.0, unit = \"-\", source = \"A\", doc = \"base frequency\" }}\n\n\
+         [rhs]\n{rhs}\n[observables]\nq1 = {{ value = \"q1\", unit = \"-\", label = \"q1\" }}\n"
+    );
+    maglev_bif::model::from_toml("oscillators.toml", &text).unwrap()
+}
+
+/// Oracle: the closed form q_k = cos(k w t), p_k = -k w sin(k w t) from q = 1, p = 0. RK4
+/// (h = 1e-3, error ~ t (k w h)^4 / 120) and DOPRI5 (rtol 1e-11) run a compiled 12-state
+/// model through its `Evaluator` as a `Flow` and reach t = 2 within 1e-9 and 1e-8.
+#[test]
+fn rk4_and_dopri5_integrate_a_twelve_state_model_to_its_closed_form() {
+    let m = oscillators();
+    let mut ev = m.evaluator(&m.defaults());
+    let w = 0.5;
+    let x0: Vec<f64> = (0..12)
+        .map(|i| if i % 2 == 0 { 1.0 } else { 0.0 })
+        .collect();
+    let exact = |t: f64| -> Vec<f64> {
+        (0..12)
+            .map(|i| {
+                let kw = (i / 2 + 1) as f64 * w;
+                if i % 2 == 0 {
+                    (kw * t).cos()
+                } else {
+                    -kw * (kw * t).sin()
+                }
+            })
+            .collect()
+    };
+    let gap = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let mut x = x0.clone();
+    let mut seen = 0;
+    let out = integrate_rk4_flow(&mut ev, 0.0, &mut x, 1e-3, 2000, |_, _| seen += 1);
+    assert_eq!((out, seen), (Outcome::Completed, 2001));
+    assert!(gap(&x, &exact(2.0)) < 1e-9, "rk4 {x:?}");
+    let d = Dopri5::new(Tolerances {
+        rtol: 1e-11,
+        atol: 1e-11,
+    });
+    let mut y = x0;
+    let mut at = Vec::new();
+    let (out, stats) = d
+        .integrate_flow(&mut ev, 0.0, &mut y, 2.0, &[1.0, 2.0], |t, s| {
+            at.push((t, s.to_vec()))
+        })
+        .unwrap();
+    assert_eq!(out, Outcome::Completed);
+    assert_eq!(at.iter().map(|a| a.0).collect::<Vec<_>>(), [1.0, 2.0]);
+    assert!(
+        gap(&at[0].1, &exact(1.0)) < 1e-8,
+        "dopri5 at 1: {:?}",
+        at[0].1
+    );
+    assert!(gap(&y, &exact(2.0)) < 1e-8, "dopri5 {y:?} ({stats})");
+}
+
+/// Oracle: the analytic blow-up time of x' = x^2, x(0) = 1 (|x| = 1e6 at t = 1 - 1e-6), as
+/// a model file with divergence bound 1e6: both integrators stop with the model's status
+/// code `STATUS_DIVERGED` at that time (RK4 within two steps of h = 1e-5) and keep the last
+/// good state.
+#[test]
+fn a_model_flow_stops_with_its_status_code() {
+    let text = "[model]\nname = \"blowup\"\ntitle = \"x' = x^2\"\ndescription = \"test\"\n\
+                source = \"test\"\n\n[states]\nx = { unit = \"-\", doc = \"x\" }\n\n\
+                [parameters]\na = { default = 1.0, min = 0.0, max = 2.0, unit = \"-\", source = \"A\", doc = \"unused\" }\n\n\
+                [rhs]\nx = \"x * x\"\n\n[divergence]\nbound = 1e6\n";
+    let m = maglev_bif::model::from_toml("blowup.toml", text).unwrap();
+    let mut ev = m.evaluator(&m.defaults());
+    let t_hit = 1.0 - 1e-6;
+    let mut x = [1.0];
+    match integrate_rk4_flow(&mut ev, 0.0, &mut x, 1e-5, 200_000, |_, _| {}) {
+        Outcome::Stopped { stop, t } => {
+            assert_eq!(stop, maglev_bif::model::STATUS_DIVERGED);
+            assert!(t > t_hit && t <= t_hit + 2e-5, "rk4 stopped at {t}");
+        }
+        Outcome::Completed => panic!("rk4 did not stop"),
+    }
+    assert!(x[0].is_finite() && x[0] <= 1e6);
+    let d = Dopri5::new(Tolerances {
+        rtol: 1e-8,
+        atol: 1e-8,
+    });
+    let mut x = [1.0];
+    let (out, _) = d
+        .integrate_flow(&mut ev, 0.0, &mut x, 2.0, &[], |_, _| {})
+        .unwrap();
+    assert!(
+        matches!(out, Outcome::Stopped { stop: 1, t } if t >= t_hit && t < t_hit + 1e-7),
+        "{out:?}"
+    );
+    let mut wrong = [1.0, 2.0];
+    assert!(matches!(
+        d.integrate_flow(&mut ev, 0.0, &mut wrong, 1.0, &[], |_, _| {}),
+        Err(Error::Invalid { field, .. }) if field == "s0"
+    ));
+}
+
+/// Oracle: the hand-written maglev right-hand side (`Driven`, an independent formulation of
+/// the same equations). RK4 on the bundled model file through its evaluator follows it over
+/// 1000 steps (tau = 10, forced with F0 = 30 kN so that the full model stays off the rail)
+/// to 1e-12 of the orbit's size: the two differ only in rounding.
+#[test]
+fn rk4_on_the_maglev_model_file_follows_the_hand_written_model() {
+    for variant in [Variant::Linearized, Variant::Full] {
+        let mut p = Params::default();
+        p.set("F0", 3.0e4, "F0").unwrap();
+        let hand = Maglev::new(variant, &p);
+        let model = variant.model();
+        let mut ev = model.evaluator(&p.values_for(model));
+        let s0 = State::new(0.05, 0.0, -0.02, 0.0);
+        let (h, steps) = (0.01, 1000);
+        let (want, out) = integrate_rk4(&Driven(&hand), 0.0, s0, h, steps, |_, _| {});
+        assert_eq!(out, Outcome::Completed);
+        let mut x = [s0[0], s0[1], s0[2], s0[3]];
+        let out = integrate_rk4_flow(&mut ev, 0.0, &mut x, h, steps, |_, _| {});
+        assert_eq!(out, Outcome::Completed);
+        let scale = max_abs(&want).max(1.0);
+        let got = State::from_column_slice(&x);
+        assert!(
+            max_abs(&(got - want)) <= 1e-12 * scale,
+            "{variant:?}: {got:?} vs {want:?}"
+        );
     }
 }

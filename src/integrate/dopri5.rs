@@ -1,6 +1,6 @@
 //! Adaptive Dormand-Prince 5(4) with FSAL, a PI step-size controller and exact output times.
 
-use super::{Outcome, System};
+use super::{axpy, Fixed, Flow, Outcome, System, MAX_DIM};
 use crate::error::{Error, Result};
 use crate::model::check_range;
 use nalgebra::SVector;
@@ -124,21 +124,12 @@ impl Dopri5 {
         }
     }
 
-    /// Integrates `sys` from `(t0, s0)` to `t1 >= t0`, calling `observe(t, s)` at each of
-    /// `output_times` (non-decreasing, within [t0, t1]); steps are clipped so that every
-    /// output time is hit exactly (no interpolation). Discontinuities of the right-hand side
-    /// belong in `output_times` too, so that no step straddles them (a step that ends on a
-    /// jump may cost a few rejections, since its last stage sees the value after the jump).
-    ///
-    /// After each accepted step the system's stop condition is checked; the integration then
-    /// ends with [`Outcome::Stopped`] at that step's time and returns the last good state.
-    /// Returns the final state, the outcome and the work counters.
+    /// Integrates `sys` from `(t0, s0)` to `t1 >= t0` on nalgebra vectors
+    /// ([`Dopri5::integrate_flow`]); returns the final state, the outcome and the work
+    /// counters.
     ///
     /// # Errors
-    /// [`Error::OutOfRange`] / [`Error::Invalid`] for bad tolerances, limits, times or a
-    /// non-finite initial state; [`Error::IntegrationFailed`] with the time reached when the
-    /// step size underflows (a singularity the stop condition did not catch) or the step
-    /// budget is spent.
+    /// As [`Dopri5::integrate_flow`].
     pub fn integrate<S: System<N>, const N: usize>(
         &self,
         sys: &S,
@@ -148,21 +139,60 @@ impl Dopri5 {
         output_times: &[f64],
         mut observe: impl FnMut(f64, &SVector<f64, N>),
     ) -> Result<(SVector<f64, N>, Outcome, Dopri5Stats)> {
-        self.validate(t0, &s0, t1, output_times)?;
+        let mut s = s0;
+        let (outcome, stats) = self.integrate_flow(
+            &mut Fixed::<S, N>(sys),
+            t0,
+            s.as_mut_slice(),
+            t1,
+            output_times,
+            |t, x| observe(t, &SVector::from_column_slice(x)),
+        )?;
+        Ok((s, outcome, stats))
+    }
+
+    /// Integrates `f` from `(t0, x)` to `t1 >= t0`, with `x` updated in place, calling
+    /// `observe(t, x)` at each of `output_times` (non-decreasing, within [t0, t1]); steps are
+    /// clipped so that every output time is hit exactly (no interpolation). Discontinuities
+    /// of the right-hand side belong in `output_times` too, so that no step straddles them (a
+    /// step that ends on a jump may cost a few rejections, since its last stage sees the
+    /// value after the jump).
+    ///
+    /// After each accepted step the flow's stop condition is checked; the integration then
+    /// ends with [`Outcome::Stopped`] at that step's time and `x` holds the last good state.
+    /// Returns the outcome and the work counters.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] / [`Error::Invalid`] for bad tolerances, limits, times, a
+    /// non-finite initial state or a state of the wrong dimension; [`Error::IntegrationFailed`]
+    /// with the time reached when the step size underflows (a singularity the stop condition
+    /// did not catch) or the step budget is spent.
+    pub fn integrate_flow<F: Flow + ?Sized>(
+        &self,
+        f: &mut F,
+        t0: f64,
+        x: &mut [f64],
+        t1: f64,
+        output_times: &[f64],
+        mut observe: impl FnMut(f64, &[f64]),
+    ) -> Result<(Outcome<F::Stop>, Dopri5Stats)> {
+        self.validate(f.dim(), t0, x, t1, output_times)?;
+        let n = x.len();
         let tol = self.tol;
         let mut stats = Dopri5Stats::default();
         let mut outputs = output_times.iter().copied().peekable();
-        let (mut t, mut s) = (t0, s0);
+        let mut t = t0;
         while outputs.next_if(|&to| to <= t).is_some() {
-            observe(t, &s);
+            observe(t, x);
         }
         if t1 == t0 {
-            return Ok((s, Outcome::Completed, stats));
+            return Ok((Outcome::Completed, stats));
         }
-        let mut k1 = sys.deriv(t, &s);
+        let mut w = Work::default();
+        f.deriv(t, x, &mut w.k[0][..n]);
         stats.evaluations += 1;
         let h_max = self.max_step.min(t1 - t0);
-        let mut h = initial_step(sys, t, &s, &k1, h_max, tol, &mut stats);
+        let mut h = initial_step(f, t, x, &mut w, h_max, tol, &mut stats);
         let mut err_old: f64 = 1e-4;
         let mut last_rejected = false;
         while t < t1 {
@@ -189,13 +219,13 @@ impl Dopri5 {
             let target = outputs.peek().copied().unwrap_or(t1);
             let clipped = t + h >= target;
             let step = if clipped { target - t } else { h };
-            let (s_new, k7, err) = stage_step(sys, t, &s, &k1, step, tol);
+            let err = stage_step(f, t, x, &mut w, step, tol);
             stats.evaluations += 6;
             if err.is_finite() && err <= 1.0 {
                 let t_new = if clipped { target } else { t + step };
                 stats.accepted += 1;
-                if let Some(stop) = sys.stop(t_new, &s_new) {
-                    return Ok((s, Outcome::Stopped { stop, t: t_new }, stats));
+                if let Some(stop) = f.stop(t_new, &w.s_new[..n]) {
+                    return Ok((Outcome::Stopped { stop, t: t_new }, stats));
                 }
                 let fac11 = err.powf(EXPO);
                 let fac =
@@ -212,10 +242,10 @@ impl Dopri5 {
                 err_old = err.max(1e-4);
                 last_rejected = false;
                 t = t_new;
-                s = s_new;
-                k1 = k7;
+                x.copy_from_slice(&w.s_new[..n]);
+                w.k[0] = w.k[6];
                 while outputs.next_if(|&to| to <= t).is_some() {
-                    observe(t, &s);
+                    observe(t, x);
                 }
             } else {
                 stats.rejected += 1;
@@ -228,16 +258,10 @@ impl Dopri5 {
                 last_rejected = true;
             }
         }
-        Ok((s, Outcome::Completed, stats))
+        Ok((Outcome::Completed, stats))
     }
 
-    fn validate<const N: usize>(
-        &self,
-        t0: f64,
-        s0: &SVector<f64, N>,
-        t1: f64,
-        output_times: &[f64],
-    ) -> Result<()> {
+    fn validate(&self, n: usize, t0: f64, s0: &[f64], t1: f64, output_times: &[f64]) -> Result<()> {
         self.tol.validate()?;
         if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err(Error::OutOfRange {
@@ -250,6 +274,15 @@ impl Dopri5 {
             return Err(Error::invalid(
                 "t1",
                 format!("the end time {t1} must be finite and >= the start time {t0}"),
+            ));
+        }
+        if s0.len() != n || n == 0 || n > MAX_DIM {
+            return Err(Error::invalid(
+                "s0",
+                format!(
+                    "the initial state has {} components; the system has {n} (1..={MAX_DIM})",
+                    s0.len()
+                ),
             ));
         }
         if !s0.iter().all(|x| x.is_finite()) {
@@ -267,62 +300,108 @@ impl Dopri5 {
     }
 }
 
+/// The stage vectors of one integration (on the stack; the first n components are used).
+struct Work {
+    /// Stages k1..k7 (k7 = the derivative at the new state, the next step's k1).
+    k: [[f64; MAX_DIM]; 7],
+    /// The argument of the next stage.
+    y: [f64; MAX_DIM],
+    /// The fifth-order state of the last trial step.
+    s_new: [f64; MAX_DIM],
+}
+
+impl Default for Work {
+    fn default() -> Work {
+        Work {
+            k: [[0.0; MAX_DIM]; 7],
+            y: [0.0; MAX_DIM],
+            s_new: [0.0; MAX_DIM],
+        }
+    }
+}
+
 /// RMS of `e_j / sc_j` with `sc_j = atol + rtol * max(|a_j|, |b_j|)`.
-fn error_norm<const N: usize>(
-    e: &SVector<f64, N>,
-    a: &SVector<f64, N>,
-    b: &SVector<f64, N>,
-    tol: Tolerances,
-) -> f64 {
-    let sum: f64 = (0..N)
+fn error_norm(e: &[f64], a: &[f64], b: &[f64], tol: Tolerances) -> f64 {
+    let sum: f64 = (0..e.len())
         .map(|j| {
             let sc = tol.atol + tol.rtol * a[j].abs().max(b[j].abs());
             (e[j] / sc).powi(2)
         })
         .sum();
-    (sum / N as f64).sqrt()
+    (sum / e.len() as f64).sqrt()
 }
 
-/// One Dormand-Prince step of size `h` from `(t, s)` with first stage `k1`: the fifth-order
-/// state, the derivative there (the next step's first stage) and the scaled error norm.
-fn stage_step<S: System<N>, const N: usize>(
-    sys: &S,
+/// `out_j = base_j + (sum_i k_i,j a_i) h`, the sum taken left to right.
+fn combine(out: &mut [f64], base: &[f64], k: &[[f64; MAX_DIM]; 7], terms: &[(usize, f64)], h: f64) {
+    for (j, o) in out.iter_mut().enumerate() {
+        let (i0, a0) = terms[0];
+        let mut acc = k[i0][j] * a0;
+        for &(i, a) in &terms[1..] {
+            acc += k[i][j] * a;
+        }
+        *o = base[j] + acc * h;
+    }
+}
+
+/// One Dormand-Prince step of size `h` from `(t, s)` with the first stage in `w.k[0]`: the
+/// fifth-order state into `w.s_new`, the derivative there (the next step's first stage) into
+/// `w.k[6]`; returns the scaled error norm.
+fn stage_step<F: Flow + ?Sized>(
+    f: &mut F,
     t: f64,
-    s: &SVector<f64, N>,
-    k1: &SVector<f64, N>,
+    s: &[f64],
+    w: &mut Work,
     h: f64,
     tol: Tolerances,
-) -> (SVector<f64, N>, SVector<f64, N>, f64) {
-    let k2 = sys.deriv(t + C2 * h, &(s + k1 * (A21 * h)));
-    let k3 = sys.deriv(t + C3 * h, &(s + (k1 * A31 + k2 * A32) * h));
-    let k4 = sys.deriv(t + C4 * h, &(s + (k1 * A41 + k2 * A42 + k3 * A43) * h));
-    let k5 = sys.deriv(
-        t + C5 * h,
-        &(s + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
+) -> f64 {
+    let n = s.len();
+    let zero = [0.0; MAX_DIM];
+    axpy(&mut w.y[..n], s, &w.k[0], A21 * h);
+    f.deriv(t + C2 * h, &w.y[..n], &mut w.k[1][..n]);
+    let rows: [(f64, &[(usize, f64)]); 4] = [
+        (C3, &[(0, A31), (1, A32)]),
+        (C4, &[(0, A41), (1, A42), (2, A43)]),
+        (C5, &[(0, A51), (1, A52), (2, A53), (3, A54)]),
+        (1.0, &[(0, A61), (1, A62), (2, A63), (3, A64), (4, A65)]),
+    ];
+    for (i, (c, terms)) in rows.into_iter().enumerate() {
+        combine(&mut w.y[..n], s, &w.k, terms, h);
+        f.deriv(t + c * h, &w.y[..n], &mut w.k[i + 2][..n]);
+    }
+    combine(
+        &mut w.s_new[..n],
+        s,
+        &w.k,
+        &[(0, B1), (2, B3), (3, B4), (4, B5), (5, B6)],
+        h,
     );
-    let k6 = sys.deriv(
-        t + h,
-        &(s + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
+    let (k, s_new) = (&mut w.k, &w.s_new);
+    f.deriv(t + h, &s_new[..n], &mut k[6][..n]);
+    let mut e = [0.0; MAX_DIM];
+    combine(
+        &mut e[..n],
+        &zero[..n],
+        &w.k,
+        &[(0, E1), (2, E3), (3, E4), (4, E5), (5, E6), (6, E7)],
+        h,
     );
-    let s_new = s + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-    let k7 = sys.deriv(t + h, &s_new);
-    let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
-    let err = error_norm(&e, s, &s_new, tol);
-    (s_new, k7, err)
+    error_norm(&e[..n], s, &w.s_new[..n], tol)
 }
 
 /// Hairer's initial step guess (HNW I, §II.4): from the sizes of the state, its derivative
-/// and a finite-difference second derivative, so that an Euler step would roughly meet the
-/// tolerance; capped at `h_max`.
-fn initial_step<S: System<N>, const N: usize>(
-    sys: &S,
+/// (in `w.k[0]`) and a finite-difference second derivative, so that an Euler step would
+/// roughly meet the tolerance; capped at `h_max`.
+fn initial_step<F: Flow + ?Sized>(
+    f: &mut F,
     t: f64,
-    s: &SVector<f64, N>,
-    f0: &SVector<f64, N>,
+    s: &[f64],
+    w: &mut Work,
     h_max: f64,
     tol: Tolerances,
     stats: &mut Dopri5Stats,
 ) -> f64 {
+    let n = s.len();
+    let f0 = &w.k[0][..n];
     let d0 = error_norm(s, s, s, tol);
     let d1 = error_norm(f0, s, s, tol);
     let h0 = if d0 < 1e-10 || d1 < 1e-10 {
@@ -331,9 +410,14 @@ fn initial_step<S: System<N>, const N: usize>(
         0.01 * d0 / d1
     }
     .min(h_max);
-    let f1 = sys.deriv(t + h0, &(s + f0 * h0));
+    axpy(&mut w.y[..n], s, &w.k[0], h0);
+    f.deriv(t + h0, &w.y[..n], &mut w.k[1][..n]);
     stats.evaluations += 1;
-    let d2 = error_norm(&(f1 - f0), s, s, tol) / h0;
+    let mut diff = [0.0; MAX_DIM];
+    for (j, d) in diff[..n].iter_mut().enumerate() {
+        *d = w.k[1][j] - w.k[0][j];
+    }
+    let d2 = error_norm(&diff[..n], s, s, tol) / h0;
     let der = d1.max(d2);
     let h1 = if der <= 1e-15 {
         (h0 * 1e-3).max(1e-6)

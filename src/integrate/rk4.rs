@@ -1,10 +1,79 @@
 //! Classical fixed-step fourth-order Runge-Kutta (twin of `shaders/rk4.wgsl`).
 
-use super::{Outcome, System};
+use super::{axpy, Fixed, Flow, Outcome, System, MAX_DIM};
 use crate::model::{Excitation, Maglev, State};
 use nalgebra::SVector;
 
-/// One RK4 step of size `h` from `(t, s)`.
+/// One RK4 step of size `h` from `(t, x)` into `out` (x and out of length `f.dim()`).
+///
+/// Per component: k1 = f(t, x), k2 = f(t + h/2, x + k1 h/2), k3 = f(t + h/2, x + k2 h/2),
+/// k4 = f(t + h, x + k3 h), out = x + (k1 + 2 k2 + 2 k3 + k4) (h/6), summed in that order.
+///
+/// # Panics
+/// If the dimension exceeds [`MAX_DIM`] or a slice has another length.
+#[inline]
+pub fn rk4_step_flow<F: Flow + ?Sized>(f: &mut F, t: f64, x: &[f64], h: f64, out: &mut [f64]) {
+    let n = f.dim();
+    assert!(n <= MAX_DIM && x.len() == n && out.len() == n);
+    let (mut k1, mut k2, mut k3, mut k4, mut y) = (
+        [0.0; MAX_DIM],
+        [0.0; MAX_DIM],
+        [0.0; MAX_DIM],
+        [0.0; MAX_DIM],
+        [0.0; MAX_DIM],
+    );
+    let (k1, k2, k3, k4, y) = (
+        &mut k1[..n],
+        &mut k2[..n],
+        &mut k3[..n],
+        &mut k4[..n],
+        &mut y[..n],
+    );
+    let half = 0.5 * h;
+    f.deriv(t, x, k1);
+    axpy(y, x, k1, half);
+    f.deriv(t + half, y, k2);
+    axpy(y, x, k2, half);
+    f.deriv(t + half, y, k3);
+    axpy(y, x, k3, h);
+    f.deriv(t + h, y, k4);
+    let w = h / 6.0;
+    for j in 0..n {
+        out[j] = x[j] + (k1[j] + k2[j] * 2.0 + k3[j] * 2.0 + k4[j]) * w;
+    }
+}
+
+/// Integrates `steps` RK4 steps of size `h` from `(t0, x)`, with `x` updated in place,
+/// calling `observe(t, x)` at the start and after every step. Stops at the first step whose
+/// state meets the flow's stop condition; `x` then holds the last good state.
+///
+/// # Panics
+/// If `x.len()` is not `f.dim()` or the dimension exceeds [`MAX_DIM`].
+pub fn integrate_rk4_flow<F: Flow + ?Sized>(
+    f: &mut F,
+    t0: f64,
+    x: &mut [f64],
+    h: f64,
+    steps: usize,
+    mut observe: impl FnMut(f64, &[f64]),
+) -> Outcome<F::Stop> {
+    let n = x.len();
+    let mut next = [0.0; MAX_DIM];
+    observe(t0, x);
+    for k in 0..steps {
+        let t = t0 + k as f64 * h;
+        rk4_step_flow(f, t, x, h, &mut next[..n]);
+        let t_next = t0 + (k + 1) as f64 * h;
+        if let Some(stop) = f.stop(t_next, &next[..n]) {
+            return Outcome::Stopped { stop, t: t_next };
+        }
+        x.copy_from_slice(&next[..n]);
+        observe(t_next, x);
+    }
+    Outcome::Completed
+}
+
+/// One RK4 step of size `h` from `(t, s)` ([`rk4_step_flow`] on nalgebra vectors).
 #[inline]
 pub fn rk4_step<S: System<N>, const N: usize>(
     sys: &S,
@@ -12,17 +81,21 @@ pub fn rk4_step<S: System<N>, const N: usize>(
     s: &SVector<f64, N>,
     h: f64,
 ) -> SVector<f64, N> {
-    let half = 0.5 * h;
-    let k1 = sys.deriv(t, s);
-    let k2 = sys.deriv(t + half, &(s + k1 * half));
-    let k3 = sys.deriv(t + half, &(s + k2 * half));
-    let k4 = sys.deriv(t + h, &(s + k3 * h));
-    s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    let mut out = SVector::<f64, N>::zeros();
+    rk4_step_flow(
+        &mut Fixed::<S, N>(sys),
+        t,
+        s.as_slice(),
+        h,
+        out.as_mut_slice(),
+    );
+    out
 }
 
 /// Integrates `steps` RK4 steps of size `h` from `(t0, s0)`, calling `observe(t, s)` at the
 /// start and after every step. Stops at the first step whose state meets the system's stop
-/// condition; returns the last good state and the outcome.
+/// condition; returns the last good state and the outcome ([`integrate_rk4_flow`] on
+/// nalgebra vectors).
 pub fn integrate_rk4<S: System<N>, const N: usize>(
     sys: &S,
     t0: f64,
@@ -32,18 +105,15 @@ pub fn integrate_rk4<S: System<N>, const N: usize>(
     mut observe: impl FnMut(f64, &SVector<f64, N>),
 ) -> (SVector<f64, N>, Outcome) {
     let mut s = s0;
-    observe(t0, &s);
-    for n in 0..steps {
-        let t = t0 + n as f64 * h;
-        let next = rk4_step(sys, t, &s, h);
-        let t_next = t0 + (n + 1) as f64 * h;
-        if let Some(stop) = sys.stop(t_next, &next) {
-            return (s, Outcome::Stopped { stop, t: t_next });
-        }
-        s = next;
-        observe(t_next, &s);
-    }
-    (s, Outcome::Completed)
+    let outcome = integrate_rk4_flow(
+        &mut Fixed::<S, N>(sys),
+        t0,
+        s.as_mut_slice(),
+        h,
+        steps,
+        |t, x| observe(t, &SVector::from_column_slice(x)),
+    );
+    (s, outcome)
 }
 
 /// One RK4 step of the maglev model under the sinusoidal force alone, with the values of

@@ -242,7 +242,12 @@ pub struct Evaluator<'m> {
     frequency: f64,
 }
 
-impl Evaluator<'_> {
+impl<'m> Evaluator<'m> {
+    /// The model it evaluates.
+    pub fn model(&self) -> &'m Model {
+        self.model
+    }
+
     fn out(&self, group: usize, k: usize) -> f64 {
         self.regs[self.model.tape.groups[group].outputs[k] as usize]
     }
