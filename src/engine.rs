@@ -1,4 +1,4 @@
-//! Where sweeps run: the user's choice of backend and precision.
+//! Where sweeps run: the user's choice of backend and precision, and the `auto` rule.
 
 /// Which backend runs parameter sweeps.
 #[derive(
@@ -14,11 +14,69 @@
 )]
 #[serde(rename_all = "snake_case")]
 pub enum Backend {
-    /// WGSL compute shaders through wgpu (a real GPU or the lavapipe software adapter).
+    /// A hardware GPU when there is one, else the faster of the software adapter and the CPU
+    /// (by the measured rule of [`auto_choice`]); never an error for a missing adapter.
     #[default]
+    Auto,
+    /// WGSL compute shaders through wgpu (a real GPU or the lavapipe software adapter).
     Gpu,
     /// The f64 CPU reference path (rayon over instances).
     Cpu,
+}
+
+/// Instance-steps per second of `bench` (its default sweep) on the 2-core development
+/// machine, the measurement `auto` rests on (BENCHMARKS.md, "The automatic backend").
+pub struct Measured {
+    /// The software adapter (lavapipe, Vulkan) in f32.
+    pub software_f32: f64,
+    /// The software adapter in f64.
+    pub software_f64: f64,
+    /// The CPU backend (f64, all threads).
+    pub cpu: f64,
+}
+
+/// The figures of BENCHMARKS.md's "The automatic backend" (update both together).
+pub const MEASURED: Measured = Measured {
+    software_f32: 5.56e8,
+    software_f64: 2.69e8,
+    cpu: 4.09e7,
+};
+
+/// The `auto` rule for an adapter: `Ok(why)` to run on it, `Err(why)` to run on the CPU. A
+/// hardware GPU (discrete, integrated, virtual) always wins; a software adapter only on
+/// Vulkan (lavapipe, the one measured) and only where [`MEASURED`] found it faster than the
+/// CPU backend in `precision`; f64 needs `SHADER_F64`.
+pub fn auto_choice(
+    gpu: &AdapterSummary,
+    precision: Precision,
+) -> std::result::Result<String, String> {
+    if precision == Precision::F64 && !gpu.f64 {
+        return Err(format!("adapter '{}' lacks f64 (SHADER_F64)", gpu.name));
+    }
+    if matches!(
+        gpu.device_type.as_str(),
+        "DiscreteGpu" | "IntegratedGpu" | "VirtualGpu"
+    ) {
+        return Ok(format!("a {} GPU", gpu.device_type));
+    }
+    let software = match precision {
+        Precision::F32 => MEASURED.software_f32,
+        Precision::F64 => MEASURED.software_f64,
+    };
+    let rates = format!(
+        "software adapter {software:.1e} vs CPU {:.1e} instance-steps/s measured (BENCHMARKS.md)",
+        MEASURED.cpu
+    );
+    if gpu.backend != "Vulkan" {
+        Err(format!(
+            "software adapter '{}' on {} was not measured; {rates}",
+            gpu.name, gpu.backend
+        ))
+    } else if software > MEASURED.cpu {
+        Ok(rates)
+    } else {
+        Err(rates)
+    }
 }
 
 /// Floating-point precision of GPU sweeps (the CPU path is always f64).
@@ -43,7 +101,7 @@ pub enum Precision {
 }
 
 use crate::error::Result;
-use crate::gpu::{Context, Tuning};
+use crate::gpu::{AdapterSummary, Context, Tuning};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep};
 
 /// An opened backend that runs sweeps.
@@ -64,30 +122,59 @@ pub enum Engine {
 
 impl Engine {
     /// Opens `backend`: for the GPU, the adapter matching `adapter` (or `$MAGLEV_ADAPTER`),
-    /// checking that it supports `precision`.
+    /// checking that it supports `precision`; for `auto`, that adapter or the CPU by
+    /// [`auto_choice`], with one line saying which and why (no adapter at all: the CPU).
     ///
     /// # Errors
-    /// [`crate::Error::NoAdapter`], [`crate::Error::Gpu`], or [`crate::Error::Unsupported`]
-    /// for f64 on an adapter without `SHADER_F64`.
-    pub fn open(backend: Backend, precision: Precision, adapter: Option<&str>) -> Result<Engine> {
+    /// With `gpu`: [`crate::Error::NoAdapter`], [`crate::Error::Gpu`], or
+    /// [`crate::Error::Unsupported`] for f64 on an adapter without `SHADER_F64`.
+    pub fn open(
+        backend: Backend,
+        precision: Precision,
+        adapter: Option<&str>,
+    ) -> Result<(Engine, Option<String>)> {
+        if backend != Backend::Auto {
+            return Ok((Engine::open_exactly(backend, precision, adapter)?, None));
+        }
+        let (engine, why) = match Context::open(adapter) {
+            // An adapter the user named must exist; otherwise no adapter means the CPU.
+            Err(e) if adapter.is_some() => return Err(e),
+            Err(_) => (Engine::Cpu, "no GPU adapter found".to_string()),
+            Ok(ctx) => match auto_choice(&ctx.summary, precision) {
+                Ok(why) => (Engine::on(ctx, precision)?, why),
+                Err(why) => (Engine::Cpu, why),
+            },
+        };
+        let why = format!("backend auto: {}: {why}", engine.describe());
+        Ok((engine, Some(why)))
+    }
+
+    /// Opens `backend` as named (`auto` is handled by [`Engine::open`]).
+    fn open_exactly(
+        backend: Backend,
+        precision: Precision,
+        adapter: Option<&str>,
+    ) -> Result<Engine> {
         match backend {
             Backend::Cpu => Ok(Engine::Cpu),
-            Backend::Gpu => {
-                let ctx = Context::open(adapter)?;
-                if precision == Precision::F64 && !ctx.summary.f64 {
-                    return Err(crate::Error::Unsupported(format!(
-                        "--precision f64 needs SHADER_F64, which adapter '{}' lacks; use \
-                         --precision f32 or --backend cpu",
-                        ctx.summary.name
-                    )));
-                }
-                Ok(Engine::Gpu {
-                    ctx,
-                    precision,
-                    tuning: Tuning::default(),
-                })
-            }
+            Backend::Gpu | Backend::Auto => Engine::on(Context::open(adapter)?, precision),
         }
+    }
+
+    /// The GPU engine on `ctx`, checking that it supports `precision`.
+    fn on(ctx: Context, precision: Precision) -> Result<Engine> {
+        if precision == Precision::F64 && !ctx.summary.f64 {
+            return Err(crate::Error::Unsupported(format!(
+                "--precision f64 needs SHADER_F64, which adapter '{}' lacks; use \
+                 --precision f32 or --backend cpu",
+                ctx.summary.name
+            )));
+        }
+        Ok(Engine::Gpu {
+            ctx,
+            precision,
+            tuning: Tuning::default(),
+        })
     }
 
     /// One line naming the backend, adapter and precision (for provenance).
@@ -123,5 +210,56 @@ impl Engine {
                 tuning,
             } => crate::gpu::run_orbits(ctx, *precision, tuning, sweep, measure, progress),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn adapter(backend: &str, device_type: &str, f64: bool) -> AdapterSummary {
+        AdapterSummary {
+            name: "a".into(),
+            backend: backend.into(),
+            device_type: device_type.into(),
+            driver: String::new(),
+            f64,
+            timestamps: false,
+            max_storage_binding: 0,
+            max_buffer: 0,
+            max_storage_buffers: 0,
+            max_workgroups_per_dim: 0,
+            max_invocations: 0,
+        }
+    }
+
+    /// Oracle: the rule as BENCHMARKS.md states it, case by case, against [`MEASURED`].
+    #[test]
+    fn auto_takes_hardware_gpus_and_the_software_adapter_only_where_measured_faster() {
+        use Precision::{F32, F64};
+        for (kind, backend) in [
+            ("DiscreteGpu", "Metal"),
+            ("IntegratedGpu", "Gl"),
+            ("VirtualGpu", "Dx12"),
+        ] {
+            assert!(
+                auto_choice(&adapter(backend, kind, false), F32).is_ok(),
+                "{kind}"
+            );
+            assert!(
+                auto_choice(&adapter(backend, kind, false), F64).is_err(),
+                "{kind} f64"
+            );
+        }
+        let lavapipe = adapter("Vulkan", "Cpu", true);
+        assert_eq!(
+            auto_choice(&lavapipe, F32).is_ok(),
+            MEASURED.software_f32 > MEASURED.cpu
+        );
+        assert_eq!(
+            auto_choice(&lavapipe, F64).is_ok(),
+            MEASURED.software_f64 > MEASURED.cpu
+        );
+        assert!(auto_choice(&adapter("Gl", "Cpu", false), F32).is_err());
     }
 }

@@ -1,6 +1,7 @@
 //! The integration-test binary (one binary, so wgpu links once).
 
 mod amplitude_frequency;
+mod backend;
 mod bifurcation;
 mod chaos_map;
 mod cli;

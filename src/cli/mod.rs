@@ -90,7 +90,8 @@ pub struct RenderArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Backend for parameter sweeps, overriding the scene's `backend` (default: the scene's,
-    /// which defaults to gpu).
+    /// which defaults to auto: a hardware GPU, else the faster of the software adapter and the
+    /// CPU; the choice and its reason are printed).
     #[arg(long, value_enum)]
     pub backend: Option<Backend>,
     /// GPU precision, overriding the scene's `precision` (f64 needs an adapter with SHADER_F64).

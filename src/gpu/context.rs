@@ -90,10 +90,29 @@ fn instance() -> wgpu::Instance {
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
 }
 
-/// Every adapter wgpu can see (Vulkan only in this build), in enumeration order.
+/// Every adapter wgpu can see (Vulkan, Metal, DX12, GL), in enumeration order.
 pub fn list_adapters() -> Vec<AdapterSummary> {
     let adapters = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
     adapters.iter().map(AdapterSummary::of).collect()
+}
+
+/// How much the default choice (no adapter named) prefers an adapter, higher first: hardware
+/// GPUs before software ones, native APIs (Vulkan, Metal, DX12) before GL. `None` for a
+/// software adapter on GL (llvmpipe through EGL: no f64, not tested here), which only
+/// `--adapter NAME` picks; so a machine without a Vulkan driver has no default adapter rather
+/// than that one.
+fn preference(info: &wgpu::AdapterInfo) -> Option<(u8, u8)> {
+    use wgpu::DeviceType as T;
+    let native = info.backend != wgpu::Backend::Gl;
+    let kind = match info.device_type {
+        T::DiscreteGpu => 4,
+        T::IntegratedGpu => 3,
+        T::VirtualGpu => 2,
+        T::Other => 1,
+        T::Cpu if native => 0,
+        T::Cpu => return None,
+    };
+    Some((kind, u8::from(native)))
 }
 
 /// Compiled pipelines by configuration key.
@@ -123,8 +142,8 @@ impl fmt::Debug for Context {
 
 impl Context {
     /// Opens the adapter whose name contains `filter` (case-insensitive), else the one named
-    /// by `$MAGLEV_ADAPTER`, else wgpu's high-performance choice. Requests `SHADER_F64` when
-    /// the adapter has it, and the adapter's own limits.
+    /// by `$MAGLEV_ADAPTER`, else the first of the most preferred ([`preference`]). Requests
+    /// `SHADER_F64` when the adapter has it, and the adapter's own limits.
     ///
     /// # Errors
     /// [`Error::NoAdapter`] when no adapter exists or none matches (the message lists the
@@ -156,13 +175,19 @@ impl Context {
                     }
                 }
             }
-            None => pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                ..Default::default()
-            }))
-            .map_err(|e| Error::NoAdapter {
-                detail: format!(" ({e})"),
-            })?,
+            None => {
+                let all = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+                let mut best: Option<((u8, u8), wgpu::Adapter)> = None;
+                for a in all {
+                    let rank = preference(&a.get_info());
+                    if rank.is_some_and(|r| best.as_ref().is_none_or(|(b, _)| r > *b)) {
+                        best = rank.map(|r| (r, a));
+                    }
+                }
+                best.map(|(_, a)| a).ok_or(Error::NoAdapter {
+                    detail: String::new(),
+                })?
+            }
         };
         let summary = AdapterSummary::of(&adapter);
         let mut features = wgpu::Features::empty();

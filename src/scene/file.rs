@@ -21,7 +21,7 @@ pub struct SceneFile {
     /// Magnet model: "linearized" (seed eq. 7, default) or "full" (MODEL.md §2.6).
     #[serde(default)]
     pub model: Variant,
-    /// Sweep backend: "gpu" (default) or "cpu".
+    /// Sweep backend: "auto" (default), "gpu" or "cpu".
     #[serde(default)]
     pub backend: Backend,
     /// GPU precision: "f32" (default) or "f64".

@@ -56,7 +56,7 @@ pub const COMMON: &[Field] = &[
     f("title", "string", "required", "not empty", "figure title"),
     f("output", "string", "required", "letters, digits, _ - . (not leading .)", "file stem of <output>.png, .csv, .zarr, .scene.toml in --out"),
     f("model", "\"linearized\" | \"full\"", "\"linearized\"", "-", "magnet model: seed eq. 7, or the inverse-square magnet with current clamp and rail contact"),
-    f("backend", "\"gpu\" | \"cpu\"", "\"gpu\"", "-", "where parameter sweeps run (bifurcation, chaos_map); cpu is the f64 reference"),
+    f("backend", "\"auto\" | \"gpu\" | \"cpu\"", "\"auto\"", "-", "where parameter sweeps run (bifurcation, chaos_map): auto takes a hardware GPU, else the faster of the software adapter and the CPU (BENCHMARKS.md), and says which; cpu is the f64 reference"),
     f("precision", "\"f32\" | \"f64\"", "\"f32\"", "-", "GPU arithmetic; f64 needs an adapter with SHADER_F64"),
     f("params.NAME", "float", "see `maglev-bif params`", "see `maglev-bif params`", "any model parameter by name; also omega [rad/s] instead of Omega, i0 [A] for the equilibrium current"),
     f("image.formats", "[\"png\" | \"svg\" | \"pdf\", ...]", "[\"png\"]", "-", "files written for the figure"),

@@ -29,9 +29,9 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     }
     let backend = ctx.backend.unwrap_or(scene.backend);
     let precision = ctx.precision.unwrap_or(scene.precision);
-    let engine = match (continuation, backend) {
-        (true, _) | (false, Backend::Cpu) => Engine::Cpu,
-        (false, Backend::Gpu) => Engine::open(backend, precision, ctx.adapter.as_deref())?,
+    let (engine, chosen) = match (continuation, backend) {
+        (true, _) | (false, Backend::Cpu) => (Engine::Cpu, None),
+        (false, _) => Engine::open(backend, precision, ctx.adapter.as_deref())?,
     };
     let progress = Progress {
         visible: ctx.progress,
@@ -80,7 +80,8 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         Engine::Cpu => "f64",
     };
     out.summary = summary(&sweep, &measure, &r, &engine);
-    if continuation && backend == Backend::Gpu {
+    out.summary.extend(chosen);
+    if continuation && backend != Backend::Cpu {
         out.summary
             .push("x0 = continue runs on the CPU (each column after the previous one)".into());
     }

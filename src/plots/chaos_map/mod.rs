@@ -9,7 +9,7 @@ use super::axis::AxisSpec;
 use super::{Rendered, RunContext};
 use crate::analysis::lyapunov::{Class, LyapunovSpec};
 use crate::analysis::orbit::Strobe;
-use crate::engine::Engine;
+use crate::engine::{Backend, Engine};
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, State, Variant, PARAMS};
 use crate::output::{npy_bytes_f64, Dataset, Table};
@@ -320,7 +320,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     };
     let backend = ctx.backend.unwrap_or(scene.backend);
     let precision = ctx.precision.unwrap_or(scene.precision);
-    let engine = Engine::open(backend, precision, ctx.adapter.as_deref())?;
+    let (mut engine, mut chosen) = Engine::open(backend, precision, ctx.adapter.as_deref())?;
     if let Engine::Gpu {
         ctx: gpu,
         precision,
@@ -328,7 +328,24 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     } = &engine
     {
         let cells = spec.x.steps as usize * spec.y.steps as usize;
-        crate::gpu::lyapunov::check_cells_fit(gpu, *precision, cells)?;
+        let fits = crate::gpu::lyapunov::check_cells_fit(gpu, *precision, cells);
+        if backend != Backend::Auto {
+            fits?;
+        } else if let Err(e) = fits.and_then(|()| {
+            // The GPU's forcing table bounds the steps per period (the CPU has no limit).
+            let table = crate::gpu::layout::TABLE_LEN as f64;
+            check_range(
+                "plot.steps_per_period",
+                spec.steps_per_period as f64,
+                1.0,
+                table,
+            )
+        }) {
+            chosen = Some(format!(
+                "backend auto: cpu (the GPU cannot run this map: {e})"
+            ));
+            engine = Engine::Cpu;
+        }
     }
     let run = compute_cells(&spec.cells(&scene.params), &job, &engine, ctx)?;
     let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
@@ -448,6 +465,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     out.extra
         .push((".period.npy".into(), npy_bytes_f64(ny, nx, &period)?));
     out.summary = summary(r, &run.backend_used);
+    out.summary.extend(chosen);
     out.provenance = vec![
         ("backend_used".into(), run.backend_used.clone()),
         ("precision_used".into(), run.precision_used.into()),
