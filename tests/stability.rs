@@ -1,11 +1,12 @@
-//! Linear stability (MODEL.md §5) against the published values of MODEL.md §7.1, closed forms
-//! and the eigenvalues of the normalised Jacobian.
+//! The maglev stability report (MODEL.md §5), computed by the generic path (Newton, exact
+//! Jacobian, Hessenberg characteristic polynomial, Hopf finder), against the published values
+//! of MODEL.md §7.1, closed forms and the normalised Jacobian written out in tests/common.rs.
 
-use crate::common::params;
+use crate::common::{linear_system, params};
 use maglev_bif::analysis::stability::{
     analyze, coefficients, hurwitz, kd_crit, max_real_eigenvalue, StabilityReport,
 };
-use maglev_bif::model::{param_index, Derived, Excitation, Maglev, Params, State, Variant};
+use maglev_bif::model::{param_index, Derived, Params};
 use maglev_bif::Error;
 use nalgebra::Complex;
 
@@ -97,9 +98,9 @@ fn coefficients_and_eigenvalues_match_section_7_1() {
     assert!((r.kp_min - 3005.89).abs() < 0.005);
 }
 
-/// Oracle: the Jacobian of the normalised model (`Maglev::jacobian`, coefficients of §3, a
-/// separate code path) scaled by w0, and the characteristic polynomial (seed eq. 23), which
-/// must vanish at every eigenvalue.
+/// Oracle: the Jacobian of the normalised linear model written out from MODEL.md in
+/// `common::linear_system` (not the crate's model) scaled by w0, and the characteristic
+/// polynomial (seed eq. 23), which must vanish at every eigenvalue.
 #[test]
 fn eigenvalues_agree_with_normalised_jacobian_and_polynomial() {
     let sets: [&[(&str, f64)]; 4] = [
@@ -112,8 +113,7 @@ fn eigenvalues_agree_with_normalised_jacobian_and_polynomial() {
         let p = params(set);
         let r = analyze(&p).unwrap();
         let w0 = Derived::new(&p).w0;
-        let jn =
-            Maglev::new(Variant::Linearized, &p).jacobian(&State::zeros(), &Excitation::default());
+        let jn = linear_system(&p).0;
         let mut en: Vec<[f64; 2]> = jn
             .complex_eigenvalues()
             .iter()

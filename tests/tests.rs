@@ -13,6 +13,7 @@ mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;
 mod histogram;
+mod hopf;
 mod integrate;
 mod lyapunov;
 mod model;

@@ -1,4 +1,4 @@
-//! Command line: `render`, `stability`, `lyapunov`, `params`, `schema`, `devices`, `bench` (clap derive). `run` dispatches; `main`
+//! Command line: `render`, `stability`, `lyapunov`, `params`, `models`, `model show`, `schema`, `devices`, `bench` (clap derive). `run` dispatches; `main`
 //! prints the error chain and maps user errors to exit code 2.
 
 mod bench;
@@ -7,9 +7,11 @@ mod models;
 mod params;
 mod render;
 mod signals;
+mod stability;
 
 pub use bench::BenchArgs;
 pub use lyapunov::{LyapunovArgs, ModelArg};
+pub use stability::StabilityArgs;
 
 use crate::engine::{Backend, Precision};
 use crate::error::{Error, Result};
@@ -32,8 +34,10 @@ pub enum Command {
     /// Render scene files to PNG (and/or SVG, PDF) + CSV + resolved scene (no SCENE: the
     /// embedded default).
     Render(RenderArgs),
-    /// Linear stability of the equilibrium (docs/maglev.md): characteristic coefficients,
-    /// Hurwitz determinants, eigenvalues, verdict, kd_crit and the Hopf frequency.
+    /// Linear stability of a model's equilibrium (Newton, unforced): eigenvalues,
+    /// characteristic polynomial, Routh-Hurwitz verdict and the Hopf point of one parameter
+    /// with its frequency; for maglev (the default) also a0..a4, D1..D4 and kd_crit
+    /// (docs/maglev.md).
     Stability(StabilityArgs),
     /// Lyapunov spectrum of one parameter point from rest (tangent method, QR every forcing
     /// period): the four exponents in 1/tau and 1/s, the period, the class and the
@@ -168,18 +172,6 @@ impl BudgetArgs {
     }
 }
 
-/// Arguments of `stability`.
-#[derive(Debug, clap::Args)]
-pub struct StabilityArgs {
-    /// Set a parameter, e.g. `--set kd=-0.9` or `--set params.c=0` (repeatable; unset
-    /// parameters keep their defaults, see `maglev-bif params`).
-    #[arg(long = "set", value_name = "NAME=VALUE")]
-    pub set: Vec<String>,
-    /// Print one JSON object (fields a, hurwitz, eigenvalues, stable, kd_crit, hopf_omega ...).
-    #[arg(long)]
-    pub json: bool,
-}
-
 /// The process exit code for `e`: [`Error::exit_code`], except that an interruption reports
 /// the signal (130 for SIGINT, 143 for SIGTERM).
 pub fn exit_code(e: &Error) -> i32 {
@@ -193,19 +185,7 @@ pub fn exit_code(e: &Error) -> i32 {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render::run(&args),
-        Command::Stability(args) => {
-            let params = crate::scene::params_from_assignments(&args.set)?;
-            let report = crate::analysis::stability::analyze(&params)?;
-            if args.json {
-                println!(
-                    "{}",
-                    serde_json::to_string(&report).expect("report serialises")
-                );
-            } else {
-                print!("{report}");
-            }
-            Ok(())
-        }
+        Command::Stability(args) => stability::run(&args),
         Command::Lyapunov(args) => lyapunov::run(&args),
         Command::Params => {
             print!("{}", params::table());

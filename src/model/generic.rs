@@ -315,6 +315,11 @@ impl Evaluator<'_> {
     /// d rhs_i / d x_j).
     pub fn jacobian(&mut self, t: f64, x: &[f64], out: &mut [f64]) {
         let trig = self.trig(t);
+        self.jacobian_table(t, x, trig, out);
+    }
+
+    /// [`Evaluator::jacobian`] with the forcing's cos(w t), sin(w t) given.
+    pub fn jacobian_table(&mut self, t: f64, x: &[f64], trig: [f64; 2], out: &mut [f64]) {
         self.load(t, x, trig);
         self.run(G_JACOBIAN, out);
     }

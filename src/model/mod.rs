@@ -18,7 +18,6 @@ mod wgsl;
 pub use bundled::{bundled, from_toml, load, BUNDLED};
 pub use generic::{Evaluator, Model, STATUS_DIVERGED, STATUS_RUNNING};
 
-pub(crate) use derived::ix;
 pub use derived::{Coeffs, Derived, MU0};
 
 pub use input::{bump, excitation};

@@ -6,7 +6,7 @@ use super::StabilityReport;
 
 /// `x` with `n` significant digits; exponent notation outside 1e-4 <= |x| < 1e7; "0" for
 /// either zero.
-pub(super) fn sig(x: f64, n: usize) -> String {
+pub(crate) fn sig(x: f64, n: usize) -> String {
     let mag = x.abs();
     if mag == 0.0 {
         return "0".into();
