@@ -457,6 +457,7 @@ fn gpu_limits_name_the_field_and_cancel_interrupts() {
     let text = r#"
 title = "too fine"
 output = "fine"
+backend = "gpu"
 [plot]
 kind = "chaos_map"
 x = { param = "kp", range = [7000.0, 8000.0], steps = 2 }
@@ -466,4 +467,15 @@ steps_per_period = 4000
     let s = maglev_bif::scene::Scene::from_text("test", text, &[]).unwrap();
     let e = maglev_bif::plots::build(&s, &RunContext::default()).unwrap_err();
     assert!(e.to_string().contains("plot.steps_per_period"), "{e}");
+    // Under `auto` the map the GPU cannot run goes to the CPU instead, saying why.
+    let auto =
+        maglev_bif::scene::Scene::from_text("test", &text.replace("\"gpu\"", "\"auto\""), &[]);
+    let r = maglev_bif::plots::build(&auto.unwrap(), &RunContext::default()).unwrap();
+    assert!(
+        r.summary
+            .iter()
+            .any(|l| l.starts_with("backend auto: cpu") && l.contains("plot.steps_per_period")),
+        "{:?}",
+        r.summary
+    );
 }
