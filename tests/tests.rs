@@ -9,6 +9,7 @@ mod data_files;
 mod expr;
 mod formats;
 mod fuzz;
+mod gpu_check;
 mod gpu_lyapunov;
 mod gpu_parity;
 mod harmonic_balance;

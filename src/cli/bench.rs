@@ -11,7 +11,7 @@ use crate::gpu::{list_adapters, Context};
 /// Arguments of `bench`.
 #[derive(Debug, clap::Args)]
 pub struct BenchArgs {
-    /// Instances of the benchmark sweep (kp 7700-13000 from rest, one per column), 1..=100000.
+    /// Instances of the benchmark sweep (kp 7700-13000 from rest, one per column), 1..=1000000.
     #[arg(long, default_value_t = 16384, value_parser = super::count)]
     pub size: u32,
     /// Forcing periods per instance, 200 RK4 steps each (the last 16 are samples), 17..=1e5.

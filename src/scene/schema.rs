@@ -496,7 +496,7 @@ const BIFURCATION: &[Field] = &[
         "plot.x.steps",
         "integer",
         "required",
-        "2..=20000",
+        "2..=1000000",
         "number of columns",
     ),
     f(

@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::model::{check_range, Params, State, Variant, NP, PARAMS};
 
 /// Most columns of an axis.
-pub const MAX_COLUMNS: u32 = 100_000;
+pub const MAX_COLUMNS: u32 = 1_000_000;
 /// Most initial states per column.
 pub const MAX_ICS: usize = 4096;
 /// Most instances (columns x initial states) of one sweep.

@@ -9,7 +9,7 @@ use crate::sweep::{Axis as SweepAxis, Observable, OrbitMeasure, Sweep, MAX_INSTA
 use serde::{Deserialize, Serialize};
 
 /// Most columns of a diagram.
-const MAX_COLUMNS: u32 = 20_000;
+const MAX_COLUMNS: u32 = 1_000_000;
 /// Most rows `--points` writes (instances x samples).
 pub(super) const MAX_POINTS: u64 = 200_000;
 
@@ -56,7 +56,7 @@ pub enum InitialStates {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Spec {
-    /// The swept parameter (2..=20000 columns).
+    /// The swept parameter (2..=1000000 columns).
     pub x: AxisSpec,
     /// Initial states per column (default "rest"; lists up to 64 states, grids up to 1024).
     #[serde(default = "defaults::x0")]
