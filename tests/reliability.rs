@@ -475,11 +475,11 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
         ),
         (
             &["--set", "plot.x.steps=0"],
-            "plot.x.steps = 0 is out of range (2..=20000)",
+            "plot.x.steps = 0 is out of range (2..=1e6)",
         ),
         (
             &["--set", "plot.x.steps=1"],
-            "plot.x.steps = 1 is out of range (2..=20000)",
+            "plot.x.steps = 1 is out of range (2..=1e6)",
         ),
         (
             &["--set", "plot.x.steps=20000", "--set", "plot.bins=4096"],
