@@ -191,3 +191,107 @@ fn continuation_chains_columns_in_both_directions_from_rest() {
     let (from_rest, _) = column_by_hand(axis.value(2), State::zeros(), &m);
     assert_ne!(cont.tail[cont.instance(2, 0)], from_rest);
 }
+
+/// Oracle: the scalar reference `model_strobe` (one instance at a time through the model's
+/// `Evaluator`, the tape unspecialised). The lanes path (`LaneGroup`: LANES instances side
+/// by side, the tape specialised to them) gives every instance the same samples, last state
+/// and stop, bit for bit, also when the run is split in two passes as the sweep splits it:
+/// on the bench sweep's kp range, across the divergence boundary with a chaotic column
+/// (kp 4500, MODEL.md §7.3) over 50 periods, and on the full model at 200 kN (rail contact,
+/// a model event).
+#[test]
+fn lanes_path_equals_the_scalar_reference_bit_for_bit() {
+    use maglev_bif::analysis::orbit::{model_strobe, sample_period, trig_table};
+    use maglev_bif::sweep::lanes::{LaneGroup, LANES};
+    let cases = [
+        (
+            Variant::Linearized,
+            7700.0,
+            13000.0,
+            None,
+            [0.0; 4],
+            (0, 20, 16),
+            "bench",
+        ),
+        (
+            Variant::Linearized,
+            3000.0,
+            4500.0,
+            None,
+            [2.0, 0.0, -2.0, 0.0],
+            (0, 10, 40),
+            "boundary",
+        ),
+        (
+            Variant::Full,
+            7600.0,
+            9000.0,
+            Some(2e5),
+            [0.0; 4],
+            (0, 5, 20),
+            "contact",
+        ),
+    ];
+    for (variant, lo, hi, f0, x0, (first, transient, samples), what) in cases {
+        let model = variant.model();
+        let mut base = Params::default();
+        if let Some(f) = f0 {
+            base.set("F0", f, "F0").unwrap();
+        }
+        let kp = param_index("kp").unwrap();
+        let values: Vec<Vec<f64>> = (0..LANES)
+            .map(|l| {
+                let v = lo + (hi - lo) * l as f64 / (LANES - 1) as f64;
+                base.with(kp, v).values_for(model)
+            })
+            .collect();
+        let n = 200;
+        let h: Vec<f64> = values
+            .iter()
+            .map(|v| sample_period(&model.evaluator(v), 0.0).unwrap() / n as f64)
+            .collect();
+        let table = trig_table(n, model.is_forced());
+        let obs = model.observable_index("u").unwrap();
+        let lanes = |x: [&[f64]; LANES]| {
+            LaneGroup::new(
+                model,
+                std::array::from_fn(|l| values[l].as_slice()),
+                std::array::from_fn(|l| h[l]),
+                x,
+            )
+        };
+        let whole = lanes([&x0[..]; LANES]).run(&table, (first, transient, samples), obs);
+        // Two passes: the transient and 4 samples, then the rest from the states reached.
+        let a = lanes([&x0[..]; LANES]).run(&table, (first, transient, 4), obs);
+        let mut second = lanes(std::array::from_fn(|l| a[l].x.as_slice()));
+        for (l, r) in a.iter().enumerate() {
+            if r.stop.is_some() {
+                second.freeze(l);
+            }
+        }
+        let b = second.run(&table, (first + transient + 4, 0, samples - 4), obs);
+        let mut stopped = 0;
+        for l in 0..LANES {
+            let mut ev = model.evaluator(&values[l]);
+            let want = model_strobe(&mut ev, &x0, h[l], &table, (first, transient, samples), obs);
+            assert_eq!(whole[l], want, "{what}, lane {l}");
+            let mut split = a[l].samples.clone();
+            split.extend(&b[l].samples);
+            let (x, stop) = match a[l].stop {
+                Some(_) => (&a[l].x, a[l].stop),
+                None => (&b[l].x, b[l].stop),
+            };
+            assert_eq!(
+                (&split, x, stop),
+                (&want.samples, &want.x, want.stop),
+                "{what} split, lane {l}"
+            );
+            stopped += want.stop.is_some() as usize;
+        }
+        match what {
+            "bench" => assert_eq!(stopped, 0),
+            "boundary" => assert!(stopped > 0 && stopped < LANES, "{stopped} stopped"),
+            _ => assert!(whole.iter().all(|r| matches!(r.stop, Some((2, _))))),
+        }
+    }
+}

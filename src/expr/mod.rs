@@ -13,4 +13,4 @@ pub mod wgsl;
 pub use ast::{Ast, BinOp, Func, Kind, Span};
 pub use graph::{Cmp, Graph, Id, Node, Unary, MAX_INT_POWER};
 pub use parse::{parse, ExprError};
-pub use tape::{Group, Instr, Op, Tape, Value};
+pub use tape::{Group, Instr, Op, Specialised, Tape, Value};

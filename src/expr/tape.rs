@@ -102,6 +102,8 @@ pub trait Value: Copy {
     fn zip(self, b: Self, f: impl Fn(f64, f64) -> f64) -> Self;
     /// `f` lane by lane on three values.
     fn zip3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> f64) -> Self;
+    /// The lanes.
+    fn lanes(&self) -> &[f64];
 }
 
 impl Value for f64 {
@@ -120,6 +122,10 @@ impl Value for f64 {
     #[inline(always)]
     fn zip3(self, b: f64, c: f64, f: impl Fn(f64, f64, f64) -> f64) -> f64 {
         f(self, b, c)
+    }
+    #[inline(always)]
+    fn lanes(&self) -> &[f64] {
+        std::slice::from_ref(self)
     }
 }
 
@@ -152,6 +158,10 @@ impl<const L: usize> Value for [f64; L] {
         }
         out
     }
+    #[inline(always)]
+    fn lanes(&self) -> &[f64] {
+        self
+    }
 }
 
 #[inline(always)]
@@ -163,7 +173,7 @@ fn truth(x: bool) -> f64 {
     }
 }
 
-#[inline]
+#[inline(always)]
 fn run<V: Value>(instrs: &[Instr], regs: &mut [V]) {
     for i in instrs {
         let a = regs[i.a as usize];
@@ -191,7 +201,115 @@ fn run<V: Value>(instrs: &[Instr], regs: &mut [V]) {
     }
 }
 
+/// The body of one group specialised to the instance registers of a set of instances
+/// ([`Tape::specialise`]): the same values with less work.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Specialised {
+    /// Instructions, in order.
+    pub body: Vec<Instr>,
+    /// Register of each output.
+    pub outputs: Vec<u32>,
+}
+
+impl Specialised {
+    /// Runs the body (after the point inputs were written); the outputs are then at the
+    /// registers `outputs`.
+    #[inline(always)]
+    pub fn run<V: Value>(&self, regs: &mut [V]) {
+        run(&self.body, regs);
+    }
+}
+
 impl Tape {
+    /// The body of `group` specialised to the instance registers in `regs` (after the
+    /// prelude): instructions whose operands are all per instance are computed now (their
+    /// results written into `regs`), `if(c, a, b)` with a condition of one truth in every
+    /// lane becomes the chosen arm (the other arm's work goes), `a || b` and `a && b` with
+    /// one operand of one truth in every lane are decided, and instructions no output needs
+    /// are dropped. Every output keeps its value bit for bit: only work whose result is not
+    /// used is skipped, and what is computed is computed by the same operations.
+    pub fn specialise<V: Value>(&self, group: usize, regs: &mut [V]) -> Specialised {
+        let n = self.registers as usize;
+        let mut known = vec![false; n];
+        for (k, &v) in self.varying.iter().enumerate() {
+            known[k] = !v;
+        }
+        for &(r, _) in &self.constants {
+            known[r as usize] = true;
+        }
+        for i in &self.prelude {
+            known[i.dst as usize] = true;
+        }
+        let truth = |known: &[bool], regs: &[V], r: u32| -> Option<bool> {
+            if !known[r as usize] {
+                return None;
+            }
+            let lanes = regs[r as usize].lanes();
+            let t = lanes[0] != 0.0;
+            lanes.iter().all(|&x| (x != 0.0) == t).then_some(t)
+        };
+        let mut alias: Vec<u32> = (0..self.registers).collect();
+        let mut body = Vec::new();
+        for i in &self.groups[group].body {
+            let ins = Instr {
+                a: alias[i.a as usize],
+                b: alias[i.b as usize],
+                c: alias[i.c as usize],
+                ..*i
+            };
+            let (ta, tb) = (truth(&known, regs, ins.a), truth(&known, regs, ins.b));
+            let decided = match ins.op {
+                Op::Select => {
+                    if let Some(t) = ta {
+                        alias[i.dst as usize] = if t { ins.b } else { ins.c };
+                        continue;
+                    }
+                    None
+                }
+                Op::Or if ta == Some(true) || tb == Some(true) => Some(1.0),
+                Op::And if ta == Some(false) || tb == Some(false) => Some(0.0),
+                _ => None,
+            };
+            if let Some(v) = decided {
+                regs[i.dst as usize] = V::splat(v);
+                known[i.dst as usize] = true;
+                continue;
+            }
+            let all_known = known[ins.a as usize]
+                && known[ins.b as usize]
+                && (ins.op != Op::Select || known[ins.c as usize]);
+            if all_known {
+                run(std::slice::from_ref(&ins), regs);
+                known[i.dst as usize] = true;
+                continue;
+            }
+            body.push(ins);
+        }
+        let outputs: Vec<u32> = self.groups[group]
+            .outputs
+            .iter()
+            .map(|&r| alias[r as usize])
+            .collect();
+        let mut need = vec![false; n];
+        for &o in &outputs {
+            need[o as usize] = true;
+        }
+        let mut kept = Vec::with_capacity(body.len());
+        for ins in body.into_iter().rev() {
+            if need[ins.dst as usize] {
+                need[ins.a as usize] = true;
+                need[ins.b as usize] = true;
+                need[ins.c as usize] = true;
+                kept.push(ins);
+            }
+        }
+        kept.reverse();
+        Specialised {
+            body: kept,
+            outputs,
+        }
+    }
+
     /// Compiles `groups` of output nodes of `graph`, whose input slots are `0..inputs`;
     /// `varying(k)` says whether slot k changes per point (state, time) or per instance.
     pub fn compile(

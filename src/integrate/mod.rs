@@ -13,7 +13,9 @@ pub mod dopri5;
 mod rk4;
 
 pub use dopri5::{Dopri5, Dopri5Stats, Tolerances};
-pub use rk4::{integrate_rk4, integrate_rk4_flow, rk4_step, rk4_step_flow, rk4_step_table};
+pub use rk4::{
+    integrate_rk4, integrate_rk4_flow, rk4_stages, rk4_step, rk4_step_flow, rk4_step_table,
+};
 
 use crate::model::{excitation, Evaluator, Maglev, State, Stop};
 use nalgebra::SVector;

@@ -1,13 +1,60 @@
 //! Classical fixed-step fourth-order Runge-Kutta (twin of `shaders/rk4.wgsl`).
 
-use super::{axpy, Fixed, Flow, Outcome, System, MAX_DIM};
+use super::{Fixed, Flow, Outcome, System, MAX_DIM};
+use crate::expr::Value;
 use crate::model::{Excitation, Maglev, State};
 use nalgebra::SVector;
 
-/// One RK4 step of size `h` from `(t, x)` into `out` (x and out of length `f.dim()`).
+/// One RK4 step of size `h` from `(t, x)` into `out` (slices of n values, for one point or
+/// for L points at once when `V = [f64; L]`), the right-hand side given by
+/// `deriv(stage, t_stage, y, dy)` for stages 0..4 at t, t + h/2, t + h/2, t + h; `work`
+/// holds 5 n values (stage buffers, allocate once).
 ///
-/// Per component: k1 = f(t, x), k2 = f(t + h/2, x + k1 h/2), k3 = f(t + h/2, x + k2 h/2),
-/// k4 = f(t + h, x + k3 h), out = x + (k1 + 2 k2 + 2 k3 + k4) (h/6), summed in that order.
+/// Per component and lane: k1 = f(t, x), k2 = f(t + h/2, x + k1 h/2),
+/// k3 = f(t + h/2, x + k2 h/2), k4 = f(t + h, x + k3 h),
+/// out = x + (k1 + 2 k2 + 2 k3 + k4) (h/6), summed in that order (the operation order of
+/// `rk4_increment` in `shaders/rk4.wgsl`, so that f64 on the GPU equals it).
+#[inline(always)]
+pub fn rk4_stages<V: Value>(
+    t: V,
+    x: &[V],
+    h: V,
+    out: &mut [V],
+    work: &mut [V],
+    mut deriv: impl FnMut(usize, V, &[V], &mut [V]),
+) {
+    let n = x.len();
+    let (k1, rest) = work[..5 * n].split_at_mut(n);
+    let (k2, rest) = rest.split_at_mut(n);
+    let (k3, rest) = rest.split_at_mut(n);
+    let (k4, y) = rest.split_at_mut(n);
+    let half = h.map(|h| 0.5 * h);
+    let t_half = t.zip(half, |t, d| t + d);
+    let axpy = |y: &mut [V], k: &[V], a: V| {
+        for ((o, &xj), &kj) in y.iter_mut().zip(x).zip(k.iter()) {
+            *o = xj.zip3(kj, a, |x, k, a| x + k * a);
+        }
+    };
+    deriv(0, t, x, k1);
+    axpy(y, k1, half);
+    deriv(1, t_half, y, k2);
+    axpy(y, k2, half);
+    deriv(2, t_half, y, k3);
+    axpy(y, k3, h);
+    deriv(3, t.zip(h, |t, h| t + h), y, k4);
+    let w = h.map(|h| h / 6.0);
+    for j in 0..n {
+        let inc = k1[j]
+            .zip(k2[j], |a, b| a + b * 2.0)
+            .zip(k3[j], |a, b| a + b * 2.0)
+            .zip(k4[j], |a, b| a + b)
+            .zip(w, |a, w| a * w);
+        out[j] = x[j].zip(inc, |x, d| x + d);
+    }
+}
+
+/// One RK4 step of size `h` from `(t, x)` into `out` (x and out of length `f.dim()`):
+/// [`rk4_stages`] on a [`Flow`].
 ///
 /// # Panics
 /// If the dimension exceeds [`MAX_DIM`] or a slice has another length.
@@ -15,32 +62,8 @@ use nalgebra::SVector;
 pub fn rk4_step_flow<F: Flow + ?Sized>(f: &mut F, t: f64, x: &[f64], h: f64, out: &mut [f64]) {
     let n = f.dim();
     assert!(n <= MAX_DIM && x.len() == n && out.len() == n);
-    let (mut k1, mut k2, mut k3, mut k4, mut y) = (
-        [0.0; MAX_DIM],
-        [0.0; MAX_DIM],
-        [0.0; MAX_DIM],
-        [0.0; MAX_DIM],
-        [0.0; MAX_DIM],
-    );
-    let (k1, k2, k3, k4, y) = (
-        &mut k1[..n],
-        &mut k2[..n],
-        &mut k3[..n],
-        &mut k4[..n],
-        &mut y[..n],
-    );
-    let half = 0.5 * h;
-    f.deriv(t, x, k1);
-    axpy(y, x, k1, half);
-    f.deriv(t + half, y, k2);
-    axpy(y, x, k2, half);
-    f.deriv(t + half, y, k3);
-    axpy(y, x, k3, h);
-    f.deriv(t + h, y, k4);
-    let w = h / 6.0;
-    for j in 0..n {
-        out[j] = x[j] + (k1[j] + k2[j] * 2.0 + k3[j] * 2.0 + k4[j]) * w;
-    }
+    let mut work = [0.0; 5 * MAX_DIM];
+    rk4_stages(t, x, h, out, &mut work, |_, ts, y, dy| f.deriv(ts, y, dy));
 }
 
 /// Integrates `steps` RK4 steps of size `h` from `(t0, x)`, with `x` updated in place,

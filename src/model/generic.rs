@@ -120,6 +120,13 @@ impl Model {
         self.def.divergence.bound
     }
 
+    /// Whether value `v` of state `j` ends an integration as [`STATUS_DIVERGED`]: it is not
+    /// finite, or the state is bounded and |v| exceeds the bound.
+    #[inline]
+    pub fn diverges(&self, j: usize, v: f64) -> bool {
+        !v.is_finite() || (self.bounded[j] && v.abs() > self.def.divergence.bound)
+    }
+
     /// The status name of `code` (`running`, `diverged`, or an event's name).
     pub fn status_name(&self, code: u32) -> &str {
         match code {
@@ -327,6 +334,11 @@ impl<'m> Evaluator<'m> {
     /// Every observable at (t, x), in declaration order.
     pub fn observe(&mut self, t: f64, x: &[f64], out: &mut [f64]) {
         let trig = self.trig(t);
+        self.observe_table(t, x, trig, out);
+    }
+
+    /// Every observable with the forcing's cos(w t), sin(w t) given (from a table).
+    pub fn observe_table(&mut self, t: f64, x: &[f64], trig: [f64; 2], out: &mut [f64]) {
         self.load(t, x, trig);
         self.run(G_OBSERVABLES, out);
     }
@@ -335,19 +347,19 @@ impl<'m> Evaluator<'m> {
     /// a bounded state beyond the bound, else 2 + k for the first event k whose condition
     /// holds, else `None`.
     pub fn stop(&mut self, t: f64, x: &[f64]) -> Option<u32> {
+        let trig = self.trig(t);
+        self.stop_table(t, x, trig)
+    }
+
+    /// [`Evaluator::stop`] with the forcing's cos(w t), sin(w t) given (from a table).
+    pub fn stop_table(&mut self, t: f64, x: &[f64], trig: [f64; 2]) -> Option<u32> {
         let m = self.model;
-        let bound = m.def.divergence.bound;
-        let diverged = x
-            .iter()
-            .zip(&m.bounded)
-            .any(|(v, &b)| !v.is_finite() || (b && v.abs() > bound));
-        if diverged {
+        if x.iter().enumerate().any(|(j, &v)| m.diverges(j, v)) {
             return Some(STATUS_DIVERGED);
         }
         if m.def.events.is_empty() {
             return None;
         }
-        let trig = self.trig(t);
         self.load(t, x, trig);
         m.tape.run(G_EVENTS, &mut self.regs);
         (0..m.def.events.len())

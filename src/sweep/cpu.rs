@@ -1,11 +1,13 @@
-//! The CPU backend of orbit sweeps: rayon over instances, f64, built on
-//! `analysis::orbit::strobe_samples` (the same protocol as `shaders/orbit.wgsl`).
+//! The CPU backend of orbit sweeps of a compiled model, f64: independent instances
+//! [`LANES`] at a time on the lanes path ([`LaneGroup`]), rayon over the lane groups;
+//! continuation on the scalar reference (`analysis::orbit::model_strobe`, the same protocol
+//! as `shaders/orbit.wgsl`, which the lanes path equals bit for bit).
 
+use super::lanes::{LaneGroup, LANES};
 use super::{auto_range, bin_index, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
-use crate::analysis::orbit::{strobe_samples, Strobe};
+use crate::analysis::orbit::{model_strobe, sample_period, trig_table, ModelOrbit};
 use crate::error::Result;
-use crate::integrate::Outcome;
-use crate::model::{param_index, Maglev, State, Stop};
+use crate::model::{Model, STATUS_DIVERGED};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -99,52 +101,68 @@ struct Job<'a> {
     sweep: &'a Sweep,
     measure: &'a OrbitMeasure,
     progress: &'a Progress,
-    c0: usize,
+    model: &'static Model,
+    /// Parameter values of each column, in the model's order.
+    columns: Vec<Vec<f64>>,
+    /// RK4 step of each column.
+    h: Vec<f64>,
+    /// Initial states of each column.
+    x0: Vec<Vec<f64>>,
+    /// Index of the sampled observable.
+    obs: usize,
+    table: Vec<[f64; 2]>,
     n: u32,
     pilot: u32,
     tail_from: u32,
 }
 
+/// One instance's record between the two passes.
+struct Part {
+    acc: Acc,
+    obs: Vec<f64>,
+    x: Vec<f64>,
+}
+
 impl<'a> Job<'a> {
     fn new(sweep: &'a Sweep, measure: &'a OrbitMeasure, progress: &'a Progress) -> Result<Job<'a>> {
         let s = &measure.strobe;
+        let model = sweep.variant.model();
+        let columns: Vec<Vec<f64>> = (0..sweep.x.steps)
+            .map(|c| sweep.params(c).values_for(model))
+            .collect();
+        let h = columns
+            .iter()
+            .map(|v| Ok(sample_period(&model.evaluator(v), 0.0)? / s.steps_per_period as f64))
+            .collect::<Result<_>>()?;
         Ok(Job {
             sweep,
             measure,
             progress,
-            c0: param_index("c0")?,
+            model,
+            columns,
+            h,
+            x0: sweep
+                .x0
+                .states()
+                .iter()
+                .map(|x| x.as_slice().to_vec())
+                .collect(),
+            obs: model.observable_index(measure.observable.name())?,
+            table: trig_table(s.steps_per_period, model.is_forced()),
             n: s.steps_per_period,
             pilot: measure.pilot(),
             tail_from: s.samples - measure.tail,
         })
     }
 
-    fn model(&self, col: u32) -> (Maglev, f64) {
-        let p = self.sweep.params(col);
-        (Maglev::new(self.sweep.variant, &p), p.values[self.c0])
-    }
-
-    fn strobe(&self, transient_periods: u32, samples: u32) -> Strobe {
-        Strobe {
-            steps_per_period: self.n,
-            transient_periods,
-            samples,
-        }
-    }
-
-    /// Status after `strobe_samples`: periods are counted from `offset`.
-    fn status(&self, m: &Maglev, outcome: Outcome, offset: u32) -> Option<Status> {
-        match outcome {
-            Outcome::Completed => None,
-            Outcome::Stopped { stop, t } => {
-                // t = p T + (k + 1) h with 0 <= k < N: p is recovered robustly below.
-                let p = (t / m.c.period() - 0.5 / self.n as f64).floor() as u32 + offset;
-                Some(match stop {
-                    Stop::Diverged => Status::Diverged { period: p },
-                    Stop::Contact => Status::Contact { period: p },
-                })
-            }
-        }
+    /// The sweep status of a stop (code, global period).
+    fn status(stop: Option<(u32, u32)>) -> Option<Status> {
+        // Every event of a model reads as `Contact` (the maglev models' one event), as on
+        // the GPU.
+        stop.map(|(code, period)| match code {
+            STATUS_DIVERGED => Status::Diverged { period },
+            _ => Status::Contact { period },
+        })
     }
 
     fn total_steps(&self) -> u64 {
@@ -160,93 +178,158 @@ impl<'a> Job<'a> {
             .unwrap_or_else(|| auto_range(pilots.into_iter().flatten()))
     }
 
-    /// Every instance on its own: transient and pilot samples, the range, then the rest.
+    /// Runs the instances `first..first + LANES` (the last one repeated past the end) from
+    /// `start(i)` over `periods` = (first period, transient, samples); lanes for which
+    /// `skip(i)` holds are frozen at once.
+    fn lanes<'x>(
+        &self,
+        first: usize,
+        start: impl Fn(usize) -> &'x [f64],
+        skip: impl Fn(usize) -> bool,
+        periods: (u32, u32, u32),
+    ) -> [ModelOrbit; LANES] {
+        let ics = self.x0.len();
+        let last = self.sweep.instances() - 1;
+        let at = |l: usize| (first + l).min(last);
+        let col = |l: usize| at(l) / ics;
+        let mut g = LaneGroup::new(
+            self.model,
+            std::array::from_fn(|l| self.columns[col(l)].as_slice()),
+            std::array::from_fn(|l| self.h[col(l)]),
+            std::array::from_fn(|l| start(at(l))),
+        );
+        for l in 0..LANES {
+            if first + l > last || skip(first + l) {
+                g.freeze(l);
+            }
+        }
+        g.run(&self.table, periods, self.obs)
+    }
+
+    /// Every instance on its own: transient and pilot samples, the range, then the rest;
+    /// LANES instances at a time, rayon over the lane groups.
     fn independent(&self) -> Result<OrbitResult> {
-        let ics = self.sweep.x0.states();
+        let ics = self.x0.len();
+        let total = self.sweep.instances();
         let s = self.measure.strobe;
         let bar = self.progress.bar(self.total_steps(), "cpu");
         let pilot = self.pilot;
+        let groups = total.div_ceil(LANES);
+        let width = |c: usize| LANES.min(total - c * LANES) as u64;
         // Pass A: transient + pilot samples (skipped when the range is given).
-        let pass_a: Vec<Option<(Acc, Vec<f64>, State)>> = (0..self.sweep.instances())
+        let pass_a: Vec<Option<Vec<Part>>> = (0..groups)
             .into_par_iter()
-            .map(|i| {
+            .map(|c| {
                 if self.progress.cancelled() {
                     return None;
                 }
-                let (col, x0) = ((i / ics.len()) as u32, ics[i % ics.len()]);
-                let mut acc = Acc::default();
+                let first = c * LANES;
+                let parts = (first..(first + LANES).min(total)).map(|i| Part {
+                    acc: Acc::default(),
+                    obs: Vec::new(),
+                    x: self.x0[i % ics].clone(),
+                });
                 if pilot == 0 {
-                    return Some((acc, Vec::new(), x0));
+                    return Some(parts.collect());
                 }
-                let (m, c0) = self.model(col);
-                let (samples, outcome) =
-                    strobe_samples(&m, x0, &self.strobe(s.transient_periods, pilot));
-                let obs: Vec<f64> = samples
-                    .iter()
-                    .map(|x| self.measure.observable.value(c0, x))
+                let runs = self.lanes(
+                    first,
+                    |i| self.x0[i % ics].as_slice(),
+                    |_| false,
+                    (0, s.transient_periods, pilot),
+                );
+                let parts = parts
+                    .zip(runs)
+                    .map(|(mut part, run)| {
+                        run.samples
+                            .iter()
+                            .for_each(|&y| part.acc.push(y, self.tail_from));
+                        part.acc.status = Self::status(run.stop);
+                        if let Some(st) = part.acc.status {
+                            part.acc.steps = self.stopped_steps(st);
+                        }
+                        part.obs = run.samples;
+                        part.x = run.x;
+                        part
+                    })
                     .collect();
-                obs.iter().for_each(|&y| acc.push(y, self.tail_from));
-                acc.status = self.status(&m, outcome, 0);
-                let last = samples.last().copied().unwrap_or(x0);
-                if let Some(st) = acc.status {
-                    acc.steps = self.stopped_steps(st);
-                }
-                bar.inc(self.n as u64 * (s.transient_periods + pilot) as u64);
-                Some((acc, obs, last))
+                bar.inc(self.n as u64 * (s.transient_periods + pilot) as u64 * width(c));
+                Some(parts)
             })
             .collect();
         self.progress.check()?;
-        let pass_a: Vec<(Acc, Vec<f64>, State)> = pass_a.into_iter().flatten().collect();
+        let pass_a: Vec<Part> = pass_a.into_iter().flatten().flatten().collect();
         // The range from the pilot samples of the instances still running after them.
         let range = self.range(
             pass_a
                 .iter()
-                .filter(|(a, _, _)| a.status.is_none())
-                .map(|(a, _, _)| a.extent),
+                .filter(|p| p.acc.status.is_none())
+                .map(|p| p.acc.extent),
         );
         let hist = Histogram::new(range, self.measure.bins, self.sweep.x.steps);
         // Pass B: the remaining samples; then the pilot and the remaining samples are binned
         // if the instance completed (samples of stopped instances are never drawn).
-        let accs: Vec<Option<Acc>> = pass_a
+        let (transient, offset) = if pilot == 0 {
+            (s.transient_periods, 0)
+        } else {
+            (0, s.transient_periods + pilot)
+        };
+        let pass_a = &pass_a;
+        let accs: Vec<Option<Vec<Acc>>> = (0..groups)
             .into_par_iter()
-            .enumerate()
-            .map(|(i, (mut acc, obs, start))| {
+            .map(|c| {
                 if self.progress.cancelled() {
                     return None;
                 }
-                let col = (i / ics.len()) as u32;
-                if acc.status.is_some() {
-                    return Some(acc);
-                }
-                if s.samples == pilot {
-                    acc.out_of_range = hist.add_all(col, &obs);
-                    return Some(acc);
-                }
-                let (m, c0) = self.model(col);
-                let (transient, offset) = if pilot == 0 {
-                    (s.transient_periods, 0)
-                } else {
-                    (0, s.transient_periods + pilot)
+                let first = c * LANES;
+                let parts = &pass_a[first..(first + LANES).min(total)];
+                let bin = |i: usize, part: &Part, rest: &[f64]| {
+                    let col = (i / ics) as u32;
+                    hist.add_all(col, &part.obs) + hist.add_all(col, rest)
                 };
-                let (samples, outcome) =
-                    strobe_samples(&m, start, &self.strobe(transient, s.samples - pilot));
-                let rest: Vec<f64> = samples
-                    .iter()
-                    .map(|x| self.measure.observable.value(c0, x))
-                    .collect();
-                rest.iter().for_each(|&y| acc.push(y, self.tail_from));
-                acc.status = self.status(&m, outcome, offset);
-                match acc.status {
-                    Some(st) => acc.steps = self.stopped_steps(st),
-                    None => acc.out_of_range = hist.add_all(col, &obs) + hist.add_all(col, &rest),
+                if s.samples == pilot || parts.iter().all(|p| p.acc.status.is_some()) {
+                    let accs = parts.iter().enumerate().map(|(l, p)| {
+                        let mut acc = p.acc.clone();
+                        if acc.status.is_none() {
+                            acc.out_of_range = bin(first + l, p, &[]);
+                        }
+                        acc
+                    });
+                    return Some(accs.collect());
                 }
-                bar.inc(self.n as u64 * (transient + s.samples - pilot) as u64);
-                Some(acc)
+                let runs = self.lanes(
+                    first,
+                    |i| pass_a[i].x.as_slice(),
+                    |i| pass_a[i].acc.status.is_some(),
+                    (offset, transient, s.samples - pilot),
+                );
+                let accs = parts
+                    .iter()
+                    .zip(runs)
+                    .enumerate()
+                    .map(|(l, (p, run))| {
+                        let mut acc = p.acc.clone();
+                        if acc.status.is_some() {
+                            return acc;
+                        }
+                        run.samples
+                            .iter()
+                            .for_each(|&y| acc.push(y, self.tail_from));
+                        acc.status = Self::status(run.stop);
+                        match acc.status {
+                            Some(st) => acc.steps = self.stopped_steps(st),
+                            None => acc.out_of_range = bin(first + l, p, &run.samples),
+                        }
+                        acc
+                    })
+                    .collect();
+                bar.inc(self.n as u64 * (transient + s.samples - pilot) as u64 * width(c));
+                Some(accs)
             })
             .collect();
         bar.finish_and_clear();
         self.progress.check()?;
-        Ok(self.finish(accs.into_iter().flatten().collect(), hist, None))
+        Ok(self.finish(accs.into_iter().flatten().flatten().collect(), hist, None))
     }
 
     fn stopped_steps(&self, st: Status) -> u64 {
@@ -259,37 +342,45 @@ impl<'a> Job<'a> {
     }
 
     /// Continuation: the upward and the downward sweep, each column starting from the last
-    /// state of the previous one (from rest at the start and after a stop).
+    /// state of the previous one (from rest at the start and after a stop); the scalar
+    /// reference path, one column after the other.
     fn continuation(&self) -> Result<OrbitResult> {
         let cols = self.sweep.x.steps;
         let s = self.measure.strobe;
         let bar = self.progress.bar(self.total_steps(), "cpu continuation");
+        let rest = vec![0.0; self.model.n_states()];
         let run = |order: Vec<u32>| -> Vec<(Acc, Vec<f64>)> {
             let mut out = vec![(Acc::default(), Vec::new()); cols as usize];
-            let mut x = State::zeros();
+            let mut x = rest.clone();
             for col in order {
                 if self.progress.cancelled() {
                     break;
                 }
-                let (m, c0) = self.model(col);
-                let (samples, outcome) =
-                    strobe_samples(&m, x, &self.strobe(s.transient_periods, s.samples));
+                let c = col as usize;
+                let mut ev = self.model.evaluator(&self.columns[c]);
+                let orbit = model_strobe(
+                    &mut ev,
+                    &x,
+                    self.h[c],
+                    &self.table,
+                    (0, s.transient_periods, s.samples),
+                    self.obs,
+                );
                 let mut acc = Acc::default();
-                let obs: Vec<f64> = samples
+                orbit
+                    .samples
                     .iter()
-                    .map(|x| self.measure.observable.value(c0, x))
-                    .collect();
-                obs.iter().for_each(|&y| acc.push(y, self.tail_from));
-                acc.status = self.status(&m, outcome, 0);
+                    .for_each(|&y| acc.push(y, self.tail_from));
+                acc.status = Self::status(orbit.stop);
                 x = match acc.status {
-                    None => *samples.last().unwrap_or(&State::zeros()),
+                    None => orbit.x,
                     Some(st) => {
                         acc.steps = self.stopped_steps(st);
-                        State::zeros()
+                        rest.clone()
                     }
                 };
                 bar.inc(self.n as u64 * (s.transient_periods + s.samples) as u64);
-                out[col as usize] = (acc, obs);
+                out[c] = (acc, orbit.samples);
             }
             out
         };

@@ -2,6 +2,7 @@
 //! the result, and the CPU backend (`cpu`); the GPU backend is `gpu::orbit`.
 
 pub mod cpu;
+pub mod lanes;
 mod measure;
 mod progress;
 mod result;

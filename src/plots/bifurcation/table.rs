@@ -1,7 +1,7 @@
 //! The per-column table of a bifurcation diagram and the `--points` dump.
 
 use super::spec::{Spec, MAX_POINTS};
-use crate::analysis::orbit::strobe_samples;
+use crate::analysis::orbit::{model_periods, sample_period, trig_table};
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::{State, PARAMS};
@@ -150,22 +150,38 @@ pub(super) fn check_points(sweep: &Sweep, m: &OrbitMeasure) -> Result<()> {
 }
 
 /// Every stroboscopic state of every instance on the CPU in f64: the samples
-/// `sweep::cpu::run_orbits` takes (the same `strobe_samples`), recomputed.
+/// `sweep::cpu::run_orbits` takes (the same `model_periods` on the model file), recomputed.
 pub(super) fn cpu_points(
     sweep: &Sweep,
     m: &OrbitMeasure,
     ctx: &RunContext,
 ) -> Result<Vec<Vec<State>>> {
     let ics = sweep.x0.states();
+    let model = sweep.variant.model();
+    let s = &m.strobe;
+    let table = trig_table(s.steps_per_period, model.is_forced());
+    let columns: Vec<(Vec<f64>, f64)> = (0..sweep.x.steps)
+        .map(|c| {
+            let values = sweep.params(c).values_for(model);
+            let h = sample_period(&model.evaluator(&values), 0.0)? / s.steps_per_period as f64;
+            Ok((values, h))
+        })
+        .collect::<Result<_>>()?;
     let states: Vec<Vec<State>> = (0..sweep.instances())
         .into_par_iter()
         .map(|i| {
             if ctx.cancel.load(std::sync::atomic::Ordering::Relaxed) {
                 return Vec::new();
             }
-            let (col, ic) = ((i / ics.len()) as u32, i % ics.len());
-            let model = crate::model::Maglev::new(sweep.variant, &sweep.params(col));
-            strobe_samples(&model, ics[ic], &m.strobe).0
+            let (values, h) = &columns[i / ics.len()];
+            let mut ev = model.evaluator(values);
+            let mut out = Vec::with_capacity(s.samples as usize);
+            let periods = (0, s.transient_periods, s.samples);
+            let x0 = ics[i % ics.len()];
+            model_periods(&mut ev, x0.as_slice(), *h, &table, periods, |_, _, x| {
+                out.push(State::from_column_slice(x))
+            });
+            out
         })
         .collect();
     if ctx.cancel.load(std::sync::atomic::Ordering::Relaxed) {
