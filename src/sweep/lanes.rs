@@ -219,9 +219,9 @@ impl<'m> LaneGroup<'m> {
                     },
                 );
                 let codes = self.stop_codes(t.zip(h, |t, h| t + h), trig[2]);
-                for l in 0..LANES {
-                    if self.stop[l].is_none() && codes[l] != STATUS_RUNNING {
-                        self.stop[l] = Some((codes[l], p));
+                for (stop, &code) in self.stop.iter_mut().zip(&codes) {
+                    if stop.is_none() && code != STATUS_RUNNING {
+                        *stop = Some((code, p));
                     }
                 }
                 for (xj, nj) in self.x.iter_mut().zip(&self.next) {
