@@ -131,17 +131,21 @@ else
     failed=1
 fi
 
-# 3. bench --json.
-t=$(now)
-if "$bin" bench --json "${bench_args[@]}" "${budget[@]}" >"$out/bench.json" 2>"$out/bench.log"; then
-    # The first rate of `sweep.rates` is the GPU's, the second the CPU's (all threads).
-    rates="$(grep '"instance_steps_per_s"' "$out/bench.json" | head -2 |
-        awk '{ gsub(",", "", $2); printf "%s%.3e", (NR > 1 ? " / " : ""), $2 }')"
-    row bench "${bench_args[*]:0:4}" ok "$(since "$t")" "steps/s gpu / cpu: $rates"
-else
-    row bench "${bench_args[*]:0:4}" FAIL "$(since "$t")" "see $out/bench.log"
-    failed=1
-fi
+# 3. bench --json, the GPU in each precision (bench-f32.json, bench-f64.json).
+for p in f32 f64; do
+    t=$(now)
+    json="$out/bench-$p.json"
+    if "$bin" bench --json --precision "$p" "${bench_args[@]}" "${budget[@]}" >"$json" \
+        2>"$out/bench-$p.log"; then
+        # The first rate of `sweep.rates` is the GPU's, the second the CPU's (all threads).
+        rates="$(grep '"instance_steps_per_s"' "$json" | head -2 |
+            awk '{ gsub(",", "", $2); printf "%s%.3e", (NR > 1 ? " / " : ""), $2 }')"
+        row "bench-$p" "${bench_args[*]:0:4}" ok "$(since "$t")" "steps/s gpu $p / cpu f64: $rates"
+    else
+        row "bench-$p" "${bench_args[*]:0:4}" FAIL "$(since "$t")" "see $out/bench-$p.log"
+        failed=1
+    fi
+done
 
 # 4. The kp diagram and 5. the Lyapunov map.
 # The detail of a scene's row: its work and wall rate (diagram) or its cell counts (map).

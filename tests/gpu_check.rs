@@ -34,7 +34,13 @@ fn gpu_check_small_is_green_on_the_software_adapter() {
     let _ = std::fs::remove_dir_all(&out);
     let (code, table) = run_small(env!("CARGO_BIN_EXE_maglev-bif"), &out);
     assert_eq!(code, Some(0), "{table}");
-    for step in ["parity-points", "bench", "kp-diagram", "lyapunov-map"] {
+    for step in [
+        "parity-points",
+        "bench-f32",
+        "bench-f64",
+        "kp-diagram",
+        "lyapunov-map",
+    ] {
         let line = table.lines().find(|l| l.starts_with(step)).unwrap_or("");
         assert!(line.contains("| ok "), "{step}: {table}");
     }
