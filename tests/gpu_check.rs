@@ -45,11 +45,11 @@ fn gpu_check_small_is_green_on_the_software_adapter() {
         assert!(line.contains("| ok "), "{step}: {table}");
     }
     assert!(table.contains("llvmpipe"), "{table}");
-    let json = std::fs::read_to_string(out.join("bench.json")).unwrap();
-    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert!(j["sweep"]["rates"]
-        .as_array()
-        .is_some_and(|r| !r.is_empty()));
+    for p in ["f32", "f64"] {
+        let json = std::fs::read_to_string(out.join(format!("bench-{p}.json"))).unwrap();
+        let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(j["sweep"]["rates"][0]["precision"], p);
+    }
     std::fs::remove_dir_all(&out).unwrap();
 }
 
