@@ -34,16 +34,22 @@ fn gpu_check_small_is_green_on_the_software_adapter() {
     let _ = std::fs::remove_dir_all(&out);
     let (code, table) = run_small(env!("CARGO_BIN_EXE_maglev-bif"), &out);
     assert_eq!(code, Some(0), "{table}");
-    for step in ["parity-points", "bench", "kp-diagram", "lyapunov-map"] {
+    for step in [
+        "parity-points",
+        "bench-f32",
+        "bench-f64",
+        "kp-diagram",
+        "lyapunov-map",
+    ] {
         let line = table.lines().find(|l| l.starts_with(step)).unwrap_or("");
         assert!(line.contains("| ok "), "{step}: {table}");
     }
     assert!(table.contains("llvmpipe"), "{table}");
-    let json = std::fs::read_to_string(out.join("bench.json")).unwrap();
-    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert!(j["sweep"]["rates"]
-        .as_array()
-        .is_some_and(|r| !r.is_empty()));
+    for p in ["f32", "f64"] {
+        let json = std::fs::read_to_string(out.join(format!("bench-{p}.json"))).unwrap();
+        let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(j["sweep"]["rates"][0]["precision"], p);
+    }
     std::fs::remove_dir_all(&out).unwrap();
 }
 
