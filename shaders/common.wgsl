@@ -26,6 +26,9 @@ struct Header {
     step_begin: u32,
     step_end: u32,
     mode: u32,
+    axis_first: u32,
+    axis_full: u32,
+    pad: vec2<u32>,
 }
 
 // Per-instance progress; must match `Track` in src/gpu/layout.rs.

@@ -28,13 +28,14 @@
 // invocations read the same entry; ~20 % faster than a storage array on lavapipe).
 @group(0) @binding(8) var<uniform> table: array<vec4<real>, TABLE_LEN>;
 
-// Coefficients of a column: the SI parameters with the swept one replaced.
+// Coefficients of column `col` of this run (column axis_first + col of the whole axis): the
+// SI parameters with the swept one replaced.
 fn column_coeffs(col: u32) -> Coeffs {
     var v: array<real, NP>;
     for (var i = 0u; i < NP; i++) {
         v[i] = consts[i];
     }
-    v[hd.param] = axis_value(consts[R_X_LO], consts[R_X_HI], col, hd.columns);
+    v[hd.param] = axis_value(consts[R_X_LO], consts[R_X_HI], hd.axis_first + col, hd.axis_full);
     return coeffs_from_params(v, hd.i0_given != 0u, consts[R_I0], consts[R_MU0]);
 }
 

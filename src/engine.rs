@@ -125,3 +125,40 @@ impl Engine {
         }
     }
 }
+
+/// What ran a sweep, for provenance and figure text (kept with the chunks of a sharded run,
+/// so that `merge` writes what a single run writes).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Ran {
+    /// [`Engine::describe`].
+    pub engine: String,
+    /// "f32" or "f64".
+    pub precision: String,
+}
+
+impl Ran {
+    /// "GPU f32", "GPU f64" or "CPU f64".
+    pub fn short(&self) -> String {
+        match self.engine.starts_with("gpu") {
+            true => format!("GPU {}", self.precision),
+            false => "CPU f64".into(),
+        }
+    }
+}
+
+impl Engine {
+    /// The description and precision of this engine.
+    pub fn ran(&self) -> Ran {
+        let precision = match self {
+            Engine::Gpu {
+                precision: Precision::F32,
+                ..
+            } => "f32",
+            _ => "f64",
+        };
+        Ran {
+            engine: self.describe(),
+            precision: precision.into(),
+        }
+    }
+}

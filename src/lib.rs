@@ -39,6 +39,7 @@ pub mod output;
 pub mod plots;
 pub mod render;
 pub mod scene;
+pub mod shard;
 pub mod sweep;
 
 pub use error::{Error, Result};

@@ -26,12 +26,7 @@ fn kp_sweep(lo: f64, hi: f64, steps: u32, x0: X0) -> Sweep {
     Sweep {
         variant: Variant::Linearized,
         base: Params::default(),
-        x: Axis {
-            param: param_index("kp").unwrap(),
-            lo,
-            hi,
-            steps,
-        },
+        x: Axis::new(param_index("kp").unwrap(), lo, hi, steps),
         x0,
     }
 }

@@ -56,12 +56,7 @@ fn chaotic_sweep() -> (Sweep, OrbitMeasure) {
     let sweep = Sweep {
         variant: Variant::Linearized,
         base: Params::default(),
-        x: Axis {
-            param: param_index("kp").unwrap(),
-            lo: 4000.0,
-            hi: 5500.0,
-            steps: 8,
-        },
+        x: Axis::new(param_index("kp").unwrap(), 4000.0, 5500.0, 8),
         x0: X0::Rest,
     };
     let measure = OrbitMeasure {

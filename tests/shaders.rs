@@ -171,6 +171,9 @@ fn header_and_track_layouts_match_rust() {
         ("step_begin", std::mem::offset_of!(Header, step_begin)),
         ("step_end", std::mem::offset_of!(Header, step_end)),
         ("mode", std::mem::offset_of!(Header, mode)),
+        ("axis_first", std::mem::offset_of!(Header, axis_first)),
+        ("axis_full", std::mem::offset_of!(Header, axis_full)),
+        ("pad", std::mem::offset_of!(Header, pad)),
     ];
     let wgsl: Vec<(&str, usize)> = members
         .iter()

@@ -8,12 +8,7 @@ use maglev_bif::sweep::{Axis, Observable, OrbitMeasure, OrbitResult, Progress, S
 use maglev_bif::Error;
 
 fn kp_axis(lo: f64, hi: f64, steps: u32) -> Axis {
-    Axis {
-        param: param_index("kp").unwrap(),
-        lo,
-        hi,
-        steps,
-    }
+    Axis::new(param_index("kp").unwrap(), lo, hi, steps)
 }
 
 fn sweep(x: Axis, x0: X0) -> Sweep {

@@ -21,6 +21,7 @@ mod model_wgsl;
 mod reference;
 mod reliability;
 mod render;
+mod scale;
 mod scenes;
 mod shaders;
 mod stability;

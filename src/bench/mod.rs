@@ -42,12 +42,7 @@ impl BenchSize {
         let sweep = Sweep {
             variant: Variant::Linearized,
             base: Params::default(),
-            x: Axis {
-                param: param_index("kp")?,
-                lo: 7700.0,
-                hi: 13000.0,
-                steps: self.columns,
-            },
+            x: Axis::new(param_index("kp")?, 7700.0, 13000.0, self.columns),
             x0: X0::Rest,
         };
         let measure = OrbitMeasure {

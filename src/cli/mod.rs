@@ -2,6 +2,7 @@
 //! prints the error chain and maps user errors to exit code 2.
 
 mod bench;
+mod dry_run;
 mod lyapunov;
 mod models;
 mod params;
@@ -32,6 +33,9 @@ pub enum Command {
     /// Render scene files to PNG (and/or SVG, PDF) + CSV + resolved scene (no SCENE: the
     /// embedded default).
     Render(RenderArgs),
+    /// Join the shards that `render --shard I/N` wrote into the figure and data of a single
+    /// run (exit 2 naming every missing, corrupt or foreign shard).
+    Merge(MergeArgs),
     /// Linear stability of the equilibrium (docs/maglev.md): characteristic coefficients,
     /// Hurwitz determinants, eigenvalues, verdict, kd_crit and the Hopf frequency.
     Stability(StabilityArgs),
@@ -114,9 +118,53 @@ pub struct RenderArgs {
     /// Hide progress bars and the summary lines.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Seconds between two progress lines when stderr is not a terminal (a log file, a
+    /// batch job): percent, instance-steps/s and ETA, then a summary line. A terminal
+    /// shows a bar instead.
+    #[arg(long, value_name = "SECONDS", default_value_t = crate::sweep::progress::DEFAULT_LOG_INTERVAL, value_parser = positive_seconds)]
+    pub progress_interval: f64,
+    /// Compute only part I of N of each scene's sweep (columns of a diagram, cells of a
+    /// map) into `<out>/<output>.shards/`, for `maglev-bif merge` to join. Without it, a Slurm
+    /// array task takes its part from SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN of
+    /// SLURM_ARRAY_TASK_COUNT, a Kubernetes indexed job from JOB_COMPLETION_INDEX of
+    /// --shard-count.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// The number of parts where the scheduler does not say it (Kubernetes), or overriding
+    /// SLURM_ARRAY_TASK_COUNT.
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<u32>,
+    /// Instance-steps per checkpointed chunk of a long sweep: a run interrupted (Ctrl-C,
+    /// SIGTERM, SIGKILL) and started again with the same command reuses the chunks it had
+    /// completed, kept in `<out>/.<output>.resume/` until the set is written.
+    #[arg(long, value_name = "STEPS", default_value_t = crate::shard::DEFAULT_CHUNK_STEPS)]
+    pub chunk_steps: f64,
+    /// Print each scene's cost (instance-steps, peak memory, output size) and its estimated
+    /// time on the chosen backend from a short calibration run, with the shards needed for
+    /// --target-time; compute and write nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Wall time per shard that --dry-run sizes the shard count for, in seconds (or with a
+    /// unit: 90s, 30min, 2h).
+    #[arg(long, value_name = "TIME", default_value = "1h", value_parser = duration_seconds)]
+    pub target_time: f64,
     /// Work budget.
     #[command(flatten)]
     pub budget: BudgetArgs,
+}
+
+/// Arguments of `merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The `--out` folder of the shards (holding `<output>.shards/` folders) or one
+    /// `<output>.shards` folder.
+    pub dir: PathBuf,
+    /// Where the merged output set goes (default: the folder holding the shards).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Hide the summary lines.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// The work budget flags of `render`, `lyapunov` and `bench`.
@@ -130,6 +178,30 @@ pub struct BudgetArgs {
     /// Run whatever the work (memory is still checked against the machine's).
     #[arg(long)]
     pub yes: bool,
+}
+
+/// Reads a duration: seconds, or a number with the unit s, min or h.
+pub(crate) fn duration_seconds(text: &str) -> std::result::Result<f64, String> {
+    let t = text.trim();
+    let (num, unit) = match t.find(|c: char| c.is_ascii_alphabetic()) {
+        Some(i) => t.split_at(i),
+        None => (t, "s"),
+    };
+    let scale = match unit.trim() {
+        "s" => 1.0,
+        "min" | "m" => 60.0,
+        "h" => 3600.0,
+        _ => return Err(format!("'{text}': the unit must be s, min or h")),
+    };
+    positive_seconds(num).map(|v| v * scale)
+}
+
+/// Reads a positive, finite number of seconds.
+pub(crate) fn positive_seconds(text: &str) -> std::result::Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("'{text}' is not a positive number of seconds")),
+    }
 }
 
 /// Reads a count written as an integer or in exponent form (`1e5`), for the help texts'
@@ -193,6 +265,7 @@ pub fn exit_code(e: &Error) -> i32 {
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Render(args) => render::run(&args),
+        Command::Merge(args) => render::merge(&args),
         Command::Stability(args) => {
             let params = crate::scene::params_from_assignments(&args.set)?;
             let report = crate::analysis::stability::analyze(&params)?;

@@ -1,14 +1,14 @@
 //! `maglev-bif render`: scene -> figure -> PNG/SVG/PDF + CSV + resolved scene, written as
 //! one output set.
 
-use super::RenderArgs;
+use super::{MergeArgs, RenderArgs};
 use crate::cancel::checkpoint;
 use crate::error::{Error, Result};
 use crate::plots::{build, RunContext};
 use crate::render::{self, Figure, Rasters};
 use crate::scene::{resolved_toml, Format, Scene};
+use crate::shard::Part;
 use std::collections::HashMap;
-use std::io::IsTerminal;
 use std::path::Path;
 
 /// Renders every scene of `args` (or the embedded default).
@@ -19,13 +19,21 @@ use std::path::Path;
 /// written as one output set; an interruption stops at the next checkpoint, so the scene in
 /// progress writes nothing and later scenes do not run (sets committed before stay).
 pub fn run(args: &RenderArgs) -> Result<()> {
+    crate::sweep::progress::set_log_interval(args.progress_interval);
     let ctx = RunContext {
         backend: args.backend,
         precision: args.precision,
         adapter: args.adapter.clone(),
-        progress: !args.quiet && std::io::stderr().is_terminal(),
+        progress: !args.quiet,
         points: args.points,
         cancel: super::signals::cancel_flag(),
+        resume: Some(args.out.clone()),
+        chunk_steps: Some(args.chunk_steps),
+    };
+    crate::model::check_range("--chunk-steps", args.chunk_steps, 1e3, 1e18)?;
+    let part = match &args.shard {
+        Some(text) => Some(Part::parse(text)?),
+        None => Part::from_env(|k| std::env::var(k).ok(), args.shard_count)?,
     };
     let paths: Vec<Option<&Path>> = if args.scenes.is_empty() {
         vec![None]
@@ -38,9 +46,15 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .map(|p| Scene::load(*p, &args.set))
         .collect::<Result<_>>()?;
     check_unique_stems(&scenes, &paths)?;
+    if args.dry_run {
+        return super::dry_run::print(&scenes, &ctx, args, part);
+    }
     let budget = args.budget.budget()?;
     for scene in &scenes {
-        let cost = crate::budget::scene_cost(scene, args.points);
+        let mut cost = crate::budget::scene_cost(scene, args.points);
+        if let Some(p) = part {
+            cost.instance_steps /= p.count as f64;
+        }
         budget.check(&format!("scene \"{}\"", scene.output), &cost)?;
     }
     check_out_folder(&args.out)?;
@@ -61,7 +75,18 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                 }
             }
         }
-        let written = render_scene(&scene, &ctx, args)?;
+        let written = match part {
+            Some(p) => {
+                let path = crate::shard::run_part(&scene, &ctx, p, &args.out);
+                crate::sweep::progress::finish_logs();
+                vec![path?.display().to_string()]
+            }
+            None => {
+                let written = render_scene(&scene, &ctx, args)?;
+                let _ = std::fs::remove_dir_all(crate::shard::resume_dir(&args.out, &scene.output));
+                written
+            }
+        };
         if !args.quiet {
             println!("{}", written.join(", "));
         }
@@ -113,7 +138,57 @@ fn check_out_folder(out: &Path) -> Result<()> {
 /// Builds, draws and writes one scene; returns the written paths. The cancel flag is
 /// checked after each phase and before each file is written.
 fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Vec<String>> {
-    let rendered = build(scene, ctx)?;
+    let rendered = build(scene, ctx);
+    crate::sweep::progress::finish_logs();
+    let rendered = rendered?;
+    write_rendered(scene, &rendered, ctx, &args.out, args.quiet)
+}
+
+/// `maglev-bif merge DIR`: every shard folder under `dir`, checked and joined, written as
+/// the output set a single run writes.
+pub fn merge(args: &MergeArgs) -> Result<()> {
+    let dirs = crate::shard::merge::shard_dirs(&args.dir);
+    if dirs.is_empty() {
+        return Err(Error::invalid(
+            "merge",
+            format!(
+                "no shards in '{}' (expected <output>.shards folders written by render --shard)",
+                args.dir.display()
+            ),
+        ));
+    }
+    let out = match &args.out {
+        Some(o) => o.clone(),
+        None if args.dir.extension().is_some_and(|e| e == "shards") => args
+            .dir
+            .parent()
+            .map_or_else(|| ".".into(), Path::to_path_buf),
+        None => args.dir.clone(),
+    };
+    check_out_folder(&out)?;
+    let ctx = RunContext {
+        cancel: super::signals::cancel_flag(),
+        ..RunContext::default()
+    };
+    for dir in dirs {
+        checkpoint(&ctx.cancel, "scene")?;
+        let (scene, rendered) = crate::shard::merge::merge(&dir)?;
+        let written = write_rendered(&scene, &rendered, &ctx, &out, args.quiet)?;
+        if !args.quiet {
+            println!("{}", written.join(", "));
+        }
+    }
+    Ok(())
+}
+
+/// Writes the figure, data and resolved scene of `rendered` as one output set in `out`.
+fn write_rendered(
+    scene: &Scene,
+    rendered: &crate::plots::Rendered,
+    ctx: &RunContext,
+    out: &Path,
+    quiet: bool,
+) -> Result<Vec<String>> {
     checkpoint(&ctx.cancel, "sweep")?;
     let mut provenance = vec![("backend_used".to_string(), describe_backend(scene))];
     provenance.extend(rendered.provenance.iter().cloned());
@@ -121,7 +196,7 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
     let software = concat!("maglev-bif ", env!("CARGO_PKG_VERSION"));
     let images = figure_files(scene, &rendered.figure, &resolved, software, ctx)?;
     let stem = &scene.output;
-    let data = data_file(&rendered, scene, &resolved)?;
+    let data = data_file(rendered, scene, &resolved)?;
     let mut files: Vec<(String, Vec<u8>)> = images
         .into_iter()
         .map(|(ext, bytes)| (format!("{stem}.{ext}"), bytes))
@@ -146,8 +221,8 @@ fn render_scene(scene: &Scene, ctx: &RunContext, args: &RenderArgs) -> Result<Ve
             .iter()
             .map(|(suffix, b)| (format!("{stem}{suffix}"), b.clone())),
     );
-    let paths = crate::output::write_set(&args.out, stem, &files, &ctx.cancel)?;
-    if !args.quiet {
+    let paths = crate::output::write_set(out, stem, &files, &ctx.cancel)?;
+    if !quiet {
         for line in &rendered.summary {
             eprintln!("{stem}: {line}");
         }

@@ -38,8 +38,14 @@ pub struct Header {
     /// One past the last global step of this dispatch.
     pub step_end: u32,
     /// `MODE_RECORD`, or `MODE_SUBTRACT` to re-run stopped instances and take their
-    /// samples back out of the histogram (also pads the record to 64 bytes).
+    /// samples back out of the histogram.
     pub mode: u32,
+    /// Index in the whole axis of column 0 (`Axis::first`; 0 unless a part of an axis runs).
+    pub axis_first: u32,
+    /// Columns of the whole axis (`Axis::full`), the divisor of `axis_value`.
+    pub axis_full: u32,
+    /// Pads the record to 80 bytes.
+    pub pad: [u32; 2],
 }
 
 /// Per-instance progress (`struct Track` in `shaders/common.wgsl`).

@@ -99,10 +99,27 @@ pub fn zarr_store(ds: &Dataset) -> Result<Vec<(String, Vec<u8>)>> {
             .get(&key)
             .map_err(|e| fail("the store", &e))?
             .ok_or_else(|| fail("the store", &format!("{key} vanished")))?;
-        files.push((key.as_str().to_string(), bytes.to_vec()));
+        let bytes = match key.as_str() {
+            "zarr.json" => sorted_consolidated(&bytes).map_err(|e| fail("the root group", &e))?,
+            _ => bytes.to_vec(),
+        };
+        files.push((key.as_str().to_string(), bytes));
     }
     files.sort();
     Ok(files)
+}
+
+/// The root `zarr.json` with its consolidated metadata ordered by node name (zarrs keeps them
+/// in a hash map, whose order changes from run to run), so that equal data give equal bytes.
+fn sorted_consolidated(bytes: &[u8]) -> std::result::Result<Vec<u8>, serde_json::Error> {
+    let mut root: serde_json::Value = serde_json::from_slice(bytes)?;
+    if let Some(m) = root
+        .pointer_mut("/consolidated_metadata/metadata")
+        .and_then(|m| m.as_object_mut())
+    {
+        m.sort_keys();
+    }
+    serde_json::to_vec_pretty(&root)
 }
 
 /// Chunk `k` of `per_chunk` values of `data`, the last one padded with `fill`.

@@ -133,6 +133,11 @@ pub struct RunContext {
     pub points: bool,
     /// Set by Ctrl-C; long runs stop between chunks with `Error::Interrupted`.
     pub cancel: Arc<AtomicBool>,
+    /// Keep the completed chunks of long sweeps under this output folder and reuse them when
+    /// the same command runs again (see `shard`); `None`: chunks stay in memory.
+    pub resume: Option<std::path::PathBuf>,
+    /// Instance-steps per chunk of a long sweep (`None`: `shard::DEFAULT_CHUNK_STEPS`).
+    pub chunk_steps: Option<f64>,
 }
 
 /// Kinds that integrate under the sinusoidal force alone reject the shock and bump inputs

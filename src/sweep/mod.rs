@@ -3,7 +3,7 @@
 
 pub mod cpu;
 mod measure;
-mod progress;
+pub mod progress;
 mod result;
 
 pub use measure::{auto_range, bin_index, Observable, OrbitMeasure, AUTO_RANGE_TRIM, PILOT_MAX};
@@ -20,27 +20,55 @@ pub const MAX_ICS: usize = 4096;
 /// Most instances (columns x initial states) of one sweep.
 pub const MAX_INSTANCES: u64 = 1 << 26;
 
-/// One swept parameter: `steps` columns from `lo` to `hi`.
+/// One swept parameter: `steps` columns from `lo` to `hi`, or a part of such an axis
+/// (`first` > 0 or `full` > `steps`: columns `first .. first + steps` of a `full`-column axis,
+/// each with exactly the value it has in the whole axis; shards and tiles run parts).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Axis {
     /// Index of the parameter in `PARAMS`.
     pub param: usize,
-    /// Value of the first column (SI).
+    /// Value of the first column of the whole axis (SI).
     pub lo: f64,
-    /// Value of the last column (SI).
+    /// Value of the last column of the whole axis (SI).
     pub hi: f64,
-    /// Number of columns.
+    /// Number of columns (of this part).
     pub steps: u32,
+    /// Index in the whole axis of this part's column 0 (0 for a whole axis).
+    pub first: u32,
+    /// Columns of the whole axis (`steps` for a whole axis): the divisor of [`Axis::value`].
+    pub full: u32,
 }
 
 impl Axis {
-    /// Value of column `c`: lo + (hi - lo) c / (steps - 1); with one column, lo
-    /// (`axis_value` in `shaders/common.wgsl` computes the same).
+    /// A whole axis of `steps` columns from `lo` to `hi`.
+    pub fn new(param: usize, lo: f64, hi: f64, steps: u32) -> Axis {
+        Axis {
+            param,
+            lo,
+            hi,
+            steps,
+            first: 0,
+            full: steps,
+        }
+    }
+
+    /// Columns `first .. first + steps` of this axis (relative to this part) as an axis of
+    /// their own whose values are bit for bit those of the same columns here.
+    pub fn part(&self, first: u32, steps: u32) -> Axis {
+        Axis {
+            steps,
+            first: self.first + first,
+            ..*self
+        }
+    }
+
+    /// Value of column `c`: lo + (hi - lo) (first + c) / (full - 1); with a one-column
+    /// whole axis, lo (`axis_value` in `shaders/common.wgsl` computes the same).
     pub fn value(&self, c: u32) -> f64 {
-        if self.steps <= 1 {
+        if self.full <= 1 {
             return self.lo;
         }
-        self.lo + (self.hi - self.lo) * c as f64 / (self.steps - 1) as f64
+        self.lo + (self.hi - self.lo) * (self.first + c) as f64 / (self.full - 1) as f64
     }
 
     /// Checks the parameter index, the column count and both ends against the parameter's
@@ -59,6 +87,17 @@ impl Axis {
             1.0,
             MAX_COLUMNS as f64,
         )?;
+        if self.first as u64 + self.steps as u64 > self.full as u64 {
+            return Err(Error::OutOfRange {
+                field: format!("{path}.first"),
+                value: format!(
+                    "columns {}..{}",
+                    self.first,
+                    self.first as u64 + self.steps as u64
+                ),
+                allowed: format!("within the {} columns of the whole axis", self.full),
+            });
+        }
         let spec = &PARAMS[self.param];
         let field = format!("{path}.range");
         check_range(&field, self.lo, spec.min, spec.max)?;

@@ -135,6 +135,9 @@ impl<'a> Run<'a> {
             step_begin: 0,
             step_end: 0,
             mode: MODE_RECORD,
+            axis_first: sweep.x.first,
+            axis_full: sweep.x.full,
+            pad: [0; 2],
         };
         Ok(Run {
             ctx,

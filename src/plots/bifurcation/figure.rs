@@ -2,18 +2,10 @@
 //! continuation as points) and the bands of diverged columns.
 
 use super::spec::{InitialStates, NamedStart, Spec};
-use crate::engine::Engine;
+use crate::engine::Ran;
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series};
 use crate::scene::Scene;
 use crate::sweep::{OrbitResult, Status};
-
-/// "GPU f32", "GPU f64" or "CPU f64".
-fn short_engine(engine: &Engine) -> String {
-    match engine {
-        Engine::Gpu { precision, .. } => format!("GPU {}", super::precision_name(*precision)),
-        Engine::Cpu => "CPU f64".into(),
-    }
-}
 
 /// Maximal runs of consecutive columns for which `hit(column)` holds, as (first, last).
 fn runs(columns: u32, hit: impl Fn(u32) -> bool) -> Vec<(u32, u32)> {
@@ -33,7 +25,7 @@ pub(super) fn stopped(r: &OrbitResult, c: u32) -> usize {
         .count()
 }
 
-pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, engine: &Engine) -> Figure {
+pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> Figure {
     let (x0, x1) = spec.edges();
     let dx = (x1 - x0) / spec.x.steps as f64;
     let (y0, y1) = r.y_range;
@@ -115,7 +107,7 @@ pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, engine: &Engin
                 spec.transient_periods,
                 spec.samples,
                 spec.steps_per_period,
-                short_engine(engine)
+                ran.short()
             )),
             x: Axis::fixed(spec.x.label(), x0, x1),
             y: Axis::fixed(

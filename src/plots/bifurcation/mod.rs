@@ -9,10 +9,11 @@ mod table;
 pub use spec::{GridStates, InitialStates, NamedStart, Spec};
 
 use super::{Rendered, RunContext};
-use crate::engine::{Backend, Engine, Precision};
+use crate::engine::{Backend, Engine, Ran};
 use crate::error::Result;
 use crate::output::npy_bytes_u32;
 use crate::scene::Scene;
+use crate::shard;
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use figure::{figure, stopped};
 use table::{check_points, dataset, points, table};
@@ -20,8 +21,12 @@ use table::{check_points, dataset, points, table};
 /// Runs the sweep and builds the figure, the per-column table, `<stem>.npy` (the u32
 /// histogram, rows x columns, row 0 = lowest y; `.up.npy` / `.down.npy` for continuation)
 /// and, with `--points`, `<stem>.points.csv`.
+///
+/// Except for continuation, the y range is decided before the sweep ([`shard::pilot_range`]
+/// when it is automatic) and the columns run in chunks ([`shard::run_orbits`], checkpointed
+/// when `ctx.resume` is set), so that shards, resumed runs and one run give the same data.
 pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
-    let (sweep, measure) = spec.sweep(&scene.params, scene.model);
+    let (sweep, mut measure) = spec.sweep(&scene.params, scene.model);
     let continuation = sweep.x0 == X0::Continue;
     if ctx.points {
         check_points(&sweep, &measure)?;
@@ -36,12 +41,32 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         visible: ctx.progress,
         cancel: Some(ctx.cancel.clone()),
     };
-    let r = engine.run_orbits(&sweep, &measure, &progress)?;
-    let mut out = Rendered::new(
-        figure(scene, spec, &r, &engine),
-        table(spec, &sweep, &r, &engine),
-    );
-    out.data = Some(dataset(spec, &out.table, &r));
+    let r = match continuation {
+        true => engine.run_orbits(&sweep, &measure, &progress)?,
+        false => {
+            let plan = shard::Plan::of(scene, &engine, ctx)?;
+            measure.y_range = Some(shard::pilot_range(&engine, &sweep, &measure, &plan)?);
+            shard::run_orbits(&engine, &sweep, &measure, &progress, &plan)?
+        }
+    };
+    let mut out = present(scene, spec, &r, &engine.ran())?;
+    if ctx.points {
+        out.tables
+            .push((".points.csv".into(), points(&sweep, &measure, ctx)?));
+    }
+    if continuation && backend == Backend::Gpu {
+        out.summary
+            .push("x0 = continue runs on the CPU (each column after the previous one)".into());
+    }
+    Ok(out)
+}
+
+/// The figure, table, data and provenance of the diagram `spec` of `scene` from its sweep's
+/// result `r`, computed by `ran`.
+pub fn present(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> Result<Rendered> {
+    let (sweep, measure) = spec.sweep(&scene.params, scene.model);
+    let mut out = Rendered::new(figure(scene, spec, r, ran), table(spec, &sweep, r, ran));
+    out.data = Some(dataset(spec, &out.table, r));
     let (rows, cols) = (spec.bins as usize, spec.x.steps as usize);
     out.extra
         .push((".npy".into(), npy_bytes_u32(rows, cols, &r.histogram)?));
@@ -51,22 +76,10 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         out.extra
             .push((".down.npy".into(), npy_bytes_u32(rows, cols, down)?));
     }
-    if ctx.points {
-        out.tables
-            .push((".points.csv".into(), points(&sweep, &measure, ctx)?));
-    }
-    let used = match &engine {
-        Engine::Gpu { precision, .. } => precision_name(*precision),
-        Engine::Cpu => "f64",
-    };
-    out.summary = summary(&sweep, &measure, &r, &engine);
-    if continuation && backend == Backend::Gpu {
-        out.summary
-            .push("x0 = continue runs on the CPU (each column after the previous one)".into());
-    }
+    out.summary = summary(&sweep, &measure, r, ran);
     out.provenance = vec![
-        ("backend_used".into(), engine.describe()),
-        ("precision_used".into(), used.into()),
+        ("backend_used".into(), ran.engine.clone()),
+        ("precision_used".into(), ran.precision.clone()),
         (
             "y_range".into(),
             format!("[{}, {}]", r.y_range.0, r.y_range.1),
@@ -79,14 +92,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     Ok(out)
 }
 
-fn precision_name(p: Precision) -> &'static str {
-    match p {
-        Precision::F32 => "f32",
-        Precision::F64 => "f64",
-    }
-}
-
-fn summary(sweep: &Sweep, m: &OrbitMeasure, r: &OrbitResult, engine: &Engine) -> Vec<String> {
+fn summary(sweep: &Sweep, m: &OrbitMeasure, r: &OrbitResult, ran: &Ran) -> Vec<String> {
     let count = |f: fn(&Status) -> bool| r.status.iter().filter(|s| f(s)).count();
     let diverged = count(|s| matches!(s, Status::Diverged { .. }));
     let contact = count(|s| matches!(s, Status::Contact { .. }));
@@ -95,7 +101,7 @@ fn summary(sweep: &Sweep, m: &OrbitMeasure, r: &OrbitResult, engine: &Engine) ->
     vec![
         format!(
             "{}: {} columns x {} initial states, {} + {} periods of {} steps ({:.3e} instance-steps)",
-            engine.describe(),
+            ran.engine,
             sweep.x.steps,
             r.ics,
             m.strobe.transient_periods,

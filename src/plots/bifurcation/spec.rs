@@ -212,12 +212,12 @@ impl Spec {
         let sweep = Sweep {
             variant,
             base: base.clone(),
-            x: SweepAxis {
-                param: self.x.index(),
-                lo: self.x.range[0],
-                hi: self.x.range[1],
-                steps: self.x.steps,
-            },
+            x: SweepAxis::new(
+                self.x.index(),
+                self.x.range[0],
+                self.x.range[1],
+                self.x.steps,
+            ),
             x0: self.x0_states(),
         };
         let measure = OrbitMeasure {

@@ -2,7 +2,7 @@
 
 use super::spec::{Spec, MAX_POINTS};
 use crate::analysis::orbit::strobe_samples;
-use crate::engine::Engine;
+use crate::engine::Ran;
 use crate::error::{Error, Result};
 use crate::model::PARAMS;
 use crate::output::{Dataset, Table, Values, Variable};
@@ -10,7 +10,7 @@ use crate::plots::RunContext;
 use crate::sweep::{OrbitMeasure, OrbitResult, Sweep, X0};
 use rayon::prelude::*;
 
-pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, engine: &Engine) -> Table {
+pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, ran: &Ran) -> Table {
     let s: Vec<_> = (0..spec.x.steps)
         .map(|c| r.column_summary(&sweep.x, c))
         .collect();
@@ -75,7 +75,7 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, engine: &Engine
         "min, max: over all samples of the column; outside: samples beyond the y range (not \
          drawn)"
             .into(),
-        format!("engine: {}", engine.describe()),
+        format!("engine: {}", ran.engine),
     ];
     if r.by_direction.is_some() {
         t.notes.push(

@@ -11,7 +11,6 @@ use crate::gpu::{run_lyapunov, LyapunovRun};
 use crate::model::{Derived, Maglev, Params, State, Variant};
 use crate::plots::RunContext;
 use crate::sweep::Progress;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
 
@@ -159,18 +158,17 @@ fn in_plot(e: Error) -> Error {
 /// The CPU backend: every instance by [`largest_lyapunov_samples`], cells in parallel.
 fn cpu_cells(cells: &[Params], job: &CellJob, ctx: &RunContext) -> Result<Vec<CellResult>> {
     job.spec.validate()?;
-    let bar = if ctx.progress {
-        let style = ProgressStyle::with_template(
-            "{msg} [{bar:40}] {pos}/{len} cells, {elapsed} elapsed, ~{eta} left",
-        )
-        .expect("constant template")
-        .progress_chars("=> ");
-        ProgressBar::new(cells.len() as u64)
-            .with_style(style)
-            .with_message("chaos map")
-    } else {
-        ProgressBar::hidden()
+    let s = job.spec.strobe;
+    // The state and one tangent vector per initial state, as `budget::scene_cost` counts.
+    let per_cell = 2
+        * job.x0.len() as u64
+        * s.steps_per_period as u64
+        * (s.transient_periods as u64 + s.samples as u64);
+    let progress = Progress {
+        visible: ctx.progress,
+        cancel: None,
     };
+    let bar = progress.bar(cells.len() as u64 * per_cell, "cpu chaos map");
     let results = cells
         .par_iter()
         .map(|p| {
@@ -184,7 +182,7 @@ fn cpu_cells(cells: &[Params], job: &CellJob, ctx: &RunContext) -> Result<Vec<Ce
                 .iter()
                 .map(|s0| cpu_instance(&m, w0, *s0, &job.spec))
                 .collect::<Result<Vec<_>>>()?;
-            bar.inc(1);
+            bar.inc(per_cell);
             Ok(merge(&instances, w0, job.attractor_tol))
         })
         .collect::<Result<Vec<_>>>();

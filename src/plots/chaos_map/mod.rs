@@ -15,7 +15,8 @@ use crate::model::{check_range, Params, State, Variant, PARAMS};
 use crate::output::{npy_bytes_f64, Dataset, Table};
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale};
 use crate::scene::{check_model, Scene};
-use cells::{compute_cells, CellJob, CellResult};
+use crate::shard;
+use cells::{CellJob, CellResult, CellRun};
 use serde::{Deserialize, Serialize};
 
 /// What the figure shows.
@@ -224,14 +225,55 @@ impl Spec {
     /// Full parameter sets of all cells, row by row from the smallest y; `cells[j * nx + i]`
     /// has x value `i` and y value `j`.
     pub fn cells(&self, base: &Params) -> Vec<Params> {
-        let (ix, iy) = (self.x.index(), self.y.index());
-        (0..self.y.steps)
-            .flat_map(|j| {
-                (0..self.x.steps)
-                    .map(move |i| base.with(ix, self.x.value(i)).with(iy, self.y.value(j)))
+        self.cells_in(base, 0..self.x.steps as u64 * self.y.steps as u64)
+    }
+
+    /// The parameter sets of cells `range` of [`Spec::cells`] (a tile of the map).
+    pub fn cells_in(&self, base: &Params, range: std::ops::Range<u64>) -> Vec<Params> {
+        let (ix, iy, nx) = (self.x.index(), self.y.index(), self.x.steps as u64);
+        range
+            .map(|n| {
+                let (i, j) = ((n % nx) as u32, (n / nx) as u32);
+                base.with(ix, self.x.value(i)).with(iy, self.y.value(j))
             })
             .collect()
     }
+
+    /// What every cell of this map computes.
+    pub fn job(&self, model: Variant) -> CellJob {
+        CellJob {
+            model,
+            x0: self.x0.states(),
+            spec: self.lyapunov_spec(),
+            attractor_tol: self.attractor_tol,
+        }
+    }
+}
+
+/// Most cells of one tile on `engine`: on the GPU the most whose parameter buffer fits one
+/// storage binding, otherwise all `total`.
+///
+/// # Errors
+/// When not even one cell fits.
+pub fn tile_cells(engine: &Engine, total: u64) -> Result<u64> {
+    let Engine::Gpu { ctx, precision, .. } = engine else {
+        return Ok(total.max(1));
+    };
+    let fits = |n: u64| crate::gpu::lyapunov::check_cells_fit(ctx, *precision, n as usize).is_ok();
+    crate::gpu::lyapunov::check_cells_fit(ctx, *precision, 1)?;
+    if fits(total) {
+        return Ok(total.max(1));
+    }
+    // The largest n that fits, by bisection (fits(lo), !fits(hi)).
+    let (mut lo, mut hi) = (1u64, total);
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        match fits(mid) {
+            true => lo = mid,
+            false => hi = mid,
+        }
+    }
+    Ok(lo)
 }
 
 /// Status codes of the CSV `status` column.
@@ -310,27 +352,27 @@ fn edges(a: &AxisSpec) -> (f64, f64) {
     (a.range[0] - half, a.range[1] + half)
 }
 
-/// Runs every cell and builds the figure, the table and the `.lle.npy` / `.period.npy` grids.
+/// Runs every cell (in tiles that fit the GPU's bindings, checkpointed when `ctx.resume`
+/// is set, see `shard`) and builds the figure, the table and the `.lle.npy` / `.period.npy`
+/// grids.
 pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
-    let job = CellJob {
-        model: scene.model,
-        x0: spec.x0.states(),
-        spec: spec.lyapunov_spec(),
-        attractor_tol: spec.attractor_tol,
-    };
-    let backend = ctx.backend.unwrap_or(scene.backend);
-    let precision = ctx.precision.unwrap_or(scene.precision);
-    let engine = Engine::open(backend, precision, ctx.adapter.as_deref())?;
-    if let Engine::Gpu {
-        ctx: gpu,
-        precision,
-        ..
-    } = &engine
-    {
-        let cells = spec.x.steps as usize * spec.y.steps as usize;
-        crate::gpu::lyapunov::check_cells_fit(gpu, *precision, cells)?;
-    }
-    let run = compute_cells(&spec.cells(&scene.params), &job, &engine, ctx)?;
+    let engine = shard::open_engine(scene, ctx)?;
+    let total = spec.x.steps as u64 * spec.y.steps as u64;
+    let plan = shard::Plan::of(scene, &engine, ctx)?;
+    let run = shard::run_cells(
+        &engine,
+        total,
+        &|r| spec.cells_in(&scene.params, r),
+        &spec.job(scene.model),
+        ctx,
+        &plan,
+        tile_cells(&engine, total)?,
+    )?;
+    present(scene, spec, &run)
+}
+
+/// The figure, table, grids and provenance of the map `spec` of `scene` from its cells.
+pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
     let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
     let r = &run.results;
     let lle: Vec<f64> = r.iter().map(|c| c.lle_per_s).collect();

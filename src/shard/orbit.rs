@@ -1,0 +1,120 @@
+//! Diagram chunks: the [`OrbitResult`] of a range of columns, as bytes and joined back into
+//! the result of the whole axis.
+
+use super::store::{Reader, Writer};
+use crate::sweep::{OrbitResult, Status};
+
+/// The payload of `r` (a run of some columns): the histogram, then per instance its status,
+/// counters, extent and tail, then the instance-steps.
+pub fn encode(r: &OrbitResult) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.u32(r.columns);
+    w.u32(r.ics as u32);
+    w.u32(r.bins);
+    r.histogram.iter().for_each(|&c| w.u32(c));
+    for i in 0..r.status.len() {
+        let (code, period) = match r.status[i] {
+            Status::Ok => (0, 0),
+            Status::Diverged { period } => (1, period),
+            Status::Contact { period } => (2, period),
+        };
+        w.u32(code);
+        w.u32(period);
+        w.u32(r.samples_taken[i]);
+        w.u32(r.out_of_range[i]);
+        let (has, (lo, hi)) = (r.extent[i].is_some(), r.extent[i].unwrap_or((0.0, 0.0)));
+        w.u32(has as u32);
+        w.f64(lo);
+        w.f64(hi);
+        w.u32(r.tail[i].len() as u32);
+        r.tail[i].iter().for_each(|&y| w.f64(y));
+    }
+    w.u64(r.steps);
+    w.0
+}
+
+/// Reads what [`encode`] wrote, with the diagram's `y_range`.
+pub fn decode(bytes: &[u8], y_range: (f64, f64)) -> Result<OrbitResult, String> {
+    let mut r = Reader(bytes);
+    let (columns, ics, bins) = (r.u32()?, r.u32()? as usize, r.u32()?);
+    let cells = bins as usize * columns as usize;
+    // Every histogram cell takes 4 bytes and every instance at least 40.
+    if cells > bytes.len() / 4 || columns as usize * ics > bytes.len() / 40 {
+        return Err("sizes larger than the payload".into());
+    }
+    let histogram = (0..cells).map(|_| r.u32()).collect::<Result<Vec<_>, _>>()?;
+    let n = columns as usize * ics;
+    let mut out = OrbitResult {
+        columns,
+        ics,
+        bins,
+        histogram,
+        by_direction: None,
+        y_range,
+        status: Vec::with_capacity(n),
+        samples_taken: Vec::with_capacity(n),
+        out_of_range: Vec::with_capacity(n),
+        extent: Vec::with_capacity(n),
+        tail: Vec::with_capacity(n),
+        steps: 0,
+    };
+    for _ in 0..n {
+        let (code, period) = (r.u32()?, r.u32()?);
+        out.status.push(match code {
+            0 => Status::Ok,
+            1 => Status::Diverged { period },
+            2 => Status::Contact { period },
+            c => return Err(format!("unknown status code {c}")),
+        });
+        out.samples_taken.push(r.u32()?);
+        out.out_of_range.push(r.u32()?);
+        let (has, lo, hi) = (r.u32()?, r.f64()?, r.f64()?);
+        out.extent.push((has != 0).then_some((lo, hi)));
+        let len = r.u32()? as usize;
+        out.tail
+            .push((0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?);
+    }
+    out.steps = r.u64()?;
+    match r.done() {
+        true => Ok(out),
+        false => Err("payload longer than its contents".into()),
+    }
+}
+
+/// The result of the whole axis from the results of consecutive column ranges, in order
+/// (the same y range, bins and initial states in each).
+pub fn join(parts: Vec<OrbitResult>) -> OrbitResult {
+    let columns: u32 = parts.iter().map(|p| p.columns).sum();
+    let first = &parts[0];
+    let (bins, ics, y_range) = (first.bins, first.ics, first.y_range);
+    let mut histogram = Vec::with_capacity(bins as usize * columns as usize);
+    for row in 0..bins as usize {
+        for p in &parts {
+            let w = p.columns as usize;
+            histogram.extend_from_slice(&p.histogram[row * w..(row + 1) * w]);
+        }
+    }
+    let mut out = OrbitResult {
+        columns,
+        ics,
+        bins,
+        histogram,
+        by_direction: None,
+        y_range,
+        status: vec![],
+        samples_taken: vec![],
+        out_of_range: vec![],
+        extent: vec![],
+        tail: vec![],
+        steps: 0,
+    };
+    for p in parts {
+        out.status.extend(p.status);
+        out.samples_taken.extend(p.samples_taken);
+        out.out_of_range.extend(p.out_of_range);
+        out.extent.extend(p.extent);
+        out.tail.extend(p.tail);
+        out.steps += p.steps;
+    }
+    out
+}
