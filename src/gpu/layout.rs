@@ -40,12 +40,14 @@ pub struct Header {
     /// `MODE_RECORD`, or `MODE_SUBTRACT` to re-run stopped instances and take their
     /// samples back out of the histogram.
     pub mode: u32,
+    /// 1 to record every sample's state in the `points` buffer (`--points`), else 0.
+    pub points: u32,
     /// Index in the whole axis of column 0 (`Axis::first`; 0 unless a part of an axis runs).
     pub axis_first: u32,
     /// Columns of the whole axis (`Axis::full`), the divisor of `axis_value`.
     pub axis_full: u32,
     /// Pads the record to 80 bytes.
-    pub pad: [u32; 2],
+    pub pad: u32,
 }
 
 /// Per-instance progress (`struct Track` in `shaders/common.wgsl`).

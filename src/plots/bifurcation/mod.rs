@@ -16,15 +16,17 @@ use crate::scene::Scene;
 use crate::shard;
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use figure::{figure, stopped};
-use table::{check_points, dataset, points, table};
+use table::{check_points, cpu_points, dataset, points, table};
 
 /// Runs the sweep and builds the figure, the per-column table, `<stem>.npy` (the u32
 /// histogram, rows x columns, row 0 = lowest y; `.up.npy` / `.down.npy` for continuation)
-/// and, with `--points`, `<stem>.points.csv`.
+/// and, with `--points`, `<stem>.points.csv`: the stroboscopic states that the backend which
+/// drew the diagram computed (the GPU's own in its precision, or the CPU's in f64).
 ///
 /// Except for continuation, the y range is decided before the sweep ([`shard::pilot_range`]
 /// when it is automatic) and the columns run in chunks ([`shard::run_orbits`], checkpointed
-/// when `ctx.resume` is set), so that shards, resumed runs and one run give the same data.
+/// when `ctx.resume` is set; in one piece with `--points`), so that shards, resumed runs and
+/// one run give the same data.
 pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     let (sweep, mut measure) = spec.sweep(&scene.params, scene.model);
     let continuation = sweep.x0 == X0::Continue;
@@ -41,18 +43,40 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         visible: ctx.progress,
         cancel: Some(ctx.cancel.clone()),
     };
-    let r = match continuation {
-        true => engine.run_orbits(&sweep, &measure, &progress)?,
-        false => {
-            let plan = shard::Plan::of(scene, &engine, ctx)?;
-            measure.y_range = Some(shard::pilot_range(&engine, &sweep, &measure, &plan)?);
-            shard::run_orbits(&engine, &sweep, &measure, &progress, &plan)?
+    let plan = shard::Plan::of(scene, &engine, ctx)?;
+    if !continuation {
+        measure.y_range = Some(shard::pilot_range(&engine, &sweep, &measure, &plan)?);
+    }
+    let (r, recorded) = match (&engine, ctx.points) {
+        (_, false) if continuation => (engine.run_orbits(&sweep, &measure, &progress)?, None),
+        (_, false) => (
+            shard::run_orbits(&engine, &sweep, &measure, &progress, &plan)?,
+            None,
+        ),
+        (
+            Engine::Gpu {
+                ctx: gpu,
+                precision,
+                tuning,
+            },
+            true,
+        ) => {
+            let (r, p) = crate::gpu::run_orbits_with_points(
+                gpu, *precision, tuning, &sweep, &measure, &progress,
+            )?;
+            (r, Some(p))
+        }
+        (Engine::Cpu, true) => {
+            let r = engine.run_orbits(&sweep, &measure, &progress)?;
+            (r, Some(cpu_points(&sweep, &measure, ctx)?))
         }
     };
     let mut out = present(scene, spec, &r, &engine.ran())?;
-    if ctx.points {
+    if let Some(states) = &recorded {
         out.tables
-            .push((".points.csv".into(), points(&sweep, &measure, ctx)?));
+            .push((".points.csv".into(), points(&sweep, states, &engine)));
+        out.provenance
+            .push(("points_backend".into(), engine.describe()));
     }
     if continuation && backend == Backend::Gpu {
         out.summary
