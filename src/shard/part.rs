@@ -98,7 +98,7 @@ impl Part {
     }
 
     /// This part's share of `n` items: `n I / N .. n (I + 1) / N` (sizes differ by at most
-    /// one; the parts of all I cover 0..n once, in order).
+    /// one; the parts of all I cover 0..n once, in order; empty for some I when N > n).
     pub fn range(&self, n: u64) -> Range<u64> {
         let at = |i: u64| n * i / self.count as u64;
         at(self.index as u64)..at(self.index as u64 + 1)
@@ -116,7 +116,8 @@ mod tests {
         assert_eq!(p(0, 3).range(10), 0..3);
         assert_eq!(p(1, 3).range(10), 3..6);
         assert_eq!(p(2, 3).range(10), 6..10);
-        assert_eq!(p(4, 8).range(3), 1..2);
+        assert_eq!(p(4, 8).range(3), 1..1);
+        assert_eq!(p(5, 8).range(3), 1..2);
         assert_eq!(Part::parse("3/8").unwrap(), p(3, 8));
         for bad in ["8/8", "3", "a/8", "-1/8", "0/0"] {
             let e = Part::parse(bad).unwrap_err().to_string();

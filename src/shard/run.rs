@@ -220,8 +220,8 @@ pub fn run_orbits(
 /// [`PILOT_COLUMNS`] columns evenly spread over the axis (the whole axis when it has no
 /// more), each through the transient and the first `measure.pilot()` samples; the extents of
 /// the instances still running after them count. The pilot costs at most 64 columns'
-/// transients; it is kept beside the checkpoints (`plan.dir`) so that later shards and
-/// resumed runs read it instead of running it again.
+/// transients; it is kept in `plan.dir` when that folder exists (shards, a resumed run) so
+/// that later shards and resumed runs read it instead of running it again.
 ///
 /// # Errors
 /// Those of [`Engine::run_orbits`].
@@ -274,10 +274,11 @@ pub fn pilot_range(
     Ok(range)
 }
 
-/// Writes `text` to `path` through a temp file and a rename (the folder is created).
+/// Writes `text` to `path` through a temp file and a rename, if its folder exists (a run
+/// too small to be cut into chunks leaves no checkpoint folder behind).
 fn write_small(path: &Path, text: &str) -> std::io::Result<()> {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d)?;
+    if !path.parent().is_some_and(Path::is_dir) {
+        return Ok(());
     }
     let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
     std::fs::write(&tmp, text)?;
@@ -373,7 +374,32 @@ pub fn open_engine(scene: &Scene, ctx: &RunContext) -> Result<Engine> {
 /// [`Error::Invalid`] for a kind without a sweep, a continuation diagram or `--points`;
 /// the engine's errors; [`Error::Io`].
 pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Result<PathBuf> {
+    let items = match &scene.plot {
+        Plot::Bifurcation(s) => (s.x.steps as u64, "columns"),
+        Plot::ChaosMap(s) => (s.x.steps as u64 * s.y.steps as u64, "cells"),
+        _ => {
+            return Err(Error::invalid(
+                "plot.kind",
+                "only bifurcation and chaos_map scenes run a sweep that can be sharded",
+            ))
+        }
+    };
+    if part.count as u64 > items.0 {
+        return Err(Error::OutOfRange {
+            field: "--shard".into(),
+            value: format!("{}/{}", part.index, part.count),
+            allowed: format!(
+                "at most {} parts, one per {}",
+                items.0,
+                &items.1[..items.1.len() - 1]
+            ),
+        });
+    }
     let dir = shard_dir(out, &scene.output);
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
+        path: dir.clone(),
+        source,
+    })?;
     let engine = open_engine(scene, ctx)?;
     let plan = Plan {
         dir: Some(dir.clone()),
@@ -422,18 +448,9 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             let header = plan.header(part, &range, total, None);
             (header, cells::encode(&run.results))
         }
-        _ => {
-            return Err(Error::invalid(
-                "plot.kind",
-                "only bifurcation and chaos_map scenes run a sweep that can be sharded",
-            ))
-        }
+        _ => unreachable!("checked above"),
     };
     crate::cancel::checkpoint(&ctx.cancel, "sweep")?;
-    std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
-        path: dir.clone(),
-        source,
-    })?;
     let path = dir.join(store::file_name(part.index, part.count));
     store::write(&path, header, &payload)?;
     Ok(path)
