@@ -25,6 +25,7 @@ mod points;
 mod reference;
 mod reliability;
 mod render;
+mod scale;
 mod scenes;
 mod shaders;
 mod stability;

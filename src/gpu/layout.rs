@@ -42,6 +42,12 @@ pub struct Header {
     pub mode: u32,
     /// 1 to record every sample's state in the `points` buffer (`--points`), else 0.
     pub points: u32,
+    /// Index in the whole axis of column 0 (`Axis::first`; 0 unless a part of an axis runs).
+    pub axis_first: u32,
+    /// Columns of the whole axis (`Axis::full`), the divisor of `axis_value`.
+    pub axis_full: u32,
+    /// Pads the record to 80 bytes.
+    pub pad: u32,
 }
 
 /// Per-instance progress (`struct Track` in `shaders/common.wgsl`).

@@ -148,6 +148,9 @@ impl<'a> Run<'a> {
             step_end: 0,
             mode: MODE_RECORD,
             points: u32::from(points),
+            axis_first: sweep.x.first,
+            axis_full: sweep.x.full,
+            pad: 0,
         };
         Ok(Run {
             ctx,
