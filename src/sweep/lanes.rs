@@ -15,7 +15,7 @@ use crate::model::{Model, STATUS_RUNNING};
 use crate::analysis::orbit::model_strobe;
 
 /// Instances advanced side by side.
-pub const LANES: usize = 8;
+pub const LANES: usize = 16;
 
 type V = [f64; LANES];
 
