@@ -18,6 +18,7 @@ mod integrate;
 mod lyapunov;
 mod model;
 mod model_def;
+mod model_lyapunov;
 mod model_wgsl;
 mod points;
 mod reference;

@@ -9,6 +9,7 @@ pub mod frequency_sweep;
 pub mod harmonic_balance;
 pub mod hopf;
 pub mod lyapunov;
+pub mod model_spectrum;
 pub mod orbit;
 pub mod period;
 pub mod spectrum;

@@ -10,7 +10,7 @@ mod signals;
 mod stability;
 
 pub use bench::BenchArgs;
-pub use lyapunov::{LyapunovArgs, ModelArg};
+pub use lyapunov::LyapunovArgs;
 pub use stability::StabilityArgs;
 
 use crate::engine::{Backend, Precision};
