@@ -1,8 +1,9 @@
 //! The Lyapunov spectrum of any model (CPU, f64): all n exponents by the tangent method
 //! with the model's exact Jacobian, re-orthonormalised by modified Gram-Schmidt (QR).
 //!
-//! Forced models are averaged over whole forcing periods (re-orthonormalised every period),
-//! autonomous ones over model time (every [`RENORM_STEPS`] steps). The state and the n
+//! Forced models are averaged over whole forcing periods, autonomous ones over model time;
+//! both are re-orthonormalised every [`RENORM_STEPS`] steps, so that stiff models (the
+//! forced van der Pol oscillator) do not lose the contracting directions to rounding. The state and the n
 //! tangent vectors advance together by RK4 on (x' = f(t, x), Y' = J(t, x) Y), with J taken
 //! at the same stage states as f, so the tangent map is the exact derivative of the RK4 step.
 
@@ -11,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::model::{check_range, Evaluator, Model};
 use nalgebra::DMatrix;
 
-/// Steps between re-orthonormalisations of an autonomous model.
+/// Steps between re-orthonormalisations.
 pub const RENORM_STEPS: u64 = 10;
 
 /// Most RK4 steps one spectrum may take (the cost is checked before the work).
@@ -63,7 +64,7 @@ impl Averaging {
                 check_range("transient", transient as f64, 0.0, 1e9)?;
                 let n = steps_per_period as u64;
                 let h = 2.0 * std::f64::consts::PI / w / n as f64;
-                Ok((h, transient as u64 * n, periods as u64 * n, n))
+                Ok((h, transient as u64 * n, periods as u64 * n, RENORM_STEPS))
             }
             Averaging::Time {
                 dt,
