@@ -1,15 +1,16 @@
-// requires: common.wgsl (Coeffs, coeffs_from_params, R_*, STATUS_*, step_size, batch_index),
-// maglev.wgsl (Excitation, deriv, spring, quotient, stop_code), rk4.wgsl (forcing), LANES
-// (prelude); provides: LyapHeader, TangentTrack and the entry point `advance`.
+// requires: common.wgsl (Column, load_column, R_ONE, STATUS_*, batch_index), rk4.wgsl's
+// conventions, the model library (model_rhs_tangent, model_stop), the ModelState helpers
+// with load_/store_rec and load_/store_ring, LANES (prelude); provides: LyapHeader,
+// TangentTrack and the entry point `advance`.
 // Twin of src/analysis/lyapunov.rs (`rk4_step_tangent`, and `tangent_run` with one tangent
-// vector: renormalised at the end of every forcing period, log-growths summed over the
-// `samples` periods after the transient) and of src/analysis/period.rs (`detect_period`,
-// streamed as below); host side in src/gpu/lyapunov/.
+// vector: renormalised at the end of every period, log-growths summed over the `samples`
+// periods after the transient) and of src/analysis/period.rs (`detect_period`, streamed as
+// below); host side in src/gpu/lyapunov/.
 //
 // Instance i of the batch is cell (first + i) / ics, initial state (first + i) % ics. Each
 // dispatch advances global steps [step_begin, step_end): step g is step k = g % N of period
-// p = g / N. At the end of period p the tangent y is renormalised; when p >= transient_periods
-// the state is stroboscopic sample j = p - transient_periods of the window.
+// p = g / N, from model time g h. At the end of period p the tangent y is renormalised;
+// when p >= transient_periods the state is stroboscopic sample j = p - transient_periods.
 //
 // No transcendental appears (lavapipe's f64 ones return garbage, GPU_NOTES.md): the log-growth
 // is kept as a product acc * 2^exponent of the per-period norms, acc in [1, 2), split exactly
@@ -24,8 +25,9 @@
 // Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
 // loops counted. Per dispatch an invocation runs the steps of its chunk, per period touched
 // one outer iteration, R ring comparisons and 2 * SPLIT_LEVELS + 1 per lane in `split`, and
-// NP per lane in `cell_coeffs` plus SPLIT_LEVELS in `init_powers`; the host sizes the chunk
-// so that this stays below 30 000 (`max_steps_per_dispatch` in src/gpu/lyapunov/mod.rs).
+// MODEL_INSTANCE per lane in `load_column` plus SPLIT_LEVELS in `init_powers`; the host
+// sizes the chunk so that this stays below 30 000 (`max_steps_per_dispatch` in
+// src/gpu/lyapunov/mod.rs). The model's code and the state helpers hold no loops.
 
 // Per-batch uniform record; must match `LyapHeader` in src/gpu/layout.rs (checked by a test).
 struct LyapHeader {
@@ -53,113 +55,42 @@ struct TangentTrack {
     pad: u32,
 }
 
-// Reals per cell in `cells`: the NP SI parameters, the explicit i0 and 1 when it is given.
-const CELL_LEN: u32 = 23u;
-// vec4 records per instance in `rec`: state, tangent, lo, hi, (acc, 0, 0, 0), and the
-// compensation of the state's running sum (f32 build).
-const REC_LEN: u32 = 6u;
+// Reals per instance in `rec`: state, tangent, lo, hi, the compensation of the state's
+// running sum (f32 build), MODEL_STATES each, then acc.
+const REC_LEN: u32 = 5u * MODEL_STATES + 1u;
 // Levels of the exact power-of-two split: 2^(2^SPLIT_LEVELS) exceeds REAL_MAX.
 const SPLIT_LEVELS: u32 = select(7u, 10u, EXACT_DIV);
 
 @group(0) @binding(0) var<uniform> hd: LyapHeader;
 @group(0) @binding(1) var<storage, read> consts: array<real>;
-@group(0) @binding(2) var<storage, read> cells: array<real>;
-@group(0) @binding(3) var<storage, read_write> rec: array<vec4<real>>;
+// Per cell: the RK4 step and the model's instance values (`Column`).
+@group(0) @binding(2) var<storage, read> columns: array<real>;
+@group(0) @binding(3) var<storage, read_write> rec: array<real>;
 @group(0) @binding(4) var<storage, read_write> track: array<TangentTrack>;
-// Last R samples of each instance, slot-major within the batch: ring[slot * instances + i].
-@group(0) @binding(5) var<storage, read_write> ring: array<vec4<real>>;
+// Last R samples of each instance, slot-major within the batch: the state of slot `slot`
+// of instance i at (slot * instances + i) * MODEL_STATES.
+@group(0) @binding(5) var<storage, read_write> ring: array<real>;
 // dev[(q - 1) * instances + i] (zero-initialised by wgpu).
 @group(0) @binding(6) var<storage, read_write> dev: array<real>;
-// Entry k: cos(Omega tau) at the start, middle and end of step k of a period.
+// Entry k: cos and sin of the forcing phase at the start (xy) and the middle (zw) of step k.
 @group(0) @binding(7) var<uniform> table: array<vec4<real>, TABLE_LEN>;
 
-// Coefficients of a cell from its SI parameters.
-fn cell_coeffs(cell: u32) -> Coeffs {
-    var v: array<real, NP>;
-    let base = cell * CELL_LEN;
-    for (var i = 0u; i < NP; i++) {
-        v[i] = cells[base + i];
-    }
-    return coeffs_from_params(v, cells[base + NP + 1u] != 0.0, cells[base + NP], consts[R_MU0]);
-}
-
-// J(s, e) y for the full model (MODEL.md 2.6), analytic: the derivative of `full_accel`.
-// With q = jb + ga q0 the current solves j + ga k j^2 = q, so dj (1 + 2 ga k j) =
-// dq - ga j^2 dk and 1 + 2 ga k j = sqrt(1 + 4 ga k q); without acceleration feedback
-// j = max(jb, 0). The CPU twin (Maglev::jacobian) takes central differences instead; the two
-// agree to the differences' own error (~1e-9 relative in f64), and the analytic form keeps
-// the f32 build usable. At the clamp j = 0 this takes the one-sided derivative 0 where the
-// difference quotient straddles the kink.
-fn full_jacobian_mul(c: Coeffs, s: vec4<real>, e: Excitation, y: vec4<real>) -> vec4<real> {
-    let gap = 1.0 + e.rho - s.x;
-    let k = c.wm / (gap * gap);
-    let dk = 2.0 * k / gap * y.x;
-    let fs = spring(c, s);
-    let dfs = (1.0 + 3.0 * c.al * s.z * s.z) * y.z + c.ze * y.w;
-    let q0 = c.wn - fs - e.force;
-    let jb = 1.0 + c.gp * (e.rho - s.x) + c.gd * (e.drho - s.y) + c.ga * e.ddrho;
-    let djb = -c.gp * y.x - c.gd * y.y;
-    var j = real(0.0);
-    var dj = real(0.0);
-    if (c.ga > 0.0) {
-        let q = jb + c.ga * q0;
-        if (q > 0.0) {
-            let r = sqrt(1.0 + 4.0 * c.ga * k * q);
-            j = 2.0 * q / (1.0 + r);
-            dj = (djb - c.ga * dfs - c.ga * j * j * dk) / r;
-        }
-    } else if (jb > 0.0) {
-        j = jb;
-        dj = djb;
-    }
-    let dud = dk * j * j + 2.0 * k * j * dj + dfs;
-    return vec4<real>(y.y, dud, y.w, -dud - quotient(dfs, c.mu, c.inv_mu));
-}
-
-// J(s, e) y, the variational right-hand side. Linearised model: the analytic Jacobian of
-// Maglev::jacobian in src/model/jacobian.rs, entry for entry, times y column by column.
-fn jacobian_mul(c: Coeffs, s: vec4<real>, e: Excitation, y: vec4<real>) -> vec4<real> {
-    if (VARIANT == VARIANT_FULL) {
-        return full_jacobian_mul(c, s, e, y);
-    }
-    let fv = 1.0 + 3.0 * c.al * s.z * s.z;
-    let a0 = quotient(-c.kap, c.gam, c.inv_gam);
-    let a1 = quotient(-c.dl, c.gam, c.inv_gam);
-    let a2 = quotient(fv, c.gam, c.inv_gam);
-    let a3 = quotient(c.ze, c.gam, c.inv_gam);
-    let b2 = -a2 - quotient(fv, c.mu, c.inv_mu);
-    let b3 = -a3 - quotient(c.ze, c.mu, c.inv_mu);
-    let r1 = a0 * y.x + a1 * y.y + a2 * y.z + a3 * y.w;
-    let r3 = -a0 * y.x - a1 * y.y + b2 * y.z + b3 * y.w;
-    return vec4<real>(y.y, r1, y.w, r3);
-}
-
 struct Pair {
-    ds: vec4<real>,
-    y: vec4<real>,
+    ds: ModelState,
+    y: ModelState,
 }
 
 // One RK4 step of the state and the tangent with the Jacobian at the same stage states
-// (rk4_step_tangent in src/analysis/lyapunov.rs; the state part is rk4_step_table): the
+// (rk4_step_tangent in src/analysis/lyapunov.rs; the state part is rk4_increment): the
 // state's increment and the new tangent.
-fn rk4_step_tangent(c: Coeffs, s: vec4<real>, y: vec4<real>, h: real, cs: vec4<real>) -> Pair {
-    let e0 = forcing(c, cs.x);
-    let e1 = forcing(c, cs.y);
-    let e2 = forcing(c, cs.z);
+fn rk4_step_tangent(q: ModelInstance, s: ModelState, y: ModelState, t: real, h: real, cs: vec4<real>, ce: vec2<real>) -> Pair {
     let half = 0.5 * h;
-    let k1 = deriv(c, s, e0);
-    let l1 = jacobian_mul(c, s, e0, y);
-    let s2 = s + k1 * half;
-    let k2 = deriv(c, s2, e1);
-    let l2 = jacobian_mul(c, s2, e1, y + l1 * half);
-    let s3 = s + k2 * half;
-    let k3 = deriv(c, s3, e1);
-    let l3 = jacobian_mul(c, s3, e1, y + l2 * half);
-    let s4 = s + k3 * h;
-    let k4 = deriv(c, s4, e2);
-    let l4 = jacobian_mul(c, s4, e2, y + l3 * h);
+    let f1 = model_rhs_tangent(q, s, t, cs.x, cs.y, y);
+    let f2 = model_rhs_tangent(q, state_axpy(s, f1[0], half), t + half, cs.z, cs.w, state_axpy(y, f1[1], half));
+    let f3 = model_rhs_tangent(q, state_axpy(s, f2[0], half), t + half, cs.z, cs.w, state_axpy(y, f2[1], half));
+    let f4 = model_rhs_tangent(q, state_axpy(s, f3[0], h), t + h, ce.x, ce.y, state_axpy(y, f3[1], h));
     let w = h / 6.0;
-    return Pair((k1 + k2 * 2.0 + k3 * 2.0 + k4) * w, y + (l1 + l2 * 2.0 + l3 * 2.0 + l4) * w);
+    return Pair(state_rk4(f1[0], f2[0], f3[0], f4[0], w), state_add(y, state_rk4(f1[1], f2[1], f3[1], f4[1], w)));
 }
 
 // up[i] = 2^(2^i), down[i] = 2^-(2^i), by squaring (exact).
@@ -205,14 +136,13 @@ fn split(x: real) -> Split {
 // Euclidean norm of the tangent: sqrt(y . y) as the CPU in the f64 build (EXACT_DIV); scaled
 // by the largest component in the f32 build, whose range would otherwise overflow or
 // underflow for growths or contractions beyond 1e19 in one period.
-fn tangent_norm(y: vec4<real>) -> real {
+fn tangent_norm(y: ModelState) -> real {
     if (EXACT_DIV) {
-        return sqrt(dot(y, y));
+        return sqrt(state_dot(y));
     }
-    let a = abs(y);
-    let big = max(max(a.x, a.y), max(a.z, a.w));
-    let z = y / big;
-    return big * sqrt(dot(z, z));
+    let big = state_amax(y);
+    let z = state_div(y, big);
+    return big * sqrt(state_dot(z));
 }
 
 // The changing part of one instance that `advance` carries.
@@ -220,12 +150,12 @@ struct Lane {
     li: u32,
     loaded: bool,
     live: bool,
-    s: vec4<real>,
-    y: vec4<real>,
-    lo: vec4<real>,
-    hi: vec4<real>,
+    s: ModelState,
+    y: ModelState,
+    lo: ModelState,
+    hi: ModelState,
     acc: real,
-    comp: vec4<real>,
+    comp: ModelState,
     t: TangentTrack,
 }
 
@@ -246,12 +176,12 @@ fn load_lane(li: u32) -> Lane {
     l.loaded = l.live;
     if (l.live) {
         let r = li * REC_LEN;
-        l.s = rec[r];
-        l.y = rec[r + 1u];
-        l.lo = rec[r + 2u];
-        l.hi = rec[r + 3u];
-        l.acc = rec[r + 4u].x;
-        l.comp = rec[r + 5u];
+        l.s = load_rec(r);
+        l.y = load_rec(r + MODEL_STATES);
+        l.lo = load_rec(r + 2u * MODEL_STATES);
+        l.hi = load_rec(r + 3u * MODEL_STATES);
+        l.comp = load_rec(r + 4u * MODEL_STATES);
+        l.acc = rec[r + 5u * MODEL_STATES];
     }
     return l;
 }
@@ -259,12 +189,12 @@ fn load_lane(li: u32) -> Lane {
 fn store_lane(l: Lane) {
     if (l.loaded) {
         let r = l.li * REC_LEN;
-        rec[r] = l.s;
-        rec[r + 1u] = l.y;
-        rec[r + 2u] = l.lo;
-        rec[r + 3u] = l.hi;
-        rec[r + 4u] = vec4<real>(l.acc, 0.0, 0.0, 0.0);
-        rec[r + 5u] = l.comp;
+        store_rec(r, l.s);
+        store_rec(r + MODEL_STATES, l.y);
+        store_rec(r + 2u * MODEL_STATES, l.lo);
+        store_rec(r + 3u * MODEL_STATES, l.hi);
+        store_rec(r + 4u * MODEL_STATES, l.comp);
+        rec[r + 5u * MODEL_STATES] = l.acc;
         track[l.li] = l.t;
     }
 }
@@ -279,24 +209,25 @@ fn store_lane(l: Lane) {
 // the non-chaotic cells of a kp x kd map, 99 % with compensation). The factor consts[R_ONE]
 // (1.0, unknown to the compiler) keeps algebraic simplification from cancelling the
 // compensation to zero, which lavapipe's compiler otherwise does.
-fn step_lane(c: Coeffs, dt: real, l: Lane, cs: vec4<real>, step: u32) -> Lane {
+fn step_lane(c: Column, l: Lane, step: u32, cs: vec4<real>, ce: vec2<real>) -> Lane {
     var r = l;
-    let next = rk4_step_tangent(c, l.s, l.y, dt, cs);
-    var s_new = l.s + next.ds;
+    let t = real(step - 1u) * c.h;
+    let next = rk4_step_tangent(c.q, l.s, l.y, t, c.h, cs, ce);
+    var s_new = state_add(l.s, next.ds);
     var comp = l.comp;
     if (!EXACT_DIV) {
-        let inc = next.ds - l.comp;
-        s_new = (l.s + inc) * consts[R_ONE];
-        comp = (s_new - l.s) - inc;
+        let inc = state_sub(next.ds, l.comp);
+        s_new = state_scale(state_add(l.s, inc), consts[R_ONE]);
+        comp = state_sub(state_sub(s_new, l.s), inc);
     }
-    let code = stop_code(c, s_new, 0.0);
+    let code = model_stop(c.q, s_new, t + c.h, ce.x, ce.y);
     let stops = l.live && code != STATUS_RUNNING;
     r.t.status = select(l.t.status, code, stops);
     r.t.steps = select(l.t.steps, step, stops);
     r.live = l.live && code == STATUS_RUNNING;
-    r.s = select(l.s, s_new, r.live);
-    r.comp = select(l.comp, comp, r.live);
-    r.y = select(l.y, next.y, r.live);
+    r.s = state_select(l.s, s_new, r.live);
+    r.comp = state_select(l.comp, comp, r.live);
+    r.y = state_select(l.y, next.y, r.live);
     return r;
 }
 
@@ -315,7 +246,7 @@ fn end_period(l: Lane, p: u32) -> Lane {
         r.t.steps = (p + 1u) * hd.steps_per_period;
         return r;
     }
-    r.y = l.y / norm;
+    r.y = state_div(l.y, norm);
     if (p >= hd.transient_periods) {
         let sp = split(norm);
         var acc = l.acc * sp.m;
@@ -326,8 +257,8 @@ fn end_period(l: Lane, p: u32) -> Lane {
         }
         r.acc = acc;
         r.t.exponent = ex;
-        r.lo = min(l.lo, l.s);
-        r.hi = max(l.hi, l.s);
+        r.lo = state_min(l.lo, l.s);
+        r.hi = state_max(l.hi, l.s);
     }
     return r;
 }
@@ -337,15 +268,14 @@ fn compare_lane(l: Lane, slot: u32, q: u32) {
     if (!l.live) {
         return;
     }
-    let d = abs(l.s - ring[slot * hd.instances + l.li]);
-    let a = max(max(d.x, d.y), max(d.z, d.w));
+    let a = state_amax(state_sub(l.s, load_ring((slot * hd.instances + l.li) * MODEL_STATES)));
     let k = (q - 1u) * hd.instances + l.li;
     dev[k] = max(dev[k], a);
 }
 
 fn remember_lane(l: Lane, slot: u32) {
     if (l.live) {
-        ring[slot * hd.instances + l.li] = l.s;
+        store_ring((slot * hd.instances + l.li) * MODEL_STATES, l.s);
     }
 }
 
@@ -366,40 +296,36 @@ fn advance(
     var l1: Lane;
     var l2: Lane;
     var l3: Lane;
-    let c0 = cell_coeffs(lane_cell(first));
+    let c0 = load_column(lane_cell(first));
     var c1 = c0;
     var c2 = c0;
     var c3 = c0;
     if (LANES > 1u) {
         l1 = load_lane(first + 1u);
-        c1 = cell_coeffs(lane_cell(first + 1u));
+        c1 = load_column(lane_cell(first + 1u));
     }
     if (LANES > 2u) {
         l2 = load_lane(first + 2u);
         l3 = load_lane(first + 3u);
-        c2 = cell_coeffs(lane_cell(first + 2u));
-        c3 = cell_coeffs(lane_cell(first + 3u));
+        c2 = load_column(lane_cell(first + 2u));
+        c3 = load_column(lane_cell(first + 3u));
     }
-    let two_pi = consts[R_TWO_PI];
     let n = hd.steps_per_period;
-    let dt0 = step_size(c0, two_pi, n);
-    let dt1 = step_size(c1, two_pi, n);
-    let dt2 = step_size(c2, two_pi, n);
-    let dt3 = step_size(c3, two_pi, n);
     var g = hd.step_begin;
     while (g < hd.step_end && (l0.live || l1.live || l2.live || l3.live)) {
         let p = g / n;
         let k_end = min(hd.step_end, (p + 1u) * n) - p * n;
         for (var k = g - p * n; k < k_end; k++) {
             let cs = table[k];
+            let ce = table[select(k + 1u, 0u, k + 1u == n)].xy;
             let step = p * n + k + 1u;
-            l0 = step_lane(c0, dt0, l0, cs, step);
+            l0 = step_lane(c0, l0, step, cs, ce);
             if (LANES > 1u) {
-                l1 = step_lane(c1, dt1, l1, cs, step);
+                l1 = step_lane(c1, l1, step, cs, ce);
             }
             if (LANES > 2u) {
-                l2 = step_lane(c2, dt2, l2, cs, step);
-                l3 = step_lane(c3, dt3, l3, cs, step);
+                l2 = step_lane(c2, l2, step, cs, ce);
+                l3 = step_lane(c3, l3, step, cs, ce);
             }
         }
         g = p * n + k_end;

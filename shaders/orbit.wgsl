@@ -1,54 +1,45 @@
-// requires: common.wgsl, maglev.wgsl, rk4.wgsl, LANES (prelude); provides: the entry points
-// `advance` and `bin_pilot`; twin of src/analysis/orbit.rs (`strobe_samples`: dt = T / N,
-// one sample per period at forcing phase 0) and of the binning in src/sweep/ (`bin_index`).
+// requires: common.wgsl, rk4.wgsl, the model library (model_stop, model_observables,
+// STATUS_*), the ModelState helpers with load_state/store_state, LANES (prelude); provides
+// the entry points `advance` and `bin_pilot`; twin of the CPU sweep (`strobe_samples`:
+// dt = T / N, one sample per period at forcing phase 0) and of the binning in src/sweep/
+// (`bin_index`).
 //
 // Instance i of the run is column i / ics, initial state i % ics. Each dispatch advances
-// global steps [step_begin, step_end): step g is step k = g % N of period p = g / N. After
-// the last step of period p the state is sample j = p - transient_periods when
-// p >= transient_periods. Samples j < pilot go to the pilot buffer (binned by `bin_pilot`
-// once the y range is known); the others are binned at once. A stopped instance keeps its
-// last good state and its status, and is skipped afterwards. Samples of stopped instances
-// are never drawn: `bin_pilot` skips them, and the host runs those that stopped later again
-// in MODE_SUBTRACT, which takes their samples back out.
+// global steps [step_begin, step_end): step g is step k = g % N of period p = g / N, from
+// model time g h. After the last step of period p the state is sample j = p -
+// transient_periods when p >= transient_periods. Samples j < pilot go to the pilot buffer
+// (binned by `bin_pilot` once the y range is known); the others are binned at once. A
+// stopped instance keeps its last good state and its status, and is skipped afterwards.
+// Samples of stopped instances are never drawn: `bin_pilot` skips them, and the host runs
+// those that stopped later again in MODE_SUBTRACT, which takes their samples back out.
 //
 // Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
 // loops counted. Per dispatch an invocation runs at most MAX_STEPS_PER_DISPATCH (24 000)
-// inner iterations, one outer iteration per period touched (<= 24 000 / 4 + 1) and NP per
-// lane in `column_coeffs`: about 30 100 in all.
+// inner iterations, one outer iteration per period touched (<= 24 000 / 4 + 1) and
+// MODEL_INSTANCE per lane in `load_column` (the host refuses models above 1000): at most
+// 34 001 in all. The model's code and the state helpers hold no loops.
 
 @group(0) @binding(0) var<uniform> hd: Header;
 @group(0) @binding(1) var<storage, read> consts: array<real>;
-@group(0) @binding(2) var<storage, read_write> state: array<vec4<real>>;
-@group(0) @binding(3) var<storage, read_write> track: array<Track>;
-@group(0) @binding(4) var<storage, read_write> extent: array<vec2<real>>;
-@group(0) @binding(5) var<storage, read_write> pilot: array<real>;
-@group(0) @binding(6) var<storage, read_write> tail: array<real>;
-@group(0) @binding(7) var<storage, read_write> hist: array<atomic<u32>>;
-// Entry k: cos(Omega tau) at the start, middle and end of step k of a period (uniform: all
-// invocations read the same entry; ~20 % faster than a storage array on lavapipe).
-@group(0) @binding(8) var<uniform> table: array<vec4<real>, TABLE_LEN>;
+// Per column: the RK4 step and the model's instance values (`Column`).
+@group(0) @binding(2) var<storage, read> columns: array<real>;
+// MODEL_STATES reals per instance.
+@group(0) @binding(3) var<storage, read_write> state: array<real>;
+@group(0) @binding(4) var<storage, read_write> track: array<Track>;
+@group(0) @binding(5) var<storage, read_write> extent: array<vec2<real>>;
+@group(0) @binding(6) var<storage, read_write> pilot: array<real>;
+@group(0) @binding(7) var<storage, read_write> tail: array<real>;
+@group(0) @binding(8) var<storage, read_write> hist: array<atomic<u32>>;
+// Entry k: cos and sin of the forcing phase at the start (xy) and the middle (zw) of step k
+// of a period; the end of step k is the start of step k + 1 (uniform: all invocations read
+// the same entry; ~20 % faster than a storage array on lavapipe).
+@group(0) @binding(9) var<uniform> table: array<vec4<real>, TABLE_LEN>;
 
-// Coefficients of a column: the SI parameters with the swept one replaced.
-fn column_coeffs(col: u32) -> Coeffs {
-    var v: array<real, NP>;
-    for (var i = 0u; i < NP; i++) {
-        v[i] = consts[i];
-    }
-    v[hd.param] = axis_value(consts[R_X_LO], consts[R_X_HI], col, hd.columns);
-    return coeffs_from_params(v, hd.i0_given != 0u, consts[R_I0], consts[R_MU0]);
-}
-
-// The observed quantity of a sample (Observable::value in src/sweep/mod.rs).
-fn observe(c: Coeffs, s: vec4<real>) -> real {
-    switch hd.observable {
-        case OBS_U: { return s.x; }
-        case OBS_DU: { return s.y; }
-        case OBS_V: { return s.z; }
-        case OBS_DV: { return s.w; }
-        case OBS_X: { return c.c0 * s.x; }
-        case OBS_GAP: { return c.c0 * (1.0 - s.x); }
-        default: { return c.c0 * (s.x + s.z); }
-    }
+// The observed quantity of a sample at time t, forcing phase 0 (`OrbitMeasure`'s
+// observable, an index into the model's observables).
+fn observe(c: Column, s: ModelState, t: real) -> real {
+    var o = model_observables(c.q, s, t, 1.0, 0.0);
+    return o[hd.observable];
 }
 
 // Adds y to the density histogram of column `col` (takes it back out in MODE_SUBTRACT);
@@ -68,13 +59,13 @@ fn bin_sample(col: u32, y: real) -> u32 {
     return 0u;
 }
 
-// The changing part of one instance that `advance` carries (its constants, Coeffs and dt,
+// The changing part of one instance that `advance` carries (its constants, the Column,
 // stay in `let`s).
 struct Lane {
     li: u32,
     loaded: bool,
     live: bool,
-    s: vec4<real>,
+    s: ModelState,
     t: Track,
     ext: vec2<real>,
 }
@@ -95,27 +86,23 @@ fn load_lane(li: u32) -> Lane {
     l.live = l.t.status == STATUS_RUNNING;
     l.loaded = l.live;
     if (l.live) {
-        l.s = state[li];
+        l.s = load_state(li * MODEL_STATES);
         l.ext = extent[li];
     }
     return l;
 }
 
-// The RK4 step T / N of a column.
-fn step_dt(c: Coeffs) -> real {
-    return step_size(c, consts[R_TWO_PI], hd.steps_per_period);
-}
-
-// One RK4 step of a lane with the step's cosines cs. Branch-free (a stopped lane is computed
-// but not updated) so that the lanes' dependency chains overlap in the inner loop; a stop
-// freezes the lane at its last good state and records the stop code.
-fn step_lane(c: Coeffs, dt: real, l: Lane, cs: vec4<real>) -> Lane {
+// One RK4 step of a lane from time t with the step's forcing values cs (start, middle)
+// and ce (end). Branch-free (a stopped lane is computed but not updated) so that the
+// lanes' dependency chains overlap in the inner loop; a stop freezes the lane at its last
+// good state and records the stop code.
+fn step_lane(c: Column, l: Lane, t: real, cs: vec4<real>, ce: vec2<real>) -> Lane {
     var r = l;
-    let next = rk4_step_table(c, l.s, dt, cs.x, cs.y, cs.z);
-    let code = stop_code(c, next, 0.0);
+    let next = state_add(l.s, rk4_increment(c.q, l.s, t, c.h, cs, ce));
+    let code = model_stop(c.q, next, t + c.h, ce.x, ce.y);
     r.t.status = select(l.t.status, code, l.live && code != STATUS_RUNNING);
     r.live = l.live && code == STATUS_RUNNING;
-    r.s = select(l.s, next, r.live);
+    r.s = state_select(l.s, next, r.live);
     return r;
 }
 
@@ -130,12 +117,12 @@ fn mark_stop(l: Lane, was_live: bool, p: u32) -> Lane {
 
 // Records sample j of a live lane: extremes, pilot or histogram, tail. In MODE_SUBTRACT
 // every sample (the pilot's too: the range is known by then) leaves the histogram again.
-fn sample_lane(c: Coeffs, l: Lane, j: u32) -> Lane {
+fn sample_lane(c: Column, l: Lane, j: u32, t: real) -> Lane {
     if (!l.live) {
         return l;
     }
     var r = l;
-    let y = observe(c, l.s);
+    let y = observe(c, l.s, t);
     r.ext = vec2<real>(min(l.ext.x, y), max(l.ext.y, y));
     r.t.taken = j + 1u;
     if (j < hd.pilot && hd.mode == MODE_RECORD) {
@@ -152,7 +139,7 @@ fn sample_lane(c: Coeffs, l: Lane, j: u32) -> Lane {
 
 fn store_lane(l: Lane) {
     if (l.loaded) {
-        state[l.li] = l.s;
+        store_state(l.li * MODEL_STATES, l.s);
         extent[l.li] = l.ext;
         track[l.li] = l.t;
     }
@@ -177,24 +164,20 @@ fn advance(
     var l1: Lane;
     var l2: Lane;
     var l3: Lane;
-    let c0 = column_coeffs(lane_column(first));
+    let c0 = load_column(lane_column(first));
     var c1 = c0;
     var c2 = c0;
     var c3 = c0;
     if (LANES > 1u) {
         l1 = load_lane(first + 1u);
-        c1 = column_coeffs(lane_column(first + 1u));
+        c1 = load_column(lane_column(first + 1u));
     }
     if (LANES > 2u) {
         l2 = load_lane(first + 2u);
         l3 = load_lane(first + 3u);
-        c2 = column_coeffs(lane_column(first + 2u));
-        c3 = column_coeffs(lane_column(first + 3u));
+        c2 = load_column(lane_column(first + 2u));
+        c3 = load_column(lane_column(first + 3u));
     }
-    let dt0 = step_dt(c0);
-    let dt1 = step_dt(c1);
-    let dt2 = step_dt(c2);
-    let dt3 = step_dt(c3);
     let n = hd.steps_per_period;
     var g = hd.step_begin;
     while (g < hd.step_end && (l0.live || l1.live || l2.live || l3.live)) {
@@ -203,13 +186,15 @@ fn advance(
         let was = vec4<bool>(l0.live, l1.live, l2.live, l3.live);
         for (var k = g - p * n; k < k_end; k++) {
             let cs = table[k];
-            l0 = step_lane(c0, dt0, l0, cs);
+            let ce = table[select(k + 1u, 0u, k + 1u == n)].xy;
+            let step = real(p * n + k);
+            l0 = step_lane(c0, l0, step * c0.h, cs, ce);
             if (LANES > 1u) {
-                l1 = step_lane(c1, dt1, l1, cs);
+                l1 = step_lane(c1, l1, step * c1.h, cs, ce);
             }
             if (LANES > 2u) {
-                l2 = step_lane(c2, dt2, l2, cs);
-                l3 = step_lane(c3, dt3, l3, cs);
+                l2 = step_lane(c2, l2, step * c2.h, cs, ce);
+                l3 = step_lane(c3, l3, step * c3.h, cs, ce);
             }
         }
         g = p * n + k_end;
@@ -219,13 +204,14 @@ fn advance(
         l3 = mark_stop(l3, was.w, p);
         if (k_end == n && p >= hd.transient_periods) {
             let j = p - hd.transient_periods;
-            l0 = sample_lane(c0, l0, j);
+            let end = real((p + 1u) * n);
+            l0 = sample_lane(c0, l0, j, end * c0.h);
             if (LANES > 1u) {
-                l1 = sample_lane(c1, l1, j);
+                l1 = sample_lane(c1, l1, j, end * c1.h);
             }
             if (LANES > 2u) {
-                l2 = sample_lane(c2, l2, j);
-                l3 = sample_lane(c3, l3, j);
+                l2 = sample_lane(c2, l2, j, end * c2.h);
+                l3 = sample_lane(c3, l3, j, end * c3.h);
             }
         }
     }

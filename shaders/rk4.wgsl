@@ -1,21 +1,15 @@
-// requires: real, Coeffs (common.wgsl), Excitation, deriv (maglev.wgsl);
-// provides: rk4_step_table; twin of `rk4_step_table` in src/integrate/rk4.rs
-// (same operations in the same order).
+// requires: real, the model library (ModelInstance, ModelState, model_rhs), the ModelState
+// helpers (src/gpu/shader.rs); provides: rk4_increment; twin of `rk4_step_flow` in
+// src/integrate/rk4.rs (same operations in the same order).
 
-// Excitation of the sinusoidal force alone, f cos(Omega tau), from a tabulated cosine.
-fn forcing(c: Coeffs, cosine: real) -> Excitation {
-    return Excitation(c.f * cosine, 0.0, 0.0, 0.0);
-}
-
-// One RK4 step of size h with cos(Omega tau) at the start, middle and end of the step given.
-fn rk4_step_table(c: Coeffs, s: vec4<real>, h: real, cos0: real, cos1: real, cos2: real) -> vec4<real> {
-    let e0 = forcing(c, cos0);
-    let e1 = forcing(c, cos1);
-    let e2 = forcing(c, cos2);
+// The increment (k1 + 2 k2 + 2 k3 + k4) h/6 of one RK4 step of size h from (t, s); `cs`
+// holds cos and sin of the forcing phase at the start (xy) and the middle (zw) of the step,
+// `ce` at its end.
+fn rk4_increment(q: ModelInstance, s: ModelState, t: real, h: real, cs: vec4<real>, ce: vec2<real>) -> ModelState {
     let half = 0.5 * h;
-    let k1 = deriv(c, s, e0);
-    let k2 = deriv(c, s + k1 * half, e1);
-    let k3 = deriv(c, s + k2 * half, e1);
-    let k4 = deriv(c, s + k3 * h, e2);
-    return s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
+    let k1 = model_rhs(q, s, t, cs.x, cs.y);
+    let k2 = model_rhs(q, state_axpy(s, k1, half), t + half, cs.z, cs.w);
+    let k3 = model_rhs(q, state_axpy(s, k2, half), t + half, cs.z, cs.w);
+    let k4 = model_rhs(q, state_axpy(s, k3, h), t + h, ce.x, ce.y);
+    return state_rk4(k1, k2, k3, k4, h / 6.0);
 }

@@ -4,9 +4,16 @@
 use maglev_bif::engine::Precision;
 use maglev_bif::gpu::layout::{self, Header, LyapHeader, TangentTrack, Track};
 use maglev_bif::gpu::shader::{all_sources, lyapunov_source, orbit_source};
-use maglev_bif::model::{Variant, DIVERGENCE_BOUND, NP};
+use maglev_bif::model::{self, Model, Variant, BUNDLED};
 use maglev_bif::sweep::Observable;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
+
+fn bundled() -> Vec<Model> {
+    BUNDLED
+        .iter()
+        .map(|(n, _)| model::bundled(n).unwrap())
+        .collect()
+}
 
 fn parse(src: &str) -> naga::Module {
     naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)))
@@ -15,7 +22,7 @@ fn parse(src: &str) -> naga::Module {
 /// Oracle: naga's WGSL front end and validator.
 #[test]
 fn every_shader_assembly_validates() {
-    for (name, src) in all_sources() {
+    for (name, src) in all_sources().unwrap() {
         let module = parse(&src);
         Validator::new(ValidationFlags::all(), Capabilities::FLOAT64)
             .validate(&module)
@@ -59,10 +66,10 @@ fn float_widths(module: &naga::Module) -> Vec<u8> {
 /// would silently lose precision; there must be none (and no f64 in the f32 build).
 #[test]
 fn each_precision_uses_only_its_own_float_type() {
-    for variant in [Variant::Linearized, Variant::Full] {
+    for model in bundled() {
         for source in [orbit_source, lyapunov_source] {
-            let w32 = float_widths(&parse(&source(Precision::F32, variant, 4)));
-            let w64 = float_widths(&parse(&source(Precision::F64, variant, 4)));
+            let w32 = float_widths(&parse(&source(Precision::F32, &model, 4).unwrap()));
+            let w64 = float_widths(&parse(&source(Precision::F64, &model, 4).unwrap()));
             assert!(
                 !w32.is_empty() && w32.iter().all(|&w| w == 4),
                 "f32 build: {w32:?}"
@@ -113,11 +120,11 @@ fn f64_builds_call_no_transcendental() {
     }
     let probe = "fn f(x: f32) -> f32 { return cos(x) + exp(x) + sqrt(x); }";
     assert_eq!(transcendentals(&parse(probe)), vec![M::Cos, M::Exp]);
-    for variant in [Variant::Linearized, Variant::Full] {
+    for model in bundled() {
         for lanes in [1, 4] {
             for source in [orbit_source, lyapunov_source] {
-                let m = parse(&source(Precision::F64, variant, lanes));
-                assert_eq!(transcendentals(&m), vec![], "{variant:?} lanes {lanes}");
+                let m = parse(&source(Precision::F64, &model, lanes).unwrap());
+                assert_eq!(transcendentals(&m), vec![], "{} lanes {lanes}", model.name());
             }
         }
     }
@@ -145,7 +152,7 @@ fn struct_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>)
 /// Oracle: naga's layout of the WGSL structs against `#[repr(C)]` Rust (size, order, offsets).
 #[test]
 fn header_and_track_layouts_match_rust() {
-    let module = parse(&orbit_source(Precision::F32, Variant::Linearized, 1));
+    let module = parse(&orbit_source(Precision::F32, Variant::Linearized.model(), 1).unwrap());
     let (span, members) = struct_layout(&module, "Header");
     assert_eq!(span as usize, std::mem::size_of::<Header>());
     let rust: Vec<(&str, usize)> = vec![
@@ -153,7 +160,6 @@ fn header_and_track_layouts_match_rust() {
         ("ics", std::mem::offset_of!(Header, ics)),
         ("instances", std::mem::offset_of!(Header, instances)),
         ("first", std::mem::offset_of!(Header, first)),
-        ("param", std::mem::offset_of!(Header, param)),
         (
             "steps_per_period",
             std::mem::offset_of!(Header, steps_per_period),
@@ -167,10 +173,11 @@ fn header_and_track_layouts_match_rust() {
         ("tail", std::mem::offset_of!(Header, tail)),
         ("bins", std::mem::offset_of!(Header, bins)),
         ("observable", std::mem::offset_of!(Header, observable)),
-        ("i0_given", std::mem::offset_of!(Header, i0_given)),
         ("step_begin", std::mem::offset_of!(Header, step_begin)),
         ("step_end", std::mem::offset_of!(Header, step_end)),
         ("mode", std::mem::offset_of!(Header, mode)),
+        ("pad0", std::mem::offset_of!(Header, pad)),
+        ("pad1", std::mem::offset_of!(Header, pad) + 4),
     ];
     let wgsl: Vec<(&str, usize)> = members
         .iter()
@@ -197,7 +204,8 @@ fn header_and_track_layouts_match_rust() {
 /// Oracle: naga's layout of the Lyapunov kernel's structs against `#[repr(C)]` Rust.
 #[test]
 fn lyapunov_records_match_rust() {
-    let module = parse(&lyapunov_source(Precision::F64, Variant::Full, 4));
+    let full = Variant::Full.model();
+    let module = parse(&lyapunov_source(Precision::F64, full, 4).unwrap());
     let names = |members: Vec<(String, u32)>| -> Vec<(String, usize)> {
         members.into_iter().map(|(n, o)| (n, o as usize)).collect()
     };
@@ -237,7 +245,11 @@ fn lyapunov_records_match_rust() {
     .map(|(n, o)| (n.to_string(), o))
     .into();
     assert_eq!(names(members), want);
-    for (name, want) in [("CELL_LEN", layout::CELL_LEN), ("REC_LEN", layout::REC_LEN)] {
+    let lengths = [
+        ("COLUMN_LEN", layout::column_len(full)),
+        ("REC_LEN", layout::rec_len(full.n_states())),
+    ];
+    for (name, want) in lengths {
         match constant(&module, name) {
             naga::Literal::U32(v) => assert_eq!(v as usize, want, "{name}"),
             l => panic!("{name}: {l:?}"),
@@ -258,69 +270,56 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
     }
 }
 
-/// Oracle: the Rust constants of `gpu::layout`, `model` and `sweep::Observable`.
+/// Oracle: the Rust constants of `gpu::layout`, the compiled model (parameter, observable
+/// and event indices, divergence bound) and `sweep::Observable`'s names, for every bundled
+/// model.
 #[test]
 fn shared_constants_match_rust() {
-    let module = parse(&orbit_source(Precision::F64, Variant::Full, 2));
-    let u = |name: &str| match constant(&module, name) {
-        naga::Literal::U32(v) => v as usize,
-        l => panic!("{name}: {l:?}"),
-    };
-    assert_eq!(u("NP"), NP);
-    assert_eq!(u("R_I0"), layout::R_I0);
-    assert_eq!(u("R_MU0"), layout::R_MU0);
-    assert_eq!(u("R_TWO_PI"), layout::R_TWO_PI);
-    assert_eq!(u("R_X_LO"), layout::R_X_LO);
-    assert_eq!(u("R_X_HI"), layout::R_X_HI);
-    assert_eq!(u("R_Y_LO"), layout::R_Y_LO);
-    assert_eq!(u("R_Y_HI"), layout::R_Y_HI);
-    assert_eq!(u("R_Y_SCALE"), layout::R_Y_SCALE);
-    assert_eq!(u("R_ONE"), layout::R_ONE);
-    assert_eq!(u("R_LEN"), layout::R_LEN);
-    assert_eq!(u("TABLE_LEN"), layout::TABLE_LEN);
-    assert_eq!(u("MODE_RECORD") as u32, layout::MODE_RECORD);
-    assert_eq!(u("MODE_SUBTRACT") as u32, layout::MODE_SUBTRACT);
-    assert_eq!(u("STATUS_RUNNING") as u32, layout::STATUS_RUNNING);
-    assert_eq!(u("STATUS_DIVERGED") as u32, layout::STATUS_DIVERGED);
-    assert_eq!(u("STATUS_CONTACT") as u32, layout::STATUS_CONTACT);
-    assert_eq!(u("STATUS_SKIP") as u32, layout::STATUS_SKIP);
-    assert_eq!(u("VARIANT"), 1);
-    let names = [
-        "OBS_U", "OBS_DU", "OBS_V", "OBS_DV", "OBS_X", "OBS_GAP", "OBS_Z2",
-    ];
-    for (o, name) in Observable::ALL.iter().zip(names) {
-        assert_eq!(u(name) as u32, o.code(), "{name}");
+    for m in bundled() {
+        let module = parse(&orbit_source(Precision::F64, &m, 2).unwrap());
+        let u = |name: &str| match constant(&module, name) {
+            naga::Literal::U32(v) => v as usize,
+            l => panic!("{name}: {l:?}"),
+        };
+        assert_eq!(u("R_Y_LO"), layout::R_Y_LO);
+        assert_eq!(u("R_Y_HI"), layout::R_Y_HI);
+        assert_eq!(u("R_Y_SCALE"), layout::R_Y_SCALE);
+        assert_eq!(u("R_ONE"), layout::R_ONE);
+        assert_eq!(u("R_LEN"), layout::R_LEN);
+        assert_eq!(u("TABLE_LEN"), layout::TABLE_LEN);
+        assert_eq!(u("COLUMN_LEN"), layout::column_len(&m));
+        assert_eq!(u("MODEL_STATES"), m.n_states());
+        assert_eq!(u("MODE_RECORD") as u32, layout::MODE_RECORD);
+        assert_eq!(u("MODE_SUBTRACT") as u32, layout::MODE_SUBTRACT);
+        assert_eq!(u("STATUS_RUNNING") as u32, layout::STATUS_RUNNING);
+        assert_eq!(u("STATUS_DIVERGED") as u32, layout::STATUS_DIVERGED);
+        assert_eq!(u("STATUS_SKIP") as u32, layout::STATUS_SKIP);
+        for (k, e) in m.events().iter().enumerate() {
+            let code = u(&format!("STATUS_{}", e.status.name)) as u32;
+            assert_eq!(code, layout::STATUS_EVENT + k as u32);
+            assert_eq!(m.status_name(code), e.status.name);
+        }
+        for p in m.params() {
+            let name = &p.name.name;
+            assert_eq!(u(&format!("P_{name}")), m.param_index(name).unwrap());
+        }
+        for o in m.observables() {
+            let name = &o.name.name;
+            assert_eq!(u(&format!("OBS_{name}")), m.observable_index(name).unwrap());
+        }
+        match constant(&module, "MODEL_DIVERGENCE_BOUND") {
+            naga::Literal::F64(v) => assert_eq!(v, m.divergence_bound()),
+            l => panic!("MODEL_DIVERGENCE_BOUND: {l:?}"),
+        }
+        match constant(&module, "REAL_MAX") {
+            naga::Literal::F64(v) => assert_eq!(v, f64::MAX),
+            l => panic!("REAL_MAX: {l:?}"),
+        }
     }
-    // Parameter indices used by coeffs_from_params, against the PARAMS table names.
-    for (name, p) in [
-        ("P_M1", "m1"),
-        ("P_M2", "m2"),
-        ("P_K1", "k1"),
-        ("P_K3", "k3"),
-        ("P_C", "c"),
-        ("P_N", "N"),
-        ("P_S", "S"),
-        ("P_C0", "c0"),
-        ("P_G", "g"),
-        ("P_KP", "kp"),
-        ("P_KD", "kd"),
-        ("P_KA", "ka"),
-        ("P_F0", "F0"),
-        ("P_OMEGA", "Omega"),
-        ("P_CONTACT_MARGIN", "contact_margin"),
-    ] {
-        assert_eq!(
-            u(name),
-            maglev_bif::model::param_index(p).unwrap(),
-            "{name}"
-        );
-    }
-    match constant(&module, "DIVERGENCE_BOUND") {
-        naga::Literal::F64(v) => assert_eq!(v, DIVERGENCE_BOUND),
-        l => panic!("DIVERGENCE_BOUND: {l:?}"),
-    }
-    match constant(&module, "REAL_MAX") {
-        naga::Literal::F64(v) => assert_eq!(v, f64::MAX),
-        l => panic!("REAL_MAX: {l:?}"),
+    // The maglev sweep's observables are the maglev models' by name (`gpu::run_orbits`).
+    for variant in [Variant::Linearized, Variant::Full] {
+        for o in Observable::ALL {
+            assert!(variant.model().observable_index(o.name()).is_ok(), "{o:?}");
+        }
     }
 }

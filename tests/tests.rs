@@ -10,6 +10,7 @@ mod expr;
 mod formats;
 mod fuzz;
 mod gpu_lyapunov;
+mod gpu_models;
 mod gpu_parity;
 mod harmonic_balance;
 mod histogram;

@@ -125,44 +125,149 @@ impl<'a> Emitter<'a> {
         Ok(v)
     }
 
-    /// `let` statements for `instrs`, each line prefixed by `indent`; afterwards their
-    /// registers are named `r<index>`.
+    /// Statements for `instrs` whose registers `live_out` are read afterwards, each line
+    /// prefixed by `indent`; afterwards their registers are named `r<index>`.
+    ///
+    /// Straight-line `let`s, except for work that only one arm of `if(c, a, b)` reads: the
+    /// tape evaluates both arms and selects, but a kernel must not pay per step for, say,
+    /// the software cosine of a track bump that is switched off. Such instructions are
+    /// guarded: a `var` assigned inside `if (c)` (or `if (!c)`), in runs of at least
+    /// [`BRANCH_COST`]. A guarded value is read only where its guard holds, so the results
+    /// are those of the tape.
     ///
     /// # Errors
     /// As [`Emitter::operand`].
-    pub fn statements(&mut self, instrs: &[Instr], indent: &str) -> Result<String, String> {
+    pub fn statements(
+        &mut self,
+        instrs: &[Instr],
+        live_out: &[u32],
+        indent: &str,
+    ) -> Result<String, String> {
+        let guard = guards(instrs, live_out, &|r| self.is_condition(r));
         let mut out = String::new();
-        for i in instrs {
-            let (a, b, c) = (self.operand(i.a)?, self.operand(i.b)?, self.operand(i.c)?);
-            let soft = self.float == Float::F64;
-            let e = match i.op {
-                Op::Neg => format!("-{a}"),
-                Op::Add => format!("{a} + {b}"),
-                Op::Sub => format!("{a} - {b}"),
-                Op::Mul => format!("{a} * {b}"),
-                Op::Div => format!("{a} / {b}"),
-                Op::Pow if soft => format!("soft_pow({a}, {b})"),
-                Op::Pow => format!("pow({a}, {b})"),
-                Op::Unary(f) if soft && f.is_transcendental() => format!("soft_{}({a})", f.name()),
-                Op::Unary(f) => format!("{}({a})", f.name()),
-                Op::Min => format!("min({a}, {b})"),
-                Op::Max => format!("max({a}, {b})"),
-                Op::Cmp(op) => format!("{a} {} {b}", op.symbol()),
-                Op::And => format!("{a} && {b}"),
-                Op::Or => format!("{a} || {b}"),
-                Op::Not => format!("!{a}"),
-                Op::Select => format!("select({c}, {b}, {a})"),
-            };
-            let ty = if i.op.is_condition() {
-                "bool"
-            } else {
-                self.float.ty()
-            };
-            writeln!(out, "{indent}let r{}: {ty} = {e};", i.dst).expect("write to a String");
-            self.computed.insert(i.dst);
+        let mut k = 0;
+        while k < instrs.len() {
+            let run = guard[k..].iter().take_while(|g| **g == guard[k]).count();
+            let part = &instrs[k..k + run];
+            let cost: u32 = part.iter().map(|i| cost(i.op)).sum();
+            match guard[k] {
+                Some((c, holds)) if cost >= BRANCH_COST => {
+                    for i in part {
+                        writeln!(out, "{indent}var r{}: {};", i.dst, self.type_of(i))
+                            .expect("write to a String");
+                    }
+                    let c = self.operand(c)?;
+                    let test = if holds { c } else { format!("!({c})") };
+                    writeln!(out, "{indent}if ({test}) {{").expect("write to a String");
+                    for i in part {
+                        let e = self.expression(i)?;
+                        writeln!(out, "{indent}    r{} = {e};", i.dst).expect("write");
+                        self.computed.insert(i.dst);
+                    }
+                    writeln!(out, "{indent}}}").expect("write to a String");
+                }
+                _ => {
+                    for i in part {
+                        let e = self.expression(i)?;
+                        writeln!(out, "{indent}let r{}: {} = {e};", i.dst, self.type_of(i))
+                            .expect("write to a String");
+                        self.computed.insert(i.dst);
+                    }
+                }
+            }
+            k += run;
         }
         Ok(out)
     }
+
+    /// The WGSL type of an instruction's result.
+    fn type_of(&self, i: &Instr) -> &'static str {
+        if i.op.is_condition() {
+            "bool"
+        } else {
+            self.float.ty()
+        }
+    }
+
+    /// The WGSL expression of one instruction.
+    fn expression(&self, i: &Instr) -> Result<String, String> {
+        let (a, b, c) = (self.operand(i.a)?, self.operand(i.b)?, self.operand(i.c)?);
+        let soft = self.float == Float::F64;
+        Ok(match i.op {
+            Op::Neg => format!("-{a}"),
+            Op::Add => format!("{a} + {b}"),
+            Op::Sub => format!("{a} - {b}"),
+            Op::Mul => format!("{a} * {b}"),
+            Op::Div => format!("{a} / {b}"),
+            Op::Pow if soft => format!("soft_pow({a}, {b})"),
+            Op::Pow => format!("pow({a}, {b})"),
+            Op::Unary(f) if soft && f.is_transcendental() => format!("soft_{}({a})", f.name()),
+            Op::Unary(f) => format!("{}({a})", f.name()),
+            Op::Min => format!("min({a}, {b})"),
+            Op::Max => format!("max({a}, {b})"),
+            Op::Cmp(op) => format!("{a} {} {b}", op.symbol()),
+            Op::And => format!("{a} && {b}"),
+            Op::Or => format!("{a} || {b}"),
+            Op::Not => format!("!{a}"),
+            Op::Select => format!("select({c}, {b}, {a})"),
+        })
+    }
+}
+
+/// Least cost of a run of guarded instructions for it to become a WGSL `if` (a software
+/// transcendental alone qualifies; a multiply-add stays branch-free).
+pub const BRANCH_COST: u32 = 8;
+
+/// When an instruction is needed: always (`None`), or only while condition register `c`
+/// is `true` (`Some((c, true))`) or `false`.
+type Guard = Option<(u32, bool)>;
+
+/// Rough cost of one instruction in a kernel.
+fn cost(op: Op) -> u32 {
+    match op {
+        Op::Pow => 40,
+        Op::Unary(f) if f.is_transcendental() => 20,
+        Op::Unary(_) | Op::Div => 4,
+        _ => 1,
+    }
+}
+
+/// The guard of every instruction: the one all its readers share, where a select needs
+/// its arms only under its condition (`condition(c)`: c is a bool register) and any other
+/// reader under its own guard; `live_out` registers are always needed. A guard's condition
+/// is computed before the instruction it guards.
+fn guards(instrs: &[Instr], live_out: &[u32], condition: &dyn Fn(u32) -> bool) -> Vec<Guard> {
+    let index: std::collections::HashMap<u32, usize> =
+        instrs.iter().enumerate().map(|(k, i)| (i.dst, k)).collect();
+    let mut needed: Vec<Vec<Guard>> = vec![Vec::new(); instrs.len()];
+    for &r in live_out {
+        if let Some(&k) = index.get(&r) {
+            needed[k].push(None);
+        }
+    }
+    let mut guard: Vec<Guard> = vec![None; instrs.len()];
+    for k in (0..instrs.len()).rev() {
+        let shared = needed[k]
+            .iter()
+            .copied()
+            .reduce(|a, b| if a == b { a } else { None })
+            .flatten();
+        let before = |c: u32| index.get(&c).is_none_or(|&j| j < k);
+        guard[k] = shared.filter(|&(c, _)| before(c));
+        let i = &instrs[k];
+        let g = guard[k];
+        let reads = if i.op == Op::Select && condition(i.a) {
+            [(i.a, g), (i.b, Some((i.a, true))), (i.c, Some((i.a, false)))]
+        } else {
+            [(i.a, g), (i.b, g), (i.c, g)]
+        };
+        for (r, at) in reads {
+            if let Some(&j) = index.get(&r) {
+                needed[j].push(at);
+            }
+        }
+    }
+    guard
 }
 
 /// Whether the f64 code of `tape` calls a software transcendental (and needs

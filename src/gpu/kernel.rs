@@ -4,7 +4,7 @@
 //! encoding of `real` values.
 
 use super::Context;
-use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::analysis::orbit::cos_table;
 use crate::engine::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
@@ -181,14 +181,16 @@ pub(crate) fn too_big(
 }
 
 /// The uniform forcing table for `steps_per_period` (at most `TABLE_LEN`) steps: entry k
-/// holds cos(Omega tau) at the start, middle and end of step k of a period
-/// ([`step_cosines`]), uploaded.
+/// holds cos and sin of the forcing phase 2 pi m / (2 N) at the start (m = 2k) and the
+/// middle (m = 2k + 1) of step k of a period (the cosines of [`cos_table`]), uploaded; for
+/// an unforced model (`forced` false) cos 1 and sin 0 throughout, as the CPU's evaluator
+/// has them.
 pub(crate) fn forcing_table(
     ctx: &Context,
     precision: Precision,
     steps_per_period: u32,
-    run: &str,
-    remedy: &str,
+    forced: bool,
+    (run, remedy): (&str, &str),
 ) -> Result<wgpu::Buffer> {
     let bytes = TABLE_LEN as u64 * 4 * real_bytes(precision);
     let uniform_limit = ctx.device.limits().max_uniform_buffer_binding_size;
@@ -208,15 +210,25 @@ pub(crate) fn forcing_table(
         wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
     )?;
     let cosines = cos_table(steps_per_period);
-    let entries: Vec<f64> = (0..cosines.len() / 2)
+    let n2 = cosines.len();
+    let trig = |m: usize| match forced {
+        true => [cosines[m], sine(m, n2)],
+        false => [1.0, 0.0],
+    };
+    let entries: Vec<f64> = (0..n2 / 2)
         .flat_map(|k| {
-            let [a, b, c] = step_cosines(&cosines, k);
-            [a, b, c, 0.0]
+            let ([a, b], [c, d]) = (trig(2 * k), trig(2 * k + 1));
+            [a, b, c, d]
         })
         .collect();
     ctx.queue
         .write_buffer(&table, 0, &encode(precision, &entries));
     Ok(table)
+}
+
+/// sin(2 pi m / n2), the argument computed as [`cos_table`] computes it.
+fn sine(m: usize, n2: usize) -> f64 {
+    (2.0 * std::f64::consts::PI * m as f64 / n2 as f64).sin()
 }
 
 /// What one binding of a kernel's bind group holds, in binding order.

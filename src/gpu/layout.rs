@@ -1,7 +1,7 @@
 //! Records shared with the shaders, mirrored in `shaders/common.wgsl` (a test checks sizes,
 //! offsets and the named constants against naga's view of the WGSL).
 
-use crate::model::NP;
+use crate::model::Model;
 
 /// Per-batch uniform record of the orbit kernel (`struct Header` in `shaders/common.wgsl`).
 #[repr(C)]
@@ -15,8 +15,6 @@ pub struct Header {
     pub instances: u32,
     /// Global index of the batch's first instance.
     pub first: u32,
-    /// Index of the swept parameter (order of `PARAMS`).
-    pub param: u32,
     /// RK4 steps per forcing period N.
     pub steps_per_period: u32,
     /// Periods discarded before sampling.
@@ -29,24 +27,24 @@ pub struct Header {
     pub tail: u32,
     /// Histogram rows.
     pub bins: u32,
-    /// Observable code (`Observable::code`).
+    /// Index of the sampled observable among the model's observables.
     pub observable: u32,
-    /// 1 when the equilibrium current is given explicitly (`Params::i0`).
-    pub i0_given: u32,
     /// First global step of this dispatch.
     pub step_begin: u32,
     /// One past the last global step of this dispatch.
     pub step_end: u32,
     /// `MODE_RECORD`, or `MODE_SUBTRACT` to re-run stopped instances and take their
-    /// samples back out of the histogram (also pads the record to 64 bytes).
+    /// samples back out of the histogram.
     pub mode: u32,
+    /// Padding to 64 bytes.
+    pub pad: [u32; 2],
 }
 
 /// Per-instance progress (`struct Track` in `shaders/common.wgsl`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Track {
-    /// `STATUS_RUNNING`, `STATUS_DIVERGED` or `STATUS_CONTACT`.
+    /// `STATUS_RUNNING`, `STATUS_DIVERGED` or an event's code (`STATUS_EVENT` + k).
     pub status: u32,
     /// Period in which the instance stopped.
     pub period: u32,
@@ -56,31 +54,28 @@ pub struct Track {
     pub out_of_range: u32,
 }
 
-/// Offset of the explicit equilibrium current in the consts array (after the NP parameters).
-pub const R_I0: usize = NP;
-/// Offset of the vacuum permeability.
-pub const R_MU0: usize = NP + 1;
-/// Offset of 2 pi.
-pub const R_TWO_PI: usize = NP + 2;
-/// Offset of the axis's first value.
-pub const R_X_LO: usize = NP + 3;
-/// Offset of the axis's last value.
-pub const R_X_HI: usize = NP + 4;
-/// Offset of the histogram's lower edge.
-pub const R_Y_LO: usize = NP + 5;
+/// Offset of the histogram's lower edge in the consts array.
+pub const R_Y_LO: usize = 0;
 /// Offset of the histogram's upper edge.
-pub const R_Y_HI: usize = NP + 6;
+pub const R_Y_HI: usize = 1;
 /// Offset of bins / (hi - lo).
-pub const R_Y_SCALE: usize = NP + 7;
+pub const R_Y_SCALE: usize = 2;
 /// Offset of 1.0, a value the compiler cannot see (for compensated sums that algebraic
 /// simplification would otherwise remove, `shaders/lyapunov.wgsl`).
-pub const R_ONE: usize = NP + 8;
+pub const R_ONE: usize = 3;
 /// Length of the consts array.
-pub const R_LEN: usize = NP + 9;
+pub const R_LEN: usize = 4;
+
+/// Reals per column (orbit kernel) or cell (Lyapunov kernel) of `model` in the `columns`
+/// array (`COLUMN_LEN` in `shaders/common.wgsl`): the RK4 step, then the model's instance
+/// values ([`crate::model::instance_values`]).
+pub fn column_len(model: &Model) -> usize {
+    model.tape().instance_registers().len().max(1) + 1
+}
 
 /// Entries of the forcing table (uniform `table` in `shaders/orbit.wgsl`): entry k holds
-/// cos(Omega tau) at the start, middle and end of step k of a period (the values of
-/// `analysis::orbit::step_cosines`), so steps_per_period is at most this.
+/// cos and sin of the forcing phase at the start and the middle of step k of a period (the
+/// end of step k is the start of step k + 1), so steps_per_period is at most this.
 pub const TABLE_LEN: usize = 2048;
 
 /// Header mode: record samples.
@@ -92,10 +87,10 @@ pub const MODE_SUBTRACT: u32 = 1;
 pub const STATUS_RUNNING: u32 = 0;
 /// Instance diverged.
 pub const STATUS_DIVERGED: u32 = 1;
-/// Instance touched the rail (full model).
-pub const STATUS_CONTACT: u32 = 2;
-/// Instance left out of a `MODE_SUBTRACT` run.
-pub const STATUS_SKIP: u32 = 3;
+/// First status code of a model's events (the maglev models' rail contact).
+pub const STATUS_EVENT: u32 = 2;
+/// Instance left out of a `MODE_SUBTRACT` run (above every model's codes).
+pub const STATUS_SKIP: u32 = u32::MAX;
 
 /// Per-batch uniform record of the Lyapunov kernel (`struct LyapHeader` in
 /// `shaders/lyapunov.wgsl`).
@@ -128,7 +123,7 @@ pub struct LyapHeader {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct TangentTrack {
-    /// `STATUS_RUNNING`, `STATUS_DIVERGED` or `STATUS_CONTACT`.
+    /// `STATUS_RUNNING`, `STATUS_DIVERGED` or an event's code (`STATUS_EVENT` + k).
     pub status: u32,
     /// Steps integrated when the instance stopped.
     pub steps: u32,
@@ -138,11 +133,9 @@ pub struct TangentTrack {
     pub pad: u32,
 }
 
-/// Reals per cell in the Lyapunov kernel's `cells` buffer: the NP SI parameters, the explicit
-/// equilibrium current and 1 when it is given (else 0, 0).
-pub const CELL_LEN: usize = NP + 2;
-
-/// vec4 records per instance in the Lyapunov kernel's `rec` buffer: state, tangent, lower and
-/// upper corner of the window's samples, (norm product, 0, 0, 0), the compensation of the
-/// state's sum (f32).
-pub const REC_LEN: usize = 6;
+/// Reals per instance in the Lyapunov kernel's `rec` buffer (`REC_LEN`): state, tangent,
+/// lower and upper corner of the window's samples, the compensation of the state's sum
+/// (f32), `n_states` each, then the norm product.
+pub fn rec_len(n_states: usize) -> usize {
+    5 * n_states + 1
+}

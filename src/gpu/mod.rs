@@ -12,5 +12,7 @@ pub mod shader;
 
 pub use context::{list_adapters, AdapterSummary, Context, ADAPTER_ENV};
 pub use kernel::Tuning;
-pub use lyapunov::{run_lyapunov, LyapunovRun, TangentInstance};
-pub use orbit::{run_orbits, MAX_STEPS_PER_DISPATCH};
+pub use lyapunov::{
+    run_lyapunov, run_model_lyapunov, LyapunovRun, ModelCells, ModelTangent, TangentInstance,
+};
+pub use orbit::{run_model_orbits, run_orbits, sample_period, ModelSweep, MAX_STEPS_PER_DISPATCH};

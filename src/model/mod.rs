@@ -17,6 +17,7 @@ mod wgsl;
 
 pub use bundled::{bundled, from_toml, load, BUNDLED};
 pub use generic::{Evaluator, Model, STATUS_DIVERGED, STATUS_RUNNING};
+pub use wgsl::instance_values;
 
 pub(crate) use derived::ix;
 pub use derived::{Coeffs, Derived, MU0};

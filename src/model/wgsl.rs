@@ -9,11 +9,14 @@
 //! fn model_frequency(q: ModelInstance) -> T                   // forcing w (0: unforced)
 //! fn model_rhs(q, x: ModelState, t, fc, fs) -> ModelState      // fc, fs = cos(w t), sin(w t)
 //! fn model_jacobian(q, x, t, fc, fs) -> array<T, MODEL_STATES * MODEL_STATES>  // row-major
+//! fn model_rhs_tangent(q, x, t, fc, fs, y) -> array<ModelState, 2>  // dx/dt and J y
 //! fn model_observables(q, x, t, fc, fs) -> array<T, MODEL_OBSERVABLES>
 //! fn model_stop(q, x, t, fc, fs) -> u32                         // STATUS_*
 //! ```
 
-use super::compile::{G_DERIVED, G_EVENTS, G_INSTANCE, G_JACOBIAN, G_OBSERVABLES, G_RHS};
+use super::compile::{
+    G_DERIVED, G_EVENTS, G_INSTANCE, G_JACOBIAN, G_OBSERVABLES, G_RHS, G_RHS_JACOBIAN,
+};
 use super::generic::{Model, STATUS_DIVERGED, STATUS_RUNNING};
 use crate::expr::wgsl::{needs_soft_library, soft_library, Emitter, Float};
 use std::collections::HashMap;
@@ -106,7 +109,7 @@ pub fn library(m: &Model, float: Float) -> Result<String, String> {
     let read_p = |r: u32| format!("p[{r}]");
     let mut e = Emitter::new(tape, float, &read_p);
     w.push_str("\nfn model_instance(p: ModelParams) -> ModelInstance {\n");
-    w.push_str(&e.statements(&tape.prelude, "    ")?);
+    w.push_str(&e.statements(&tape.prelude, &instance, "    ")?);
     w.push_str("    var q: ModelInstance;\n");
     for (i, &r) in instance.iter().enumerate() {
         writeln!(w, "    q[{i}] = {};", e.number(r)?).expect("write to a String");
@@ -131,7 +134,7 @@ pub fn library(m: &Model, float: Float) -> Result<String, String> {
         let mut e = Emitter::new(tape, float, &read_q);
         let g = &tape.groups[group];
         writeln!(w, "\nfn {name}({args}) -> {ret} {{").expect("write to a String");
-        w.push_str(&e.statements(&g.body, "    ")?);
+        w.push_str(&e.statements(&g.body, &g.outputs, "    ")?);
         let outs: Vec<String> = g
             .outputs
             .iter()
@@ -180,6 +183,7 @@ pub fn library(m: &Model, float: Float) -> Result<String, String> {
         G_JACOBIAN,
         format!("array<{ty}, {}>", ns * ns),
     )?;
+    rhs_tangent(w, m, float, &read_q, &args)?;
     if !m.observables().is_empty() {
         function(
             w,
@@ -208,11 +212,81 @@ pub fn library(m: &Model, float: Float) -> Result<String, String> {
     }
     let mut e = Emitter::new(tape, float, &read_q);
     let g = &tape.groups[G_EVENTS];
-    w.push_str(&e.statements(&g.body, "    ")?);
+    w.push_str(&e.statements(&g.body, &g.outputs, "    ")?);
     for (k, &r) in g.outputs.iter().enumerate() {
         writeln!(w, "    if ({}) {{ return {}u; }}", e.operand(r)?, k + 2)
             .expect("write to a String");
     }
     w.push_str("    return STATUS_RUNNING;\n}\n");
     Ok(s)
+}
+
+/// `model_rhs_tangent`: the right-hand side and the Jacobian times a tangent `y` from one
+/// shared body (tape group `G_RHS_JACOBIAN`); row i of J y sums J_ij y_j over j in order,
+/// leaving out the entries that are the constant 0 and multiplying by none that are 1.
+fn rhs_tangent(
+    w: &mut String,
+    m: &Model,
+    float: Float,
+    read_q: &dyn Fn(u32) -> String,
+    args: &str,
+) -> Result<(), String> {
+    let tape = m.tape();
+    let ns = m.n_states();
+    let g = &tape.groups[G_RHS_JACOBIAN];
+    let mut e = Emitter::new(tape, float, read_q);
+    writeln!(
+        w,
+        "\nfn model_rhs_tangent({args}, y: ModelState) -> array<ModelState, 2> {{"
+    )
+    .expect("write to a String");
+    w.push_str(&e.statements(&g.body, &g.outputs, "    ")?);
+    let rhs: Vec<String> = g.outputs[..ns]
+        .iter()
+        .map(|&r| e.number(r))
+        .collect::<Result<_, _>>()?;
+    let constant = |r: u32| tape.constants.iter().find(|c| c.0 == r).map(|c| c.1);
+    let mut rows = Vec::with_capacity(ns);
+    for i in 0..ns {
+        let mut terms = Vec::new();
+        for j in 0..ns {
+            let r = g.outputs[ns + i * ns + j];
+            match constant(r) {
+                Some(c) if c == 0.0 => {}
+                Some(c) if c == 1.0 => terms.push(format!("y[{j}]")),
+                _ => terms.push(format!("{} * y[{j}]", e.number(r)?)),
+            }
+        }
+        rows.push(match terms.is_empty() {
+            true => float.literal(0.0)?,
+            false => terms.join(" + "),
+        });
+    }
+    writeln!(
+        w,
+        "    return array<ModelState, 2>(ModelState({}), ModelState({}));\n}}",
+        rhs.join(", "),
+        rows.join(", ")
+    )
+    .expect("write to a String");
+    Ok(())
+}
+
+/// The per-instance values of parameter point `values` (one per parameter) in the order of
+/// the generated `ModelInstance` (the `q` of every generated function): what
+/// `model_instance` computes, here in f64 by the tape's prelude on the host, so that a
+/// kernel never evaluates the prelude and an f64 kernel gets exactly the CPU's values.
+///
+/// # Panics
+/// If `values` does not have one value per parameter.
+pub fn instance_values(m: &Model, values: &[f64]) -> Vec<f64> {
+    assert_eq!(values.len(), m.n_params(), "one value per parameter");
+    let tape = m.tape();
+    let mut regs = tape.register_file::<f64>();
+    regs[..values.len()].copy_from_slice(values);
+    tape.run_prelude(&mut regs);
+    let instance = tape.instance_registers();
+    let mut q: Vec<f64> = instance.iter().map(|&r| regs[r as usize]).collect();
+    q.resize(q.len().max(1), 0.0);
+    q
 }

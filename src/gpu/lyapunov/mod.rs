@@ -1,20 +1,21 @@
-//! GPU backend of largest Lyapunov exponents: every (cell, initial state) instance runs
-//! `shaders/lyapunov.wgsl` (state and one tangent vector by RK4, renormalised every forcing
-//! period, Benettin) and is classified on the host as the CPU's
-//! [`largest_lyapunov`](crate::analysis::lyapunov::largest_lyapunov) does it.
+//! GPU backend of largest Lyapunov exponents of any compiled model: every (cell, initial
+//! state) instance runs `shaders/lyapunov.wgsl` (state and one tangent vector by RK4 with
+//! the model's exact Jacobian, renormalised every period, Benettin) and is classified on the
+//! host as the CPU's [`largest_lyapunov`](crate::analysis::lyapunov::largest_lyapunov) does
+//! it.
 
 mod run;
 
 pub use run::check_cells_fit;
 
 use super::kernel::{self, Pipelines, Tuning};
-use super::shader::lyapunov_source;
+use super::shader::{cache_key, lyapunov_source};
 use super::Context;
 use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
 use crate::engine::Precision;
 use crate::error::{Error, Result};
-use crate::gpu::layout::TABLE_LEN;
-use crate::model::{Params, State, Variant};
+use crate::gpu::layout::{column_len, TABLE_LEN};
+use crate::model::{Model, Params, State, Variant};
 use crate::sweep::{Progress, MAX_INSTANCES};
 use std::sync::Arc;
 
@@ -42,6 +43,46 @@ pub struct LyapunovRun<'a> {
     pub spec: &'a LyapunovSpec,
 }
 
+/// What one GPU Lyapunov run of a compiled model computes: instance i is cell
+/// `i / ics` started from initial state `i % ics` at model time 0.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelCells<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// The parameter values of every cell, `model.n_params()` per cell, in order.
+    pub cells: &'a [f64],
+    /// The initial states, `model.n_states()` values each, the same for every cell.
+    pub x0: &'a [f64],
+    /// Model time between two samples (renormalisations) of an autonomous model; a forced
+    /// model uses its forcing period (`orbit::sample_period`).
+    pub sample_interval: f64,
+    /// Step, transient, window, period search and dead band.
+    pub spec: &'a LyapunovSpec,
+}
+
+impl ModelCells<'_> {
+    /// Number of cells.
+    pub fn n_cells(&self) -> usize {
+        self.cells.len() / self.model.n_params().max(1)
+    }
+
+    /// Initial states per cell.
+    pub fn ics(&self) -> usize {
+        self.x0.len() / self.model.n_states()
+    }
+}
+
+/// One instance's outcome on the GPU, for any model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelTangent {
+    /// Exponent, period and class, or the stop (see [`TangentInstance`]).
+    pub lyapunov: Lyapunov,
+    /// Component-wise minimum of the window's stroboscopic samples (zeros when stopped).
+    pub lo: Vec<f64>,
+    /// Component-wise maximum of the same samples (zeros when stopped).
+    pub hi: Vec<f64>,
+}
+
 /// One instance's outcome on the GPU.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TangentInstance {
@@ -63,10 +104,10 @@ fn ring(spec: &LyapunovSpec) -> u32 {
 /// Most RK4 steps per dispatch for `ring` and N steps per period so that an invocation stays
 /// within 30 000 loop iterations (counted in `shaders/lyapunov.wgsl`): at most
 /// `steps + (steps / N + 2) * per_period + setup`, capped at the orbit kernel's maximum.
-pub fn max_steps_per_dispatch(ring: u32, steps_per_period: u32) -> u32 {
+pub fn max_steps_per_dispatch(ring: u32, steps_per_period: u32, model: &Model) -> u32 {
     let lanes = 4;
     let per_period = 1 + ring as u64 + lanes * (2 * SPLIT_LEVELS + 1);
-    let setup = lanes * crate::model::NP as u64 + SPLIT_LEVELS;
+    let setup = lanes * column_len(model) as u64 + SPLIT_LEVELS;
     let n = steps_per_period.max(1) as u64;
     let room = LOOP_BUDGET.saturating_sub(setup + 2 * per_period);
     let steps = room * n / (n + per_period);
@@ -76,7 +117,7 @@ pub fn max_steps_per_dispatch(ring: u32, steps_per_period: u32) -> u32 {
 fn pipelines(
     ctx: &Context,
     precision: Precision,
-    variant: Variant,
+    model: &Model,
     lanes: u32,
 ) -> Result<Arc<Pipelines>> {
     use wgpu::BufferBindingType::{Storage, Uniform};
@@ -87,31 +128,23 @@ fn pipelines(
     ];
     bindings.extend([Storage { read_only: false }; 4]);
     bindings.push(Uniform);
+    let source = lyapunov_source(precision, model, lanes)?;
     kernel::pipelines(
         ctx,
-        &format!("lyapunov {precision:?} {} {lanes}", variant.name()),
-        "lyapunov.wgsl (with common, maglev, rk4)",
-        || lyapunov_source(precision, variant, lanes),
+        &cache_key("lyapunov", precision, model, lanes)?,
+        &format!("lyapunov.wgsl (with common, rk4 and model {})", model.name()),
+        move || source,
         &bindings,
         &["advance"],
     )
 }
 
-/// Runs every instance of `job` on the GPU in `precision` and classifies it.
-///
-/// The exponent is the mean log-growth per unit normalised time of one tangent vector
-/// (started along u) over the `spec.strobe.samples` periods after the transient; the period
-/// is `detect_period`'s over the same window, applied to streamed differences (the same
-/// comparisons), and the class `Class::of`. f64 runs the CPU's operations (forcing from the
-/// same table; the full model's Jacobian analytic where the CPU differentiates numerically)
-/// and agrees with it to rounding on non-chaotic orbits.
+/// Runs every instance of a maglev `job` on the GPU in `precision` and classifies it: its
+/// magnet model's file (`Variant::model`), each cell's parameters and the initial states
+/// handed to [`run_model_lyapunov`].
 ///
 /// # Errors
-/// [`Error::OutOfRange`] for an invalid `spec` and for what the kernel cannot do
-/// (`steps_per_period` above 2048, `max_period` above [`MAX_RING`], more than 2^32 - 1 steps
-/// per instance, too many instances), naming the field; [`Error::Unsupported`] for f64
-/// without `SHADER_F64` or buffers above the adapter's limits; [`Error::Shader`],
-/// [`Error::Gpu`]; [`Error::Interrupted`] when cancelled (checked between dispatches).
+/// As [`run_model_lyapunov`].
 pub fn run_lyapunov(
     ctx: &Context,
     precision: Precision,
@@ -119,6 +152,53 @@ pub fn run_lyapunov(
     job: &LyapunovRun,
     progress: &Progress,
 ) -> Result<Vec<TangentInstance>> {
+    let model = job.variant.model();
+    let cells: Vec<f64> = job.cells.iter().flat_map(|p| p.values_for(model)).collect();
+    let x0: Vec<f64> = job.x0.iter().flat_map(|s| s.iter().copied()).collect();
+    if job.x0.is_empty() {
+        return Err(Error::invalid("x0", "give at least one initial state"));
+    }
+    let run = ModelCells {
+        model,
+        cells: &cells,
+        x0: &x0,
+        sample_interval: 0.0,
+        spec: job.spec,
+    };
+    let out = run_model_lyapunov(ctx, precision, tuning, &run, progress)?;
+    Ok(out
+        .into_iter()
+        .map(|t| TangentInstance {
+            lyapunov: t.lyapunov,
+            lo: State::from_column_slice(&t.lo),
+            hi: State::from_column_slice(&t.hi),
+        })
+        .collect())
+}
+
+/// Runs every instance of `job` (any compiled model) on the GPU in `precision` and
+/// classifies it.
+///
+/// The exponent is the mean log-growth per unit normalised time of one tangent vector
+/// (started along u) over the `spec.strobe.samples` periods after the transient; the period
+/// is `detect_period`'s over the same window, applied to streamed differences (the same
+/// comparisons), and the class `Class::of`. f64 runs the CPU's operations (forcing from the
+/// same table, the model's exact Jacobian) and agrees with it to rounding on non-chaotic
+/// orbits.
+///
+/// # Errors
+/// [`Error::OutOfRange`] for an invalid `spec` and for what the kernel cannot do
+/// (`steps_per_period` above 2048, `max_period` above [`MAX_RING`], more than 2^32 - 1 steps
+/// per instance, too many instances), naming the field; [`Error::Unsupported`] for f64
+/// without `SHADER_F64` or buffers above the adapter's limits; [`Error::Shader`],
+/// [`Error::Gpu`]; [`Error::Interrupted`] when cancelled (checked between dispatches).
+pub fn run_model_lyapunov(
+    ctx: &Context,
+    precision: Precision,
+    tuning: &Tuning,
+    job: &ModelCells,
+    progress: &Progress,
+) -> Result<Vec<ModelTangent>> {
     let spec = job.spec;
     spec.validate()?;
     let s = &spec.strobe;
@@ -162,18 +242,24 @@ pub fn run_lyapunov(
             allowed: on_gpu(format!("at most {}", i32::MAX as u64 / per_period)),
         });
     }
-    if job.x0.is_empty() {
-        return Err(Error::invalid("x0", "give at least one initial state"));
+    let (np, ns) = (job.model.n_params(), job.model.n_states());
+    if job.x0.is_empty() || job.x0.len() % ns != 0 || !job.x0.iter().all(|x| x.is_finite()) {
+        return Err(Error::invalid(
+            "x0",
+            format!("give finite initial states of {ns} values each, at least one"),
+        ));
     }
-    let n = job.cells.len() as u64 * job.x0.len() as u64;
+    if np == 0 || job.cells.len() % np != 0 {
+        return Err(Error::invalid(
+            "cells",
+            format!("give {np} parameter values per cell"),
+        ));
+    }
+    let n = job.n_cells() as u64 * job.ics() as u64;
     if n > MAX_INSTANCES {
         return Err(Error::OutOfRange {
             field: "cells".into(),
-            value: format!(
-                "{} cells x {} initial states",
-                job.cells.len(),
-                job.x0.len()
-            ),
+            value: format!("{} cells x {} initial states", job.n_cells(), job.ics()),
             allowed: format!("at most {MAX_INSTANCES} instances"),
         });
     }
@@ -184,11 +270,11 @@ pub fn run_lyapunov(
             ctx.summary.name
         )));
     }
-    let max_steps = max_steps_per_dispatch(ring(spec), s.steps_per_period);
+    let max_steps = max_steps_per_dispatch(ring(spec), s.steps_per_period, job.model);
     let lanes = tuning.check(ctx, max_steps)?;
     if n == 0 {
         return Ok(Vec::new());
     }
-    let pipes = pipelines(ctx, precision, job.variant, lanes)?;
+    let pipes = pipelines(ctx, precision, job.model, lanes)?;
     run::Run::new(ctx, precision, tuning, job, pipes, lanes, max_steps)?.execute(progress)
 }

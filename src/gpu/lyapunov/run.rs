@@ -1,7 +1,7 @@
 //! Executing a GPU Lyapunov run: buffers and batches (`gpu::kernel`), uploads, chunked
 //! dispatches and the readback into classified instances.
 
-use super::{ring, LyapunovRun, TangentInstance};
+use super::{ring, ModelCells, ModelTangent};
 use crate::analysis::lyapunov::{Class, Lyapunov, LyapunovResult};
 use crate::engine::Precision;
 use crate::error::Result;
@@ -9,11 +9,12 @@ use crate::gpu::kernel::{
     decode, encode, forcing_table, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
 use crate::gpu::layout::{
-    LyapHeader, TangentTrack, CELL_LEN, REC_LEN, R_LEN, R_MU0, R_ONE, R_TWO_PI, STATUS_CONTACT,
+    column_len, rec_len, LyapHeader, TangentTrack, R_LEN, R_ONE, STATUS_DIVERGED,
     STATUS_RUNNING,
 };
+use crate::gpu::orbit::{column_records, sample_period};
 use crate::gpu::Context;
-use crate::model::{Derived, Maglev, State, Stop, MU0, NP};
+use crate::model::{Model, Stop};
 use crate::sweep::Progress;
 use std::sync::Arc;
 
@@ -29,14 +30,19 @@ const LIMIT_WORDS: (&str, &str) = (
     "use fewer cells or initial states, a smaller max_period, or --backend cpu",
 );
 
-/// Refuses `cells` parameter rows that the adapter cannot bind in one buffer, before
+/// Refuses `cells` records of `model` that the adapter cannot bind in one buffer, before
 /// anything is allocated for them.
 ///
 /// # Errors
 /// [`crate::Error::Unsupported`] naming the bytes and the adapter's limit.
-pub fn check_cells_fit(ctx: &Context, precision: Precision, cells: usize) -> Result<()> {
+pub fn check_cells_fit(
+    ctx: &Context,
+    precision: Precision,
+    model: &Model,
+    cells: usize,
+) -> Result<()> {
     let (run, remedy) = LIMIT_WORDS;
-    let cell_bytes = (cells * CELL_LEN) as u64 * real_bytes(precision);
+    let cell_bytes = (cells * column_len(model)) as u64 * real_bytes(precision);
     let binding_limit = ctx.summary.max_storage_binding;
     if cell_bytes > binding_limit {
         let what = "a parameter buffer";
@@ -49,7 +55,7 @@ pub fn check_cells_fit(ctx: &Context, precision: Precision, cells: usize) -> Res
 pub(super) struct Run<'a> {
     ctx: &'a Context,
     precision: Precision,
-    job: &'a LyapunovRun<'a>,
+    job: &'a ModelCells<'a>,
     pipes: Arc<Pipelines>,
     batches: Batches,
     header: LyapHeader,
@@ -64,45 +70,33 @@ impl<'a> Run<'a> {
         ctx: &'a Context,
         precision: Precision,
         tuning: &Tuning,
-        job: &'a LyapunovRun<'a>,
+        job: &'a ModelCells<'a>,
         pipes: Arc<Pipelines>,
         lanes: u32,
         max_steps: u32,
     ) -> Result<Run<'a>> {
         let real = real_bytes(precision);
         let s = &job.spec.strobe;
-        let (run, remedy) = LIMIT_WORDS;
-        let table = forcing_table(ctx, precision, s.steps_per_period, run, remedy)?;
+        let forced = job.model.is_forced();
+        let table = forcing_table(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
         let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         let mut c = vec![0.0; R_LEN];
-        c[R_MU0] = MU0;
-        c[R_TWO_PI] = 2.0 * std::f64::consts::PI;
         c[R_ONE] = 1.0;
         let consts = ctx.buffer("consts", R_LEN as u64 * real, usage)?;
         ctx.queue.write_buffer(&consts, 0, &encode(precision, &c));
-        check_cells_fit(ctx, precision, job.cells.len())?;
-        let cell_values: Vec<f64> = job
-            .cells
-            .iter()
-            .flat_map(|p| {
-                let mut v = [0.0; CELL_LEN];
-                v[..NP].copy_from_slice(&p.values);
-                if let Some(i0) = p.i0 {
-                    v[NP] = i0;
-                    v[NP + 1] = 1.0;
-                }
-                v
-            })
-            .collect();
+        check_cells_fit(ctx, precision, job.model, job.n_cells())?;
+        let cell_values =
+            column_records(job.model, job.cells, s.steps_per_period, job.sample_interval)?;
         let cell_bytes = cell_values.len() as u64 * real;
         let cells = ctx.buffer("cells", cell_bytes, usage)?;
         ctx.queue
             .write_buffer(&cells, 0, &encode(precision, &cell_values));
         let m = ring(job.spec).max(1) as u64;
+        let ns = job.model.n_states() as u64;
         let strides = [
-            ("record", REC_LEN as u64 * 4 * real),
+            ("record", rec_len(ns as usize) as u64 * real),
             ("track", std::mem::size_of::<TangentTrack>() as u64),
-            ("ring", m * 4 * real),
+            ("ring", m * ns * real),
             ("dev", m * real),
         ];
         let slots = [
@@ -115,7 +109,7 @@ impl<'a> Run<'a> {
             Slot::Instances(DEV),
             Slot::Whole(&table),
         ];
-        let n_inst = job.cells.len() as u64 * job.x0.len() as u64;
+        let n_inst = job.n_cells() as u64 * job.ics() as u64;
         let batches = Batches::new(
             ctx,
             tuning,
@@ -127,7 +121,7 @@ impl<'a> Run<'a> {
             LIMIT_WORDS,
         )?;
         let header = LyapHeader {
-            ics: job.x0.len() as u32,
+            ics: job.ics() as u32,
             steps_per_period: s.steps_per_period,
             transient_periods: s.transient_periods,
             samples: s.samples,
@@ -148,24 +142,24 @@ impl<'a> Run<'a> {
         Ok(run)
     }
 
-    /// Initial records: the state, the tangent along u, an empty sample range and a norm
-    /// product of 1; every track running.
+    /// Initial records: the state, the tangent along the first state, an empty sample
+    /// range, no compensation and a norm product of 1; every track running.
     fn upload_records(&self) {
         let big = match self.precision {
             Precision::F32 => f32::MAX as f64,
             Precision::F64 => f64::MAX,
         };
-        let x0 = self.job.x0;
+        let (x0, ns, ics) = (self.job.x0, self.job.model.n_states(), self.job.ics());
         let n = self.batches.instances as usize;
+        let len = rec_len(ns);
         let recs: Vec<f64> = (0..n)
             .flat_map(|i| {
-                let s = x0[i % x0.len()];
-                let mut r = [0.0; REC_LEN * 4];
-                r[..4].copy_from_slice(s.as_slice());
-                r[4] = 1.0;
-                r[8..12].fill(big);
-                r[12..16].fill(-big);
-                r[16] = 1.0;
+                let mut r = vec![0.0; len];
+                r[..ns].copy_from_slice(&x0[(i % ics) * ns..(i % ics + 1) * ns]);
+                r[ns] = 1.0;
+                r[2 * ns..3 * ns].fill(big);
+                r[3 * ns..4 * ns].fill(-big);
+                r[5 * ns] = 1.0;
                 r
             })
             .collect();
@@ -177,7 +171,7 @@ impl<'a> Run<'a> {
     }
 
     /// Integrates every instance over transient and window, then classifies them.
-    pub(super) fn execute(self, progress: &Progress) -> Result<Vec<TangentInstance>> {
+    pub(super) fn execute(self, progress: &Progress) -> Result<Vec<ModelTangent>> {
         let s = &self.job.spec.strobe;
         let end = (s.transient_periods + s.samples) * s.steps_per_period;
         let bar = progress.bar(self.batches.instances * end as u64, "gpu");
@@ -204,62 +198,62 @@ impl<'a> Run<'a> {
 
     /// Reads the records back: exponent from the norm product, period from the streamed
     /// differences (`period_of`), class, or the stop.
-    fn collect(&self) -> Result<Vec<TangentInstance>> {
+    fn collect(&self) -> Result<Vec<ModelTangent>> {
         let recs = decode(self.precision, &self.batches.read(self.ctx, REC)?);
         let tracks: Vec<TangentTrack> =
             bytemuck::pod_collect_to_vec(&self.batches.read(self.ctx, TRACK)?);
         let dev = decode(self.precision, &self.batches.read(self.ctx, DEV)?);
         let spec = self.job.spec;
         let s = &spec.strobe;
-        let ics = self.job.x0.len();
+        let (model, ics) = (self.job.model, self.job.ics());
+        let ns = model.n_states();
+        let len = rec_len(ns);
         let m = ring(spec) as usize;
         let stride = m.max(1);
-        // (period T, w0) of every cell, from the f64 model as the CPU has it.
-        let cells: Vec<(f64, f64)> = self
-            .job
-            .cells
-            .iter()
-            .map(|p| {
-                (
-                    Maglev::new(self.job.variant, p).c.period(),
-                    Derived::new(p).w0,
-                )
+        // (period T, model time units per second) of every cell, in f64 as the CPU has them.
+        let np = model.n_params();
+        let cells: Vec<(f64, f64)> = (0..self.job.n_cells())
+            .map(|c| {
+                let v = &self.job.cells[c * np..(c + 1) * np];
+                let t = sample_period(model, v, self.job.sample_interval)?;
+                Ok((t, model.evaluator(v).time_scale()))
             })
-            .collect();
+            .collect::<Result<_>>()?;
         let mut out = Vec::with_capacity(tracks.len());
         for b in &self.batches.list {
             let (first, count) = (b.first as usize, b.count as usize);
             for local in 0..count {
                 let i = first + local;
-                let (period, w0) = cells[i / ics];
+                let (period, scale) = cells[i / ics];
                 let t = tracks[i];
                 if t.status != STATUS_RUNNING {
+                    // Every event of a model reads as `Contact` (the maglev models' one
+                    // event) until the analyses carry the model's own status codes.
                     let stop = match t.status {
-                        STATUS_CONTACT => Stop::Contact,
-                        _ => Stop::Diverged,
+                        STATUS_DIVERGED => Stop::Diverged,
+                        _ => Stop::Contact,
                     };
                     let h = period / s.steps_per_period as f64;
-                    out.push(TangentInstance {
+                    out.push(ModelTangent {
                         lyapunov: Lyapunov::Stopped {
                             stop,
                             t: t.steps as f64 * h,
                         },
-                        lo: State::zeros(),
-                        hi: State::zeros(),
+                        lo: vec![0.0; ns],
+                        hi: vec![0.0; ns],
                     });
                     continue;
                 }
-                let r = &recs[i * REC_LEN * 4..(i + 1) * REC_LEN * 4];
-                let lo = State::from_column_slice(&r[8..12]);
-                let hi = State::from_column_slice(&r[12..16]);
-                let log_growth = r[16].ln() + t.exponent as f64 * std::f64::consts::LN_2;
+                let r = &recs[i * len..(i + 1) * len];
+                let (lo, hi) = (r[2 * ns..3 * ns].to_vec(), r[3 * ns..4 * ns].to_vec());
+                let log_growth = r[5 * ns].ln() + t.exponent as f64 * std::f64::consts::LN_2;
                 let lle = log_growth / (s.samples as f64 * period);
                 let at = |q: usize| dev[first * stride + (q - 1) * count + local];
                 let found = period_of(at, m, &lo, &hi, spec.period_tol);
-                out.push(TangentInstance {
+                out.push(ModelTangent {
                     lyapunov: Lyapunov::Bounded(LyapunovResult {
                         lle,
-                        lle_per_s: lle * w0,
+                        lle_per_s: lle * scale,
                         period: found,
                         class: Class::of(found, lle, spec.dead_band),
                     }),
@@ -278,11 +272,12 @@ impl<'a> Run<'a> {
 fn period_of(
     dev: impl Fn(usize) -> f64,
     ring: usize,
-    lo: &State,
-    hi: &State,
+    lo: &[f64],
+    hi: &[f64],
     tol: f64,
 ) -> Option<usize> {
-    let size = lo.amax().max(hi.amax());
+    let amax = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let size = amax(lo).max(amax(hi));
     let eps = tol * size.max(f64::MIN_POSITIVE);
     (1..=ring).find(|&q| dev(q) < eps)
 }

@@ -1,5 +1,6 @@
-//! GPU backend of orbit sweeps: uploads the instances, runs `shaders/orbit.wgsl` in bounded
-//! dispatches and reads the histogram and the per-instance records back.
+//! GPU backend of orbit sweeps of any compiled model: uploads the columns and initial
+//! states, runs `shaders/orbit.wgsl` (assembled with the model's generated library) in
+//! bounded dispatches and reads the histogram and the per-instance records back.
 //!
 //! The protocol is the CPU's (`sweep::cpu`): transient, `pilot` leading samples (when the
 //! y range is automatic), the range from the extremes of the instances still running, their
@@ -10,51 +11,159 @@ mod plan;
 mod run;
 
 use super::kernel::{self, Pipelines, Tuning};
-use super::shader::orbit_source;
+use super::layout::column_len;
+use super::shader::{cache_key, orbit_source};
 use super::Context;
 use crate::engine::Precision;
 use crate::error::{Error, Result};
-use crate::model::Variant;
+use crate::model::{instance_values, Model};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep, X0};
 use std::sync::Arc;
 
 /// Most RK4 steps one invocation takes per dispatch. lavapipe silently ends every loop after
 /// 65 535 iterations per invocation (GPU_NOTES.md); with the outer per-period loop and the
-/// set-up loops an invocation stays near 30 100 iterations (count in `shaders/orbit.wgsl`),
+/// set-up loops an invocation stays below 34 001 iterations (count in `shaders/orbit.wgsl`),
 /// and `bin_pilot` runs at most `PILOT_MAX`.
 pub const MAX_STEPS_PER_DISPATCH: u32 = 24_000;
+
+/// Most per-instance values (`ModelInstance`) a model may have on the GPU: the kernels load
+/// them with one loop iteration each (the loop budget of `shaders/orbit.wgsl`).
+pub const MAX_INSTANCE_VALUES: usize = 1000;
 
 /// Indices of the orbit kernel's entry points in its [`Pipelines`].
 pub(super) const ADVANCE: usize = 0;
 /// See [`ADVANCE`].
 pub(super) const BIN_PILOT: usize = 1;
 
+/// An orbit sweep of a compiled model: instance i is column `i / ics` started from initial
+/// state `i % ics` at model time 0.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelSweep<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// The parameter values of every column, `model.n_params()` per column, in order.
+    pub columns: &'a [f64],
+    /// The initial states, `model.n_states()` values each; every column starts from each.
+    pub x0: &'a [f64],
+    /// Model time between two samples of an autonomous model (a forced model samples once
+    /// per forcing period, 2 pi / frequency, and ignores this).
+    pub sample_interval: f64,
+    /// Index of the sampled observable in `model.observables()`.
+    pub observable: usize,
+}
+
+impl ModelSweep<'_> {
+    /// Number of columns.
+    pub fn n_columns(&self) -> usize {
+        self.columns.len() / self.model.n_params().max(1)
+    }
+
+    /// Initial states per column.
+    pub fn ics(&self) -> usize {
+        self.x0.len() / self.model.n_states()
+    }
+
+    /// Number of instances.
+    pub fn instances(&self) -> usize {
+        self.n_columns() * self.ics()
+    }
+
+    /// The values of column `c`.
+    pub fn column(&self, c: usize) -> &[f64] {
+        let np = self.model.n_params();
+        &self.columns[c * np..(c + 1) * np]
+    }
+}
+
+/// The time between samples of a model at one parameter point: a forcing period
+/// 2 pi / frequency, or `sample_interval` for an autonomous model (the same rule as the
+/// CPU's); errors name `sample_interval` or the frequency.
+pub fn sample_period(model: &Model, values: &[f64], sample_interval: f64) -> Result<f64> {
+    if model.is_forced() {
+        let w = model.evaluator(values).frequency();
+        if !(w.is_finite() && w > 0.0) {
+            return Err(Error::invalid(
+                "forcing frequency",
+                format!("model {} has forcing frequency {w}; it must be positive", model.name()),
+            ));
+        }
+        return Ok(2.0 * std::f64::consts::PI / w);
+    }
+    if !(sample_interval.is_finite() && sample_interval > 0.0) {
+        return Err(Error::invalid(
+            "sample_interval",
+            format!(
+                "{sample_interval}: the autonomous model {} needs a positive, finite time \
+                 between samples",
+                model.name()
+            ),
+        ));
+    }
+    Ok(sample_interval)
+}
+
+/// The `columns` records of the kernels: per column (or cell) of `values` (n_params each)
+/// the RK4 step T / N and the model's instance values ([`column_len`] reals).
+///
+/// # Errors
+/// Values outside the model's ranges (`params.NAME`), a bad sample period, a model with
+/// more than [`MAX_INSTANCE_VALUES`] instance values.
+pub(crate) fn column_records(
+    model: &Model,
+    values: &[f64],
+    steps_per_period: u32,
+    sample_interval: f64,
+) -> Result<Vec<f64>> {
+    let len = column_len(model);
+    if len > MAX_INSTANCE_VALUES + 1 {
+        return Err(Error::Unsupported(format!(
+            "model {} has {} per-instance values, more than the GPU kernels' {}; use \
+             --backend cpu",
+            model.name(),
+            len - 1,
+            MAX_INSTANCE_VALUES
+        )));
+    }
+    let np = model.n_params();
+    let n = if np == 0 { 1 } else { values.len() / np };
+    let mut out = Vec::with_capacity(n * len);
+    for c in 0..n {
+        let v = &values[c * np..(c + 1) * np];
+        model.check(v)?;
+        out.push(sample_period(model, v, sample_interval)? / steps_per_period as f64);
+        out.extend(instance_values(model, v));
+    }
+    Ok(out)
+}
+
 fn pipelines(
     ctx: &Context,
     precision: Precision,
-    variant: Variant,
+    model: &Model,
     lanes: u32,
 ) -> Result<Arc<Pipelines>> {
     use wgpu::BufferBindingType::{Storage, Uniform};
-    let mut bindings = vec![Uniform, Storage { read_only: true }];
+    let mut bindings = vec![Uniform, Storage { read_only: true }, Storage { read_only: true }];
     bindings.extend([Storage { read_only: false }; 6]);
     bindings.push(Uniform);
+    let source = orbit_source(precision, model, lanes)?;
     kernel::pipelines(
         ctx,
-        &format!("orbit {precision:?} {} {lanes}", variant.name()),
-        "orbit.wgsl (with common, maglev, rk4)",
-        || orbit_source(precision, variant, lanes),
+        &cache_key("orbit", precision, model, lanes)?,
+        &format!("orbit.wgsl (with common, rk4 and model {})", model.name()),
+        move || source,
         &bindings,
         &["advance", "bin_pilot"],
     )
 }
 
-/// Runs an orbit sweep on the GPU in `precision`.
+/// Runs an orbit sweep of a maglev [`Sweep`] on the GPU in `precision`: its magnet model's
+/// file (`Variant::model`), each column's parameters and the initial states handed to
+/// [`run_model_orbits`].
 ///
 /// # Errors
-/// Invalid sweep or measure; [`Error::Unsupported`] for `X0::Continue`, for f64 on an adapter
-/// without `SHADER_F64`, or when the buffers exceed the adapter's limits; [`Error::Shader`],
-/// [`Error::Gpu`]; [`Error::Interrupted`] when cancelled (checked between dispatches).
+/// Invalid sweep or measure; [`Error::Unsupported`] for `X0::Continue`; as
+/// [`run_model_orbits`].
 pub fn run_orbits(
     ctx: &Context,
     precision: Precision,
@@ -64,7 +173,79 @@ pub fn run_orbits(
     progress: &Progress,
 ) -> Result<OrbitResult> {
     sweep.validate("sweep")?;
-    measure.validate("measure", sweep.x.steps)?;
+    if sweep.x0 == X0::Continue {
+        return Err(Error::Unsupported(
+            "x0 = continue (continuation) runs on the CPU only; pass --backend cpu".into(),
+        ));
+    }
+    let model = sweep.variant.model();
+    let columns: Vec<f64> = (0..sweep.x.steps)
+        .flat_map(|c| sweep.params(c).values_for(model))
+        .collect();
+    let x0: Vec<f64> = sweep.x0.states().iter().flat_map(|s| s.iter().copied()).collect();
+    let grid = ModelSweep {
+        model,
+        columns: &columns,
+        x0: &x0,
+        sample_interval: 0.0,
+        observable: model.observable_index(measure.observable.name())?,
+    };
+    run_model_orbits(ctx, precision, tuning, &grid, measure, progress)
+}
+
+/// Runs an orbit sweep of any compiled model on the GPU in `precision` (`measure.observable`
+/// is not read: `sweep.observable` says what is sampled).
+///
+/// # Errors
+/// Invalid sweep or measure, naming the field; [`Error::Unsupported`] for f64 on an adapter
+/// without `SHADER_F64`, or when the buffers exceed the adapter's limits; [`Error::Model`]
+/// when the model's WGSL cannot be generated; [`Error::Shader`], [`Error::Gpu`];
+/// [`Error::Interrupted`] when cancelled (checked between dispatches).
+pub fn run_model_orbits(
+    ctx: &Context,
+    precision: Precision,
+    tuning: &Tuning,
+    sweep: &ModelSweep,
+    measure: &OrbitMeasure,
+    progress: &Progress,
+) -> Result<OrbitResult> {
+    let m = sweep.model;
+    let (np, ns) = (m.n_params(), m.n_states());
+    if sweep.columns.is_empty() || np == 0 || sweep.columns.len() % np != 0 {
+        return Err(Error::invalid(
+            "sweep.columns",
+            format!("give {np} parameter values per column, at least one column (a model without parameters has nothing to sweep)"),
+        ));
+    }
+    if sweep.x0.is_empty() || sweep.x0.len() % ns != 0 || !sweep.x0.iter().all(|x| x.is_finite())
+    {
+        return Err(Error::invalid(
+            "sweep.x0",
+            format!("give finite initial states of {ns} values each, at least one"),
+        ));
+    }
+    if sweep.observable >= m.observables().len() {
+        return Err(Error::OutOfRange {
+            field: "observable".into(),
+            value: sweep.observable.to_string(),
+            allowed: format!("0..{} (the observables of model {})", m.observables().len(), m.name()),
+        });
+    }
+    let columns = sweep.n_columns();
+    if columns > crate::sweep::MAX_COLUMNS as usize
+        || sweep.instances() as u64 > crate::sweep::MAX_INSTANCES
+    {
+        return Err(Error::OutOfRange {
+            field: "sweep.columns".into(),
+            value: format!("{columns} columns x {} initial states", sweep.ics()),
+            allowed: format!(
+                "at most {} columns and {} instances",
+                crate::sweep::MAX_COLUMNS,
+                crate::sweep::MAX_INSTANCES
+            ),
+        });
+    }
+    measure.validate("measure", columns as u32)?;
     // The forcing table holds 2 N half-step values in a fixed-size uniform buffer.
     crate::model::check_range(
         "measure.steps_per_period",
@@ -73,11 +254,6 @@ pub fn run_orbits(
         crate::gpu::layout::TABLE_LEN as f64,
     )
     .map_err(|e| e.map_allowed(|a| format!("{a} on the GPU backend (the CPU has no limit)")))?;
-    if sweep.x0 == X0::Continue {
-        return Err(Error::Unsupported(
-            "x0 = continue (continuation) runs on the CPU only; pass --backend cpu".into(),
-        ));
-    }
     if precision == Precision::F64 && !ctx.summary.f64 {
         return Err(Error::Unsupported(format!(
             "--precision f64 needs SHADER_F64, which adapter '{}' lacks; use --precision f32 \
@@ -85,7 +261,13 @@ pub fn run_orbits(
             ctx.summary.name
         )));
     }
+    let records = column_records(
+        m,
+        sweep.columns,
+        measure.strobe.steps_per_period,
+        sweep.sample_interval,
+    )?;
     let lanes = tuning.check(ctx, MAX_STEPS_PER_DISPATCH)?;
-    let pipes = pipelines(ctx, precision, sweep.variant, lanes)?;
-    plan::Run::new(ctx, precision, tuning, sweep, measure, pipes)?.execute(progress)
+    let pipes = pipelines(ctx, precision, m, lanes)?;
+    plan::Run::new(ctx, precision, tuning, sweep, &records, measure, pipes)?.execute(progress)
 }

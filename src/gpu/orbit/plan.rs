@@ -1,19 +1,16 @@
 //! The plan of a GPU orbit run: the per-instance buffers and batches (`gpu::kernel`), the
-//! histogram, and the uploads of constants, forcing table and initial states.
+//! histogram, and the uploads of constants, column records, forcing table and initial
+//! states.
 
-use super::MAX_STEPS_PER_DISPATCH;
+use super::{ModelSweep, MAX_STEPS_PER_DISPATCH};
 use crate::engine::Precision;
 use crate::error::Result;
 use crate::gpu::kernel::{
     encode, forcing_table, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
-use crate::gpu::layout::{
-    Header, Track, MODE_RECORD, R_I0, R_LEN, R_MU0, R_ONE, R_TWO_PI, R_X_HI, R_X_LO, R_Y_HI,
-    R_Y_LO, R_Y_SCALE,
-};
+use crate::gpu::layout::{Header, Track, MODE_RECORD, R_LEN, R_ONE, R_Y_HI, R_Y_LO, R_Y_SCALE};
 use crate::gpu::Context;
-use crate::model::{MU0, NP};
-use crate::sweep::{OrbitMeasure, Sweep};
+use crate::sweep::OrbitMeasure;
 use std::sync::Arc;
 
 /// Per-instance buffers, in the order of `Batches::buffers`.
@@ -32,6 +29,7 @@ const LIMIT_WORDS: (&str, &str) = (
 /// The buffers shared by every batch.
 pub(super) struct Buffers {
     pub(super) consts: wgpu::Buffer,
+    pub(super) columns: wgpu::Buffer,
     pub(super) hist: wgpu::Buffer,
 }
 
@@ -39,7 +37,7 @@ pub(super) struct Buffers {
 pub(super) struct Run<'a> {
     pub(super) ctx: &'a Context,
     pub(super) precision: Precision,
-    pub(super) sweep: &'a Sweep,
+    pub(super) sweep: &'a ModelSweep<'a>,
     pub(super) measure: &'a OrbitMeasure,
     pub(super) pipes: Arc<Pipelines>,
     pub(super) bufs: Buffers,
@@ -55,7 +53,8 @@ impl<'a> Run<'a> {
         ctx: &'a Context,
         precision: Precision,
         tuning: &Tuning,
-        sweep: &'a Sweep,
+        sweep: &'a ModelSweep<'a>,
+        records: &[f64],
         measure: &'a OrbitMeasure,
         pipes: Arc<Pipelines>,
     ) -> Result<Run<'a>> {
@@ -63,15 +62,16 @@ impl<'a> Run<'a> {
         let n_inst = sweep.instances() as u64;
         let pilot = measure.pilot();
         let s = &measure.strobe;
-        let table = forcing_table(
-            ctx,
-            precision,
-            s.steps_per_period,
-            LIMIT_WORDS.0,
-            LIMIT_WORDS.1,
-        )?;
+        let forced = sweep.model.is_forced();
+        let table = forcing_table(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
         let limits = &ctx.summary;
-        let hist_bytes = measure.bins as u64 * sweep.x.steps as u64 * 4;
+        let column_bytes = records.len() as u64 * real;
+        if column_bytes > limits.max_storage_binding {
+            let (run, remedy) = LIMIT_WORDS;
+            let (what, limit) = ("a column buffer", limits.max_storage_binding);
+            return Err(too_big(ctx, run, what, column_bytes, limit, remedy));
+        }
+        let hist_bytes = measure.bins as u64 * sweep.n_columns() as u64 * 4;
         if hist_bytes > limits.max_storage_binding {
             let (run, remedy) = LIMIT_WORDS;
             return Err(too_big(
@@ -88,10 +88,13 @@ impl<'a> Run<'a> {
             | wgpu::BufferUsages::COPY_SRC;
         let bufs = Buffers {
             consts: ctx.buffer("consts", R_LEN as u64 * real, usage)?,
+            columns: ctx.buffer("columns", column_bytes, usage)?,
             hist: ctx.buffer("histogram", hist_bytes, usage)?,
         };
+        ctx.queue
+            .write_buffer(&bufs.columns, 0, &encode(precision, records));
         let strides = [
-            ("state", 4 * real),
+            ("state", sweep.model.n_states() as u64 * real),
             ("track", std::mem::size_of::<Track>() as u64),
             ("extent", 2 * real),
             ("pilot", pilot.max(1) as u64 * real),
@@ -100,6 +103,7 @@ impl<'a> Run<'a> {
         let slots = [
             Slot::Header,
             Slot::Whole(&bufs.consts),
+            Slot::Whole(&bufs.columns),
             Slot::Instances(STATE),
             Slot::Instances(TRACK),
             Slot::Instances(EXTENT),
@@ -119,22 +123,21 @@ impl<'a> Run<'a> {
             LIMIT_WORDS,
         )?;
         let header = Header {
-            columns: sweep.x.steps,
+            columns: sweep.n_columns() as u32,
             ics: sweep.ics() as u32,
             instances: 0,
             first: 0,
-            param: sweep.x.param as u32,
             steps_per_period: s.steps_per_period,
             transient_periods: s.transient_periods,
             samples: s.samples,
             pilot,
             tail: measure.tail,
             bins: measure.bins,
-            observable: measure.observable.code(),
-            i0_given: u32::from(sweep.base.i0.is_some()),
+            observable: sweep.observable as u32,
             step_begin: 0,
             step_end: 0,
             mode: MODE_RECORD,
+            pad: [0; 2],
         };
         Ok(Run {
             ctx,
@@ -151,18 +154,11 @@ impl<'a> Run<'a> {
         })
     }
 
-    /// Uploads the constants (parameters, axis, y range) and the initial per-instance
-    /// records.
+    /// Uploads the constants (y range, 1) and the initial per-instance records.
     pub(super) fn upload(&self, y_range: (f64, f64)) {
         let sw = self.sweep;
         let mut c = vec![0.0; R_LEN];
-        c[..NP].copy_from_slice(&sw.base.values);
-        c[R_I0] = sw.base.i0.unwrap_or(0.0);
-        c[R_MU0] = MU0;
-        c[R_TWO_PI] = 2.0 * std::f64::consts::PI;
         c[R_ONE] = 1.0;
-        c[R_X_LO] = sw.x.lo;
-        c[R_X_HI] = sw.x.hi;
         let q = &self.ctx.queue;
         q.write_buffer(&self.bufs.consts, 0, &encode(self.precision, &c));
         self.write_range(y_range);
@@ -184,9 +180,10 @@ impl<'a> Run<'a> {
 
     /// The initial state of every instance as `real` bytes.
     pub(super) fn initial_states(&self) -> Vec<u8> {
-        let ics = self.sweep.x0.states();
+        let (x0, ns, ics) = (self.sweep.x0, self.sweep.model.n_states(), self.sweep.ics());
         let states: Vec<f64> = (0..self.sweep.instances())
-            .flat_map(|i| ics[i % ics.len()].iter().copied().collect::<Vec<_>>())
+            .flat_map(|i| &x0[(i % ics) * ns..(i % ics + 1) * ns])
+            .copied()
             .collect();
         encode(self.precision, &states)
     }

@@ -6,7 +6,7 @@ use super::{ADVANCE, BIN_PILOT};
 use crate::error::Result;
 use crate::gpu::kernel::{decode, Batch};
 use crate::gpu::layout::{
-    Header, Track, MODE_SUBTRACT, STATUS_CONTACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
+    Header, Track, MODE_SUBTRACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
 };
 use crate::sweep::{auto_range, OrbitResult, Progress, Status};
 
@@ -143,24 +143,26 @@ impl Run<'_> {
     fn collect(&self, y_range: (f64, f64), tracks: Vec<Track>) -> Result<OrbitResult> {
         let ext = decode(self.precision, &self.read_per_instance(EXTENT)?);
         let tails = decode(self.precision, &self.read_per_instance(TAIL)?);
-        let hist_len = self.measure.bins as u64 * self.sweep.x.steps as u64;
+        let hist_len = self.measure.bins as u64 * self.sweep.n_columns() as u64;
         let hist: Vec<u32> =
             bytemuck::pod_collect_to_vec(&self.ctx.read(&self.bufs.hist, 0, hist_len * 4)?);
         let s = self.measure.strobe;
         let n = s.steps_per_period as u64;
         let stride = self.measure.tail.max(1) as usize;
         let tail_from = s.samples - self.measure.tail;
+        // Every event of a model reads as `Contact` (the maglev models' one event) until
+        // the sweep result carries the model's own status codes.
         let status: Vec<Status> = tracks
             .iter()
             .map(|t| match t.status {
+                STATUS_RUNNING => Status::Ok,
                 STATUS_DIVERGED => Status::Diverged { period: t.period },
-                STATUS_CONTACT => Status::Contact { period: t.period },
-                _ => Status::Ok,
+                _ => Status::Contact { period: t.period },
             })
             .collect();
         let full = n * (s.transient_periods + s.samples) as u64;
         Ok(OrbitResult {
-            columns: self.sweep.x.steps,
+            columns: self.sweep.n_columns() as u32,
             ics: self.sweep.ics(),
             bins: self.measure.bins,
             histogram: hist,

@@ -328,7 +328,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     } = &engine
     {
         let cells = spec.x.steps as usize * spec.y.steps as usize;
-        crate::gpu::lyapunov::check_cells_fit(gpu, *precision, cells)?;
+        crate::gpu::lyapunov::check_cells_fit(gpu, *precision, scene.model.model(), cells)?;
     }
     let run = compute_cells(&spec.cells(&scene.params), &job, &engine, ctx)?;
     let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
