@@ -1,5 +1,5 @@
 // requires: real (precision prelude), the model library (ModelInstance, MODEL_INSTANCE,
-// STATUS_RUNNING); provides: Header, Track, Column, load_column, the consts-buffer offsets
+// STATUS_RUNNING); provides: Header, Track, Column, the consts-buffer offsets
 // R_*, TABLE_LEN, MODE_*, STATUS_SKIP, WORKGROUP, batch_index;
 // twin of src/gpu/layout.rs (Header, Track, R_*, COLUMN_LEN, codes).
 //
@@ -69,13 +69,3 @@ fn batch_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wid.y * nwg.x + wid.x) * WORKGROUP + lid;
 }
 
-// Column `col` of the kernel's `columns` array (MODEL_INSTANCE loop iterations).
-fn load_column(col: u32) -> Column {
-    var c: Column;
-    let base = col * COLUMN_LEN;
-    c.h = columns[base];
-    for (var i = 0u; i < MODEL_INSTANCE; i++) {
-        c.q[i] = columns[base + 1u + i];
-    }
-    return c;
-}

@@ -25,9 +25,9 @@
 // Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
 // loops counted. Per dispatch an invocation runs the steps of its chunk, per period touched
 // one outer iteration, R ring comparisons and 2 * SPLIT_LEVELS + 1 per lane in `split`, and
-// MODEL_INSTANCE per lane in `load_column` plus SPLIT_LEVELS in `init_powers`; the host
-// sizes the chunk so that this stays below 30 000 (`max_steps_per_dispatch` in
-// src/gpu/lyapunov/mod.rs). The model's code and the state helpers hold no loops.
+// SPLIT_LEVELS in `init_powers`; the host sizes the chunk so that this stays below 30 000
+// (`max_steps_per_dispatch` in src/gpu/lyapunov/mod.rs). The model's code and the
+// generated helpers hold no loops.
 
 // Per-batch uniform record; must match `LyapHeader` in src/gpu/layout.rs (checked by a test).
 struct LyapHeader {
@@ -72,8 +72,9 @@ const SPLIT_LEVELS: u32 = select(7u, 10u, EXACT_DIV);
 @group(0) @binding(5) var<storage, read_write> ring: array<real>;
 // dev[(q - 1) * instances + i] (zero-initialised by wgpu).
 @group(0) @binding(6) var<storage, read_write> dev: array<real>;
-// Entry k: cos and sin of the forcing phase at the start (xy) and the middle (zw) of step k.
-@group(0) @binding(7) var<uniform> table: array<vec4<real>, TABLE_LEN>;
+// Entry k: cos (sin) of the forcing phase at the start, middle and end of step k.
+@group(0) @binding(7) var<uniform> cos_table: array<vec4<real>, TABLE_LEN>;
+@group(0) @binding(8) var<uniform> sin_table: array<vec4<real>, TABLE_LEN>;
 
 struct Pair {
     ds: ModelState,
@@ -83,12 +84,12 @@ struct Pair {
 // One RK4 step of the state and the tangent with the Jacobian at the same stage states
 // (rk4_step_tangent in src/analysis/lyapunov.rs; the state part is rk4_increment): the
 // state's increment and the new tangent.
-fn rk4_step_tangent(q: ModelInstance, s: ModelState, y: ModelState, t: real, h: real, cs: vec4<real>, ce: vec2<real>) -> Pair {
+fn rk4_step_tangent(q: ModelInstance, s: ModelState, y: ModelState, t: real, h: real, c: vec4<real>, sn: vec4<real>) -> Pair {
     let half = 0.5 * h;
-    let f1 = model_rhs_tangent(q, s, t, cs.x, cs.y, y);
-    let f2 = model_rhs_tangent(q, state_axpy(s, f1[0], half), t + half, cs.z, cs.w, state_axpy(y, f1[1], half));
-    let f3 = model_rhs_tangent(q, state_axpy(s, f2[0], half), t + half, cs.z, cs.w, state_axpy(y, f2[1], half));
-    let f4 = model_rhs_tangent(q, state_axpy(s, f3[0], h), t + h, ce.x, ce.y, state_axpy(y, f3[1], h));
+    let f1 = model_rhs_tangent(q, s, t, c.x, sn.x, y);
+    let f2 = model_rhs_tangent(q, state_axpy(s, f1[0], half), t + half, c.y, sn.y, state_axpy(y, f1[1], half));
+    let f3 = model_rhs_tangent(q, state_axpy(s, f2[0], half), t + half, c.y, sn.y, state_axpy(y, f2[1], half));
+    let f4 = model_rhs_tangent(q, state_axpy(s, f3[0], h), t + h, c.z, sn.z, state_axpy(y, f3[1], h));
     let w = h / 6.0;
     return Pair(state_rk4(f1[0], f2[0], f3[0], f4[0], w), state_add(y, state_rk4(f1[1], f2[1], f3[1], f4[1], w)));
 }
@@ -209,10 +210,10 @@ fn store_lane(l: Lane) {
 // the non-chaotic cells of a kp x kd map, 99 % with compensation). The factor consts[R_ONE]
 // (1.0, unknown to the compiler) keeps algebraic simplification from cancelling the
 // compensation to zero, which lavapipe's compiler otherwise does.
-fn step_lane(c: Column, l: Lane, step: u32, cs: vec4<real>, ce: vec2<real>) -> Lane {
+fn step_lane(col: Column, l: Lane, step: u32, c: vec4<real>, sn: vec4<real>) -> Lane {
     var r = l;
-    let t = real(step - 1u) * c.h;
-    let next = rk4_step_tangent(c.q, l.s, l.y, t, c.h, cs, ce);
+    let t = real(step - 1u) * col.h;
+    let next = rk4_step_tangent(col.q, l.s, l.y, t, col.h, c, sn);
     var s_new = state_add(l.s, next.ds);
     var comp = l.comp;
     if (!EXACT_DIV) {
@@ -220,7 +221,7 @@ fn step_lane(c: Column, l: Lane, step: u32, cs: vec4<real>, ce: vec2<real>) -> L
         s_new = state_scale(state_add(l.s, inc), consts[R_ONE]);
         comp = state_sub(state_sub(s_new, l.s), inc);
     }
-    let code = model_stop(c.q, s_new, t + c.h, ce.x, ce.y);
+    let code = model_stop(col.q, s_new, t + col.h, c.z, sn.z);
     let stops = l.live && code != STATUS_RUNNING;
     r.t.status = select(l.t.status, code, stops);
     r.t.steps = select(l.t.steps, step, stops);
@@ -316,16 +317,16 @@ fn advance(
         let p = g / n;
         let k_end = min(hd.step_end, (p + 1u) * n) - p * n;
         for (var k = g - p * n; k < k_end; k++) {
-            let cs = table[k];
-            let ce = table[select(k + 1u, 0u, k + 1u == n)].xy;
+            let c = cos_table[k];
+            let sn = sin_table[k];
             let step = p * n + k + 1u;
-            l0 = step_lane(c0, l0, step, cs, ce);
+            l0 = step_lane(c0, l0, step, c, sn);
             if (LANES > 1u) {
-                l1 = step_lane(c1, l1, step, cs, ce);
+                l1 = step_lane(c1, l1, step, c, sn);
             }
             if (LANES > 2u) {
-                l2 = step_lane(c2, l2, step, cs, ce);
-                l3 = step_lane(c3, l3, step, cs, ce);
+                l2 = step_lane(c2, l2, step, c, sn);
+                l3 = step_lane(c3, l3, step, c, sn);
             }
         }
         g = p * n + k_end;

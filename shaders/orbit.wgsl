@@ -15,9 +15,8 @@
 //
 // Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
 // loops counted. Per dispatch an invocation runs at most MAX_STEPS_PER_DISPATCH (24 000)
-// inner iterations, one outer iteration per period touched (<= 24 000 / 4 + 1) and
-// MODEL_INSTANCE per lane in `load_column` (the host refuses models above 1000): at most
-// 34 001 in all. The model's code and the state helpers hold no loops.
+// inner iterations and one outer iteration per period touched (<= 24 000 / 4 + 1): about
+// 30 001 in all. The model's code and the generated helpers hold no loops.
 
 @group(0) @binding(0) var<uniform> hd: Header;
 @group(0) @binding(1) var<storage, read> consts: array<real>;
@@ -30,10 +29,11 @@
 @group(0) @binding(6) var<storage, read_write> pilot: array<real>;
 @group(0) @binding(7) var<storage, read_write> tail: array<real>;
 @group(0) @binding(8) var<storage, read_write> hist: array<atomic<u32>>;
-// Entry k: cos and sin of the forcing phase at the start (xy) and the middle (zw) of step k
-// of a period; the end of step k is the start of step k + 1 (uniform: all invocations read
-// the same entry; ~20 % faster than a storage array on lavapipe).
-@group(0) @binding(9) var<uniform> table: array<vec4<real>, TABLE_LEN>;
+// Entry k: cos (sin) of the forcing phase at the start, middle and end of step k of a
+// period (uniform: all invocations read the same entry; ~20 % faster than a storage array
+// on lavapipe; a model that reads no sine loads nothing from sin_table).
+@group(0) @binding(9) var<uniform> cos_table: array<vec4<real>, TABLE_LEN>;
+@group(0) @binding(10) var<uniform> sin_table: array<vec4<real>, TABLE_LEN>;
 
 // The observed quantity of a sample at time t, forcing phase 0 (`OrbitMeasure`'s
 // observable, an index into the model's observables).
@@ -92,14 +92,14 @@ fn load_lane(li: u32) -> Lane {
     return l;
 }
 
-// One RK4 step of a lane from time t with the step's forcing values cs (start, middle)
-// and ce (end). Branch-free (a stopped lane is computed but not updated) so that the
+// One RK4 step of a lane from time t with the step's forcing values c (cosines) and sn
+// (sines) at its start, middle and end. Branch-free (a stopped lane is computed but not updated) so that the
 // lanes' dependency chains overlap in the inner loop; a stop freezes the lane at its last
 // good state and records the stop code.
-fn step_lane(c: Column, l: Lane, t: real, cs: vec4<real>, ce: vec2<real>) -> Lane {
+fn step_lane(col: Column, l: Lane, t: real, c: vec4<real>, sn: vec4<real>) -> Lane {
     var r = l;
-    let next = state_add(l.s, rk4_increment(c.q, l.s, t, c.h, cs, ce));
-    let code = model_stop(c.q, next, t + c.h, ce.x, ce.y);
+    let next = state_add(l.s, rk4_increment(col.q, l.s, t, col.h, c, sn));
+    let code = model_stop(col.q, next, t + col.h, c.z, sn.z);
     r.t.status = select(l.t.status, code, l.live && code != STATUS_RUNNING);
     r.live = l.live && code == STATUS_RUNNING;
     r.s = state_select(l.s, next, r.live);
@@ -185,16 +185,16 @@ fn advance(
         let k_end = min(hd.step_end, (p + 1u) * n) - p * n;
         let was = vec4<bool>(l0.live, l1.live, l2.live, l3.live);
         for (var k = g - p * n; k < k_end; k++) {
-            let cs = table[k];
-            let ce = table[select(k + 1u, 0u, k + 1u == n)].xy;
+            let c = cos_table[k];
+            let sn = sin_table[k];
             let step = real(p * n + k);
-            l0 = step_lane(c0, l0, step * c0.h, cs, ce);
+            l0 = step_lane(c0, l0, step * c0.h, c, sn);
             if (LANES > 1u) {
-                l1 = step_lane(c1, l1, step * c1.h, cs, ce);
+                l1 = step_lane(c1, l1, step * c1.h, c, sn);
             }
             if (LANES > 2u) {
-                l2 = step_lane(c2, l2, step * c2.h, cs, ce);
-                l3 = step_lane(c3, l3, step * c3.h, cs, ce);
+                l2 = step_lane(c2, l2, step * c2.h, c, sn);
+                l3 = step_lane(c3, l3, step * c3.h, c, sn);
             }
         }
         g = p * n + k_end;

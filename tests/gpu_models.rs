@@ -9,20 +9,38 @@ use maglev_bif::gpu::{run_model_orbits, ModelSweep, Tuning};
 use maglev_bif::model::{self, Model, BUNDLED};
 use maglev_bif::sweep::{Observable, OrbitMeasure, Progress};
 
-/// Per bundled model: the swept parameter and its range, the base values it changes, the
+/// One model's sweep: the swept parameter and its range, the base values it changes, the
 /// time between samples when autonomous, steps per sample and the number of samples after
-/// a transient of `TRANSIENT`. Short enough that chaotic runs (Lorenz, Rossler, Duffing)
-/// amplify f32 rounding by at most ~1e2.
-fn case(name: &str) -> (&'static str, [f64; 2], Vec<(&'static str, f64)>, f64, u32, u32) {
+/// a transient of `TRANSIENT`.
+struct Case {
+    param: &'static str,
+    range: [f64; 2],
+    set: &'static [(&'static str, f64)],
+    interval: f64,
+    n: u32,
+    samples: u32,
+}
+
+/// The sweep of each bundled model, short enough that chaotic runs (Lorenz, Rossler,
+/// Duffing) amplify f32 rounding by at most ~1e2.
+fn case(name: &str) -> Case {
+    let c = |param, range, set, interval, n, samples| Case {
+        param,
+        range,
+        set,
+        interval,
+        n,
+        samples,
+    };
     match name {
-        "maglev_linearized" => ("kp", [7600.0, 7700.0], vec![], 0.0, 64, 8),
+        "maglev_linearized" => c("kp", [7600.0, 7700.0], &[], 0.0, 64, 8),
         // 30 kN: the full model stays off the rail.
-        "maglev_full" => ("kp", [7600.0, 7700.0], vec![("F0", 3e4)], 0.0, 64, 8),
-        "lorenz" => ("rho", [24.0, 32.0], vec![], 0.1, 10, 8),
-        "rossler" => ("c", [4.0, 6.0], vec![], 0.5, 25, 8),
-        "duffing" => ("gamma", [0.3, 0.5], vec![], 0.0, 64, 3),
-        "van_der_pol" => ("A", [1.0, 1.4], vec![], 0.0, 200, 3),
-        "ems_1dof" => ("kp", [5000.0, 7000.0], vec![], 0.0, 200, 8),
+        "maglev_full" => c("kp", [7600.0, 7700.0], &[("F0", 3e4)], 0.0, 64, 8),
+        "lorenz" => c("rho", [24.0, 32.0], &[], 0.1, 10, 8),
+        "rossler" => c("c", [4.0, 6.0], &[], 0.5, 25, 8),
+        "duffing" => c("gamma", [0.3, 0.5], &[], 0.0, 64, 3),
+        "van_der_pol" => c("A", [1.0, 1.4], &[], 0.0, 200, 3),
+        "ems_1dof" => c("kp", [5000.0, 7000.0], &[], 0.01, 100, 8),
         other => panic!("no sweep case for bundled model {other}: add one"),
     }
 }
@@ -57,7 +75,8 @@ fn cpu_samples(
     let (h, ns) = (period / n as f64, m.n_states());
     let half = 0.5 * h;
     let mut x = x0.to_vec();
-    let (mut k1, mut k2, mut k3, mut k4) = (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
+    let (mut k1, mut k2, mut k3, mut k4) =
+        (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
     let mut o = vec![0.0; m.observables().len()];
     let mut out = Vec::new();
     for p in 0..TRANSIENT + samples {
@@ -67,8 +86,18 @@ fn cpu_samples(
                 x.iter().zip(d).map(|(a, b)| a + b * f).collect()
             };
             ev.deriv_table(t, &x, trig(m, 2 * k, n), &mut k1);
-            ev.deriv_table(t + half, &stage(&x, &k1, half), trig(m, 2 * k + 1, n), &mut k2);
-            ev.deriv_table(t + half, &stage(&x, &k2, half), trig(m, 2 * k + 1, n), &mut k3);
+            ev.deriv_table(
+                t + half,
+                &stage(&x, &k1, half),
+                trig(m, 2 * k + 1, n),
+                &mut k2,
+            );
+            ev.deriv_table(
+                t + half,
+                &stage(&x, &k2, half),
+                trig(m, 2 * k + 1, n),
+                &mut k3,
+            );
             ev.deriv_table(t + h, &stage(&x, &k3, h), trig(m, 2 * k + 2, n), &mut k4);
             let w = h / 6.0;
             let next: Vec<f64> = (0..ns)
@@ -87,16 +116,23 @@ fn cpu_samples(
 
 /// Oracle: `cpu_samples`. For every bundled model, a sweep of 4 columns over one parameter
 /// from a point near the model's equilibrium guess, every observable: the GPU's samples in
-/// f64 equal the CPU's to 1e-10 and in f32 to 1e-3, relative to the largest sample of the
-/// run (at least 1); no instance stops on either side.
+/// f64 equal the CPU's to 1e-10 and in f32 to 1e-3, relative to the largest magnitude of
+/// that observable in the run; no instance stops on either side.
 #[test]
 fn every_bundled_model_on_the_gpu_equals_the_cpu_in_f64_and_f32() {
     let ctx = gpu();
     for (name, _) in BUNDLED {
         let m = model::bundled(name).unwrap();
-        let (param, range, set, interval, n, samples) = case(name);
+        let Case {
+            param,
+            range,
+            set,
+            interval,
+            n,
+            samples,
+        } = case(name);
         let mut base = m.defaults();
-        for (p, v) in set {
+        for &(p, v) in set {
             base[m.param_index(p).unwrap()] = v;
         }
         let k = m.param_index(param).unwrap();
@@ -132,7 +168,10 @@ fn every_bundled_model_on_the_gpu_equals_the_cpu_in_f64_and_f32() {
                         .unwrap_or_else(|| panic!("{name}: column {c} stops on the CPU"))
                 })
                 .collect();
-            let scale = want.iter().flatten().fold(1.0f64, |a, b| a.max(b.abs()));
+            let scale = want
+                .iter()
+                .flatten()
+                .fold(f64::MIN_POSITIVE, |a, b| a.max(b.abs()));
             let sweep = ModelSweep {
                 model: &m,
                 columns: &columns,
@@ -159,7 +198,10 @@ fn every_bundled_model_on_the_gpu_equals_the_cpu_in_f64_and_f32() {
                 }
                 let what = &m.observables()[obs].name.name;
                 eprintln!("{name} {what} {precision:?}: worst relative difference {worst:e}");
-                assert!(worst <= tol, "{name} {what} {precision:?}: {worst:e} > {tol:e}");
+                assert!(
+                    worst <= tol,
+                    "{name} {what} {precision:?}: {worst:e} > {tol:e}"
+                );
             }
         }
     }

@@ -124,7 +124,12 @@ fn f64_builds_call_no_transcendental() {
         for lanes in [1, 4] {
             for source in [orbit_source, lyapunov_source] {
                 let m = parse(&source(Precision::F64, &model, lanes).unwrap());
-                assert_eq!(transcendentals(&m), vec![], "{} lanes {lanes}", model.name());
+                assert_eq!(
+                    transcendentals(&m),
+                    vec![],
+                    "{} lanes {lanes}",
+                    model.name()
+                );
             }
         }
     }

@@ -369,18 +369,42 @@ impl Graph {
         self.intern(Node::Max(a, b))
     }
 
+    /// The value of condition `c` when it does not depend on any input (comparisons of
+    /// constants, and what `!`, `&&`, `||` make of them).
+    fn truth(&self, c: Id) -> Option<bool> {
+        match self.node(c) {
+            Node::Cmp(op, a, b) => Some(op.apply(self.constant(a)?, self.constant(b)?)),
+            Node::Not(a) => self.truth(a).map(|x| !x),
+            _ => None,
+        }
+    }
+
     /// The condition `a op b` (`>` and `>=` are stored with swapped operands).
     pub fn cmp(&mut self, op: Cmp, a: Id, b: Id) -> Id {
         self.intern(Node::Cmp(op, a, b))
     }
 
-    /// `a && b`
+    /// `a && b` (an operand of known value decides or drops out).
     pub fn and(&mut self, a: Id, b: Id) -> Id {
+        for (k, other) in [(a, b), (b, a)] {
+            match self.truth(k) {
+                Some(true) => return other,
+                Some(false) => return k,
+                None => {}
+            }
+        }
         self.intern(Node::And(a, b))
     }
 
-    /// `a || b`
+    /// `a || b` (an operand of known value decides or drops out).
     pub fn or(&mut self, a: Id, b: Id) -> Id {
+        for (k, other) in [(a, b), (b, a)] {
+            match self.truth(k) {
+                Some(true) => return k,
+                Some(false) => return other,
+                None => {}
+            }
+        }
         self.intern(Node::Or(a, b))
     }
 
@@ -392,8 +416,13 @@ impl Graph {
         self.intern(Node::Not(a))
     }
 
-    /// `if(c, a, b)` (one branch when both are the same node).
+    /// `if(c, a, b)` (one branch when both are the same node or `c` has a known value).
     pub fn select(&mut self, c: Id, a: Id, b: Id) -> Id {
+        match self.truth(c) {
+            Some(true) => return a,
+            Some(false) => return b,
+            None => {}
+        }
         if a == b {
             return a;
         }

@@ -4,7 +4,7 @@
 //! encoding of `real` values.
 
 use super::Context;
-use crate::analysis::orbit::cos_table;
+use crate::analysis::orbit::{cos_table, step_cosines};
 use crate::engine::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
@@ -180,18 +180,19 @@ pub(crate) fn too_big(
     ))
 }
 
-/// The uniform forcing table for `steps_per_period` (at most `TABLE_LEN`) steps: entry k
-/// holds cos and sin of the forcing phase 2 pi m / (2 N) at the start (m = 2k) and the
-/// middle (m = 2k + 1) of step k of a period (the cosines of [`cos_table`]), uploaded; for
-/// an unforced model (`forced` false) cos 1 and sin 0 throughout, as the CPU's evaluator
-/// has them.
-pub(crate) fn forcing_table(
+/// The uniform forcing tables for `steps_per_period` (at most `TABLE_LEN`) steps, cosine
+/// and sine: entry k of each holds the function of the forcing phase 2 pi m / (2 N) at the
+/// start (m = 2k), middle and end of step k of a period (the cosines are [`cos_table`]'s,
+/// [`step_cosines`]), uploaded; for an unforced model (`forced` false) cos 1 and sin 0
+/// throughout, as the CPU's evaluator has them. Two tables, so that a model that reads no
+/// sine loads nothing for it.
+pub(crate) fn forcing_tables(
     ctx: &Context,
     precision: Precision,
     steps_per_period: u32,
     forced: bool,
     (run, remedy): (&str, &str),
-) -> Result<wgpu::Buffer> {
+) -> Result<[wgpu::Buffer; 2]> {
     let bytes = TABLE_LEN as u64 * 4 * real_bytes(precision);
     let uniform_limit = ctx.device.limits().max_uniform_buffer_binding_size;
     if bytes > uniform_limit {
@@ -204,26 +205,32 @@ pub(crate) fn forcing_table(
             remedy,
         ));
     }
-    let table = ctx.buffer(
-        "table",
-        bytes,
-        wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-    )?;
     let cosines = cos_table(steps_per_period);
     let n2 = cosines.len();
-    let trig = |m: usize| match forced {
-        true => [cosines[m], sine(m, n2)],
-        false => [1.0, 0.0],
+    let sines: Vec<f64> = (0..n2).map(|m| sine(m, n2)).collect();
+    let upload = |label: &str, values: &[f64], unforced: f64| -> Result<wgpu::Buffer> {
+        let table = ctx.buffer(
+            label,
+            bytes,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        )?;
+        let entries: Vec<f64> = (0..n2 / 2)
+            .flat_map(|k| match forced {
+                true => {
+                    let [a, b, c] = step_cosines(values, k);
+                    [a, b, c, 0.0]
+                }
+                false => [unforced, unforced, unforced, 0.0],
+            })
+            .collect();
+        ctx.queue
+            .write_buffer(&table, 0, &encode(precision, &entries));
+        Ok(table)
     };
-    let entries: Vec<f64> = (0..n2 / 2)
-        .flat_map(|k| {
-            let ([a, b], [c, d]) = (trig(2 * k), trig(2 * k + 1));
-            [a, b, c, d]
-        })
-        .collect();
-    ctx.queue
-        .write_buffer(&table, 0, &encode(precision, &entries));
-    Ok(table)
+    Ok([
+        upload("cos table", &cosines, 1.0)?,
+        upload("sin table", &sines, 0.0)?,
+    ])
 }
 
 /// sin(2 pi m / n2), the argument computed as [`cos_table`] computes it.

@@ -73,9 +73,9 @@ pub fn column_len(model: &Model) -> usize {
     model.tape().instance_registers().len().max(1) + 1
 }
 
-/// Entries of the forcing table (uniform `table` in `shaders/orbit.wgsl`): entry k holds
-/// cos and sin of the forcing phase at the start and the middle of step k of a period (the
-/// end of step k is the start of step k + 1), so steps_per_period is at most this.
+/// Entries of each forcing table (uniforms `cos_table`, `sin_table` in the kernels): entry
+/// k holds the cosine (sine) of the forcing phase at the start, middle and end of step k of
+/// a period, so steps_per_period is at most this.
 pub const TABLE_LEN: usize = 2048;
 
 /// Header mode: record samples.

@@ -242,6 +242,24 @@ fn rewrite_phase(text: &str, ast: Ast, phase: &str) -> Result<Ast, ExprError> {
 /// a state without a derivative (or a derivative of something that is not a state), a
 /// misused forcing phase, an unknown state in `[divergence]`.
 pub fn compile(src: Source, def: Definition) -> Result<Model, Error> {
+    compile_fixed(src, def, &[])
+}
+
+/// `model` compiled again with parameters `fixed` (index, value) as constants, folded into
+/// every expression: the same parameters, states and outputs, values equal to the
+/// original's at points with those parameter values (up to the sign of a zero), and less
+/// work where a value switches a term off (a GPU kernel specialises on the parameters that
+/// are zero in every instance).
+pub fn specialize(model: &Model, fixed: &[(usize, f64)]) -> Result<Model, Error> {
+    let src = Source {
+        file: model.file(),
+        text: "",
+    };
+    compile_fixed(src, model.definition().clone(), fixed)
+}
+
+/// [`compile`], with parameters `fixed` as constants.
+fn compile_fixed(src: Source, def: Definition, fixed: &[(usize, f64)]) -> Result<Model, Error> {
     let mut c = Compiler {
         src,
         g: Graph::new(),
@@ -260,7 +278,10 @@ pub fn compile(src: Source, def: Definition) -> Result<Model, Error> {
     };
     for (k, p) in def.params.iter().enumerate() {
         c.declare(&p.name, Role::Param)?;
-        let id = c.g.input(k as u32);
+        let id = match fixed.iter().find(|f| f.0 == k) {
+            Some(&(_, v)) => c.g.num(v),
+            None => c.g.input(k as u32),
+        };
         c.set(&p.name.name, id);
     }
     for (i, s) in def.states.iter().enumerate() {

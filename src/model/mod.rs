@@ -16,6 +16,7 @@ mod params;
 mod wgsl;
 
 pub use bundled::{bundled, from_toml, load, BUNDLED};
+pub use compile::specialize;
 pub use generic::{Evaluator, Model, STATUS_DIVERGED, STATUS_RUNNING};
 pub use wgsl::instance_values;
 

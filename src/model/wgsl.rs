@@ -192,32 +192,37 @@ pub fn library(m: &Model, float: Float) -> Result<String, String> {
             format!("array<{ty}, MODEL_OBSERVABLES>"),
         )?;
     }
-    // Stop: divergence (NaN fails every comparison, so !(|x| <= bound) catches it), events.
     let max = float.literal(match float {
         Float::F32 => f32::MAX as f64,
         Float::F64 => f64::MAX,
     })?;
+    // Branch-free: the first event that holds, overridden by divergence (NaN fails every
+    // comparison, so !(|x| <= bound) catches it).
     writeln!(w, "\nfn model_stop({args}) -> u32 {{").expect("write to a String");
-    for (i, &b) in m.bounded().iter().enumerate() {
-        let lim = if b {
-            "MODEL_DIVERGENCE_BOUND".to_string()
-        } else {
-            max.clone()
-        };
-        writeln!(
-            w,
-            "    if (!(abs(x[{i}]) <= {lim})) {{ return STATUS_DIVERGED; }}"
-        )
-        .expect("write to a String");
-    }
     let mut e = Emitter::new(tape, float, &read_q);
     let g = &tape.groups[G_EVENTS];
     w.push_str(&e.statements(&g.body, &g.outputs, "    ")?);
-    for (k, &r) in g.outputs.iter().enumerate() {
-        writeln!(w, "    if ({}) {{ return {}u; }}", e.operand(r)?, k + 2)
+    w.push_str("    var code = STATUS_RUNNING;\n");
+    for (k, &r) in g.outputs.iter().enumerate().rev() {
+        writeln!(w, "    code = select(code, {}u, {});", k + 2, e.operand(r)?)
             .expect("write to a String");
     }
-    w.push_str("    return STATUS_RUNNING;\n}\n");
+    let within: Vec<String> = m
+        .bounded()
+        .iter()
+        .enumerate()
+        .map(|(i, &b)| {
+            let lim = if b { "MODEL_DIVERGENCE_BOUND" } else { &max };
+            format!("abs(x[{i}]) <= {lim}")
+        })
+        .collect();
+    writeln!(
+        w,
+        "    return select(STATUS_DIVERGED, code, {});\n}}",
+        within.join(" && ")
+    )
+    .expect("write to a String");
+
     Ok(s)
 }
 
@@ -252,8 +257,8 @@ fn rhs_tangent(
         for j in 0..ns {
             let r = g.outputs[ns + i * ns + j];
             match constant(r) {
-                Some(c) if c == 0.0 => {}
-                Some(c) if c == 1.0 => terms.push(format!("y[{j}]")),
+                Some(0.0) => {}
+                Some(1.0) => terms.push(format!("y[{j}]")),
                 _ => terms.push(format!("{} * y[{j}]", e.number(r)?)),
             }
         }

@@ -14,7 +14,7 @@ use super::Context;
 use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
 use crate::engine::Precision;
 use crate::error::{Error, Result};
-use crate::gpu::layout::{column_len, TABLE_LEN};
+use crate::gpu::layout::TABLE_LEN;
 use crate::model::{Model, Params, State, Variant};
 use crate::sweep::{Progress, MAX_INSTANCES};
 use std::sync::Arc;
@@ -104,10 +104,10 @@ fn ring(spec: &LyapunovSpec) -> u32 {
 /// Most RK4 steps per dispatch for `ring` and N steps per period so that an invocation stays
 /// within 30 000 loop iterations (counted in `shaders/lyapunov.wgsl`): at most
 /// `steps + (steps / N + 2) * per_period + setup`, capped at the orbit kernel's maximum.
-pub fn max_steps_per_dispatch(ring: u32, steps_per_period: u32, model: &Model) -> u32 {
+pub fn max_steps_per_dispatch(ring: u32, steps_per_period: u32) -> u32 {
     let lanes = 4;
     let per_period = 1 + ring as u64 + lanes * (2 * SPLIT_LEVELS + 1);
-    let setup = lanes * column_len(model) as u64 + SPLIT_LEVELS;
+    let setup = SPLIT_LEVELS;
     let n = steps_per_period.max(1) as u64;
     let room = LOOP_BUDGET.saturating_sub(setup + 2 * per_period);
     let steps = room * n / (n + per_period);
@@ -127,12 +127,15 @@ fn pipelines(
         Storage { read_only: true },
     ];
     bindings.extend([Storage { read_only: false }; 4]);
-    bindings.push(Uniform);
+    bindings.extend([Uniform; 2]);
     let source = lyapunov_source(precision, model, lanes)?;
     kernel::pipelines(
         ctx,
         &cache_key("lyapunov", precision, model, lanes)?,
-        &format!("lyapunov.wgsl (with common, rk4 and model {})", model.name()),
+        &format!(
+            "lyapunov.wgsl (with common, rk4 and model {})",
+            model.name()
+        ),
         move || source,
         &bindings,
         &["advance"],
@@ -270,11 +273,16 @@ pub fn run_model_lyapunov(
             ctx.summary.name
         )));
     }
-    let max_steps = max_steps_per_dispatch(ring(spec), s.steps_per_period, job.model);
+    let max_steps = max_steps_per_dispatch(ring(spec), s.steps_per_period);
     let lanes = tuning.check(ctx, max_steps)?;
     if n == 0 {
         return Ok(Vec::new());
     }
+    let folded = crate::gpu::orbit::kernel_model(job.model, job.cells)?;
+    let job = &ModelCells {
+        model: folded.as_ref().unwrap_or(job.model),
+        ..*job
+    };
     let pipes = pipelines(ctx, precision, job.model, lanes)?;
     run::Run::new(ctx, precision, tuning, job, pipes, lanes, max_steps)?.execute(progress)
 }

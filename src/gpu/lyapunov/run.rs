@@ -6,11 +6,10 @@ use crate::analysis::lyapunov::{Class, Lyapunov, LyapunovResult};
 use crate::engine::Precision;
 use crate::error::Result;
 use crate::gpu::kernel::{
-    decode, encode, forcing_table, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
+    decode, encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
 use crate::gpu::layout::{
-    column_len, rec_len, LyapHeader, TangentTrack, R_LEN, R_ONE, STATUS_DIVERGED,
-    STATUS_RUNNING,
+    column_len, rec_len, LyapHeader, TangentTrack, R_LEN, R_ONE, STATUS_DIVERGED, STATUS_RUNNING,
 };
 use crate::gpu::orbit::{column_records, sample_period};
 use crate::gpu::Context;
@@ -78,15 +77,19 @@ impl<'a> Run<'a> {
         let real = real_bytes(precision);
         let s = &job.spec.strobe;
         let forced = job.model.is_forced();
-        let table = forcing_table(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
+        let [cos, sin] = forcing_tables(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
         let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         let mut c = vec![0.0; R_LEN];
         c[R_ONE] = 1.0;
         let consts = ctx.buffer("consts", R_LEN as u64 * real, usage)?;
         ctx.queue.write_buffer(&consts, 0, &encode(precision, &c));
         check_cells_fit(ctx, precision, job.model, job.n_cells())?;
-        let cell_values =
-            column_records(job.model, job.cells, s.steps_per_period, job.sample_interval)?;
+        let cell_values = column_records(
+            job.model,
+            job.cells,
+            s.steps_per_period,
+            job.sample_interval,
+        )?;
         let cell_bytes = cell_values.len() as u64 * real;
         let cells = ctx.buffer("cells", cell_bytes, usage)?;
         ctx.queue
@@ -107,7 +110,8 @@ impl<'a> Run<'a> {
             Slot::Instances(TRACK),
             Slot::Instances(RING),
             Slot::Instances(DEV),
-            Slot::Whole(&table),
+            Slot::Whole(&cos),
+            Slot::Whole(&sin),
         ];
         let n_inst = job.n_cells() as u64 * job.ics() as u64;
         let batches = Batches::new(

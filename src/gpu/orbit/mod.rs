@@ -16,19 +16,15 @@ use super::shader::{cache_key, orbit_source};
 use super::Context;
 use crate::engine::Precision;
 use crate::error::{Error, Result};
-use crate::model::{instance_values, Model};
+use crate::model::{instance_values, specialize, Model};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep, X0};
 use std::sync::Arc;
 
 /// Most RK4 steps one invocation takes per dispatch. lavapipe silently ends every loop after
-/// 65 535 iterations per invocation (GPU_NOTES.md); with the outer per-period loop and the
-/// set-up loops an invocation stays below 34 001 iterations (count in `shaders/orbit.wgsl`),
-/// and `bin_pilot` runs at most `PILOT_MAX`.
+/// 65 535 iterations per invocation (GPU_NOTES.md); with the outer per-period loop an
+/// invocation stays near 30 001 iterations (count in `shaders/orbit.wgsl`), and `bin_pilot`
+/// runs at most `PILOT_MAX`.
 pub const MAX_STEPS_PER_DISPATCH: u32 = 24_000;
-
-/// Most per-instance values (`ModelInstance`) a model may have on the GPU: the kernels load
-/// them with one loop iteration each (the loop budget of `shaders/orbit.wgsl`).
-pub const MAX_INSTANCE_VALUES: usize = 1000;
 
 /// Indices of the orbit kernel's entry points in its [`Pipelines`].
 pub(super) const ADVANCE: usize = 0;
@@ -84,7 +80,10 @@ pub fn sample_period(model: &Model, values: &[f64], sample_interval: f64) -> Res
         if !(w.is_finite() && w > 0.0) {
             return Err(Error::invalid(
                 "forcing frequency",
-                format!("model {} has forcing frequency {w}; it must be positive", model.name()),
+                format!(
+                    "model {} has forcing frequency {w}; it must be positive",
+                    model.name()
+                ),
             ));
         }
         return Ok(2.0 * std::f64::consts::PI / w);
@@ -102,12 +101,32 @@ pub fn sample_period(model: &Model, values: &[f64], sample_interval: f64) -> Res
     Ok(sample_interval)
 }
 
+/// The model a kernel runs for instances with parameter `values` (n_params each): `model`
+/// with every parameter that is zero in all of them folded in as a constant
+/// ([`specialize`]), or `None` when none is. A zero switches a term off (a shock or bump
+/// amplitude, a margin, "0 = derived"), and the folded kernel does not pay for it per step
+/// (the bench sweep's maglev kernel: 2.5x faster on lavapipe); a parameter is zero or not,
+/// so the pipeline cache holds few kernels per model.
+///
+/// # Errors
+/// As [`specialize`].
+pub(crate) fn kernel_model(model: &Model, values: &[f64]) -> Result<Option<Model>> {
+    let np = model.n_params();
+    let zero: Vec<(usize, f64)> = (0..np)
+        .filter(|&k| values.iter().skip(k).step_by(np).all(|&v| v == 0.0))
+        .map(|k| (k, 0.0))
+        .collect();
+    match zero.is_empty() {
+        true => Ok(None),
+        false => specialize(model, &zero).map(Some),
+    }
+}
+
 /// The `columns` records of the kernels: per column (or cell) of `values` (n_params each)
 /// the RK4 step T / N and the model's instance values ([`column_len`] reals).
 ///
 /// # Errors
-/// Values outside the model's ranges (`params.NAME`), a bad sample period, a model with
-/// more than [`MAX_INSTANCE_VALUES`] instance values.
+/// Values outside the model's ranges (`params.NAME`), a bad sample period.
 pub(crate) fn column_records(
     model: &Model,
     values: &[f64],
@@ -115,17 +134,8 @@ pub(crate) fn column_records(
     sample_interval: f64,
 ) -> Result<Vec<f64>> {
     let len = column_len(model);
-    if len > MAX_INSTANCE_VALUES + 1 {
-        return Err(Error::Unsupported(format!(
-            "model {} has {} per-instance values, more than the GPU kernels' {}; use \
-             --backend cpu",
-            model.name(),
-            len - 1,
-            MAX_INSTANCE_VALUES
-        )));
-    }
     let np = model.n_params();
-    let n = if np == 0 { 1 } else { values.len() / np };
+    let n = values.len().checked_div(np).unwrap_or(0);
     let mut out = Vec::with_capacity(n * len);
     for c in 0..n {
         let v = &values[c * np..(c + 1) * np];
@@ -143,9 +153,13 @@ fn pipelines(
     lanes: u32,
 ) -> Result<Arc<Pipelines>> {
     use wgpu::BufferBindingType::{Storage, Uniform};
-    let mut bindings = vec![Uniform, Storage { read_only: true }, Storage { read_only: true }];
+    let mut bindings = vec![
+        Uniform,
+        Storage { read_only: true },
+        Storage { read_only: true },
+    ];
     bindings.extend([Storage { read_only: false }; 6]);
-    bindings.push(Uniform);
+    bindings.extend([Uniform; 2]);
     let source = orbit_source(precision, model, lanes)?;
     kernel::pipelines(
         ctx,
@@ -182,7 +196,12 @@ pub fn run_orbits(
     let columns: Vec<f64> = (0..sweep.x.steps)
         .flat_map(|c| sweep.params(c).values_for(model))
         .collect();
-    let x0: Vec<f64> = sweep.x0.states().iter().flat_map(|s| s.iter().copied()).collect();
+    let x0: Vec<f64> = sweep
+        .x0
+        .states()
+        .iter()
+        .flat_map(|s| s.iter().copied())
+        .collect();
     let grid = ModelSweep {
         model,
         columns: &columns,
@@ -217,8 +236,7 @@ pub fn run_model_orbits(
             format!("give {np} parameter values per column, at least one column (a model without parameters has nothing to sweep)"),
         ));
     }
-    if sweep.x0.is_empty() || sweep.x0.len() % ns != 0 || !sweep.x0.iter().all(|x| x.is_finite())
-    {
+    if sweep.x0.is_empty() || sweep.x0.len() % ns != 0 || !sweep.x0.iter().all(|x| x.is_finite()) {
         return Err(Error::invalid(
             "sweep.x0",
             format!("give finite initial states of {ns} values each, at least one"),
@@ -228,7 +246,11 @@ pub fn run_model_orbits(
         return Err(Error::OutOfRange {
             field: "observable".into(),
             value: sweep.observable.to_string(),
-            allowed: format!("0..{} (the observables of model {})", m.observables().len(), m.name()),
+            allowed: format!(
+                "0..{} (the observables of model {})",
+                m.observables().len(),
+                m.name()
+            ),
         });
     }
     let columns = sweep.n_columns();
@@ -261,13 +283,18 @@ pub fn run_model_orbits(
             ctx.summary.name
         )));
     }
+    let folded = kernel_model(m, sweep.columns)?;
+    let sweep = &ModelSweep {
+        model: folded.as_ref().unwrap_or(m),
+        ..*sweep
+    };
     let records = column_records(
-        m,
+        sweep.model,
         sweep.columns,
         measure.strobe.steps_per_period,
         sweep.sample_interval,
     )?;
     let lanes = tuning.check(ctx, MAX_STEPS_PER_DISPATCH)?;
-    let pipes = pipelines(ctx, precision, m, lanes)?;
+    let pipes = pipelines(ctx, precision, sweep.model, lanes)?;
     plan::Run::new(ctx, precision, tuning, sweep, &records, measure, pipes)?.execute(progress)
 }

@@ -6,7 +6,7 @@ use super::{ModelSweep, MAX_STEPS_PER_DISPATCH};
 use crate::engine::Precision;
 use crate::error::Result;
 use crate::gpu::kernel::{
-    encode, forcing_table, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
+    encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
 use crate::gpu::layout::{Header, Track, MODE_RECORD, R_LEN, R_ONE, R_Y_HI, R_Y_LO, R_Y_SCALE};
 use crate::gpu::Context;
@@ -63,7 +63,7 @@ impl<'a> Run<'a> {
         let pilot = measure.pilot();
         let s = &measure.strobe;
         let forced = sweep.model.is_forced();
-        let table = forcing_table(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
+        let [cos, sin] = forcing_tables(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
         let limits = &ctx.summary;
         let column_bytes = records.len() as u64 * real;
         if column_bytes > limits.max_storage_binding {
@@ -110,7 +110,8 @@ impl<'a> Run<'a> {
             Slot::Instances(PILOT),
             Slot::Instances(TAIL),
             Slot::Whole(&bufs.hist),
-            Slot::Whole(&table),
+            Slot::Whole(&cos),
+            Slot::Whole(&sin),
         ];
         let batches = Batches::new(
             ctx,
