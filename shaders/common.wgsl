@@ -23,8 +23,8 @@ struct Header {
     step_begin: u32,
     step_end: u32,
     mode: u32,
+    points: u32,
     pad0: u32,
-    pad1: u32,
 }
 
 // Per-instance progress; must match `Track` in src/gpu/layout.rs.

@@ -12,6 +12,9 @@
 // stopped instance keeps its last good state and its status, and is skipped afterwards.
 // Samples of stopped instances are never drawn: `bin_pilot` skips them, and the host runs
 // those that stopped later again in MODE_SUBTRACT, which takes their samples back out.
+// With `hd.points` set (`--points`) every sample's state is also stored in `points`
+// (instance-major, `samples` states per instance); unset, the buffer is a placeholder and
+// the only cost is one uniform test per sample.
 //
 // Loop cap: lavapipe silently ends every loop after 65 535 iterations per invocation, all
 // loops counted. Per dispatch an invocation runs at most MAX_STEPS_PER_DISPATCH (24 000)
@@ -34,6 +37,8 @@
 // on lavapipe; a model that reads no sine loads nothing from sin_table).
 @group(0) @binding(9) var<uniform> cos_table: array<vec4<real>, TABLE_LEN>;
 @group(0) @binding(10) var<uniform> sin_table: array<vec4<real>, TABLE_LEN>;
+// With `hd.points`: MODEL_STATES reals per sample, `samples` samples per instance.
+@group(0) @binding(11) var<storage, read_write> points: array<real>;
 
 // The observed quantity of a sample at time t, forcing phase 0 (`OrbitMeasure`'s
 // observable, an index into the model's observables).
@@ -115,8 +120,9 @@ fn mark_stop(l: Lane, was_live: bool, p: u32) -> Lane {
     return r;
 }
 
-// Records sample j of a live lane: extremes, pilot or histogram, tail. In MODE_SUBTRACT
-// every sample (the pilot's too: the range is known by then) leaves the histogram again.
+// Records sample j of a live lane: extremes, pilot or histogram, tail, and with `hd.points`
+// its state. In MODE_SUBTRACT every sample (the pilot's too: the range is known by then)
+// leaves the histogram again.
 fn sample_lane(c: Column, l: Lane, j: u32, t: real) -> Lane {
     if (!l.live) {
         return l;
@@ -133,6 +139,9 @@ fn sample_lane(c: Column, l: Lane, j: u32, t: real) -> Lane {
     let tail_from = hd.samples - hd.tail;
     if (j >= tail_from) {
         tail[l.li * max(hd.tail, 1u) + (j - tail_from)] = y;
+    }
+    if (hd.points != 0u && hd.mode == MODE_RECORD) {
+        store_points((l.li * hd.samples + j) * MODEL_STATES, l.s);
     }
     return r;
 }

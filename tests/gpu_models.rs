@@ -178,6 +178,7 @@ fn every_bundled_model_on_the_gpu_equals_the_cpu_in_f64_and_f32() {
                 x0: &x0,
                 sample_interval: interval,
                 observable: obs,
+                points: false,
             };
             for (precision, tol) in [(Precision::F64, 1e-10), (Precision::F32, 1e-3)] {
                 let r = run_model_orbits(
@@ -188,7 +189,8 @@ fn every_bundled_model_on_the_gpu_equals_the_cpu_in_f64_and_f32() {
                     &measure,
                     &Progress::hidden(),
                 )
-                .unwrap();
+                .unwrap()
+                .0;
                 let mut worst = 0.0f64;
                 for (c, w) in want.iter().enumerate() {
                     assert_eq!(r.tail[c].len(), w.len(), "{name} {precision:?} column {c}");

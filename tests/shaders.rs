@@ -181,8 +181,8 @@ fn header_and_track_layouts_match_rust() {
         ("step_begin", std::mem::offset_of!(Header, step_begin)),
         ("step_end", std::mem::offset_of!(Header, step_end)),
         ("mode", std::mem::offset_of!(Header, mode)),
+        ("points", std::mem::offset_of!(Header, points)),
         ("pad0", std::mem::offset_of!(Header, pad)),
-        ("pad1", std::mem::offset_of!(Header, pad) + 4),
     ];
     let wgsl: Vec<(&str, usize)> = members
         .iter()

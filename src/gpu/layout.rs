@@ -36,8 +36,10 @@ pub struct Header {
     /// `MODE_RECORD`, or `MODE_SUBTRACT` to re-run stopped instances and take their
     /// samples back out of the histogram.
     pub mode: u32,
+    /// 1 to record every sample's state in the `points` buffer (`--points`), else 0.
+    pub points: u32,
     /// Padding to 64 bytes.
-    pub pad: [u32; 2],
+    pub pad: u32,
 }
 
 /// Per-instance progress (`struct Track` in `shaders/common.wgsl`).

@@ -15,4 +15,7 @@ pub use kernel::Tuning;
 pub use lyapunov::{
     run_lyapunov, run_model_lyapunov, LyapunovRun, ModelCells, ModelTangent, TangentInstance,
 };
-pub use orbit::{run_model_orbits, run_orbits, sample_period, ModelSweep, MAX_STEPS_PER_DISPATCH};
+pub use orbit::{
+    run_model_orbits, run_orbits, run_orbits_with_points, sample_period, ModelSweep,
+    MAX_STEPS_PER_DISPATCH,
+};

@@ -154,7 +154,7 @@ fn assemble(
 /// # Errors
 /// [`crate::Error::Model`] when the model's WGSL cannot be generated in `precision`.
 pub fn orbit_source(precision: Precision, model: &Model, lanes: u32) -> Result<String> {
-    assemble(precision, model, lanes, ORBIT, &["state"])
+    assemble(precision, model, lanes, ORBIT, &["state", "points"])
 }
 
 /// The complete Lyapunov shader of `model`.

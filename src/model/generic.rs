@@ -242,7 +242,12 @@ pub struct Evaluator<'m> {
     frequency: f64,
 }
 
-impl Evaluator<'_> {
+impl<'m> Evaluator<'m> {
+    /// The model it evaluates.
+    pub fn model(&self) -> &'m Model {
+        self.model
+    }
+
     fn out(&self, group: usize, k: usize) -> f64 {
         self.regs[self.model.tape.groups[group].outputs[k] as usize]
     }
@@ -315,6 +320,11 @@ impl Evaluator<'_> {
     /// d rhs_i / d x_j).
     pub fn jacobian(&mut self, t: f64, x: &[f64], out: &mut [f64]) {
         let trig = self.trig(t);
+        self.jacobian_table(t, x, trig, out);
+    }
+
+    /// [`Evaluator::jacobian`] with the forcing's cos(w t), sin(w t) given.
+    pub fn jacobian_table(&mut self, t: f64, x: &[f64], trig: [f64; 2], out: &mut [f64]) {
         self.load(t, x, trig);
         self.run(G_JACOBIAN, out);
     }

@@ -20,7 +20,6 @@ pub use compile::specialize;
 pub use generic::{Evaluator, Model, STATUS_DIVERGED, STATUS_RUNNING};
 pub use wgsl::instance_values;
 
-pub(crate) use derived::ix;
 pub use derived::{Coeffs, Derived, MU0};
 
 pub use input::{bump, excitation};

@@ -16,7 +16,7 @@ use super::shader::{cache_key, orbit_source};
 use super::Context;
 use crate::engine::Precision;
 use crate::error::{Error, Result};
-use crate::model::{instance_values, specialize, Model};
+use crate::model::{instance_values, specialize, Model, State};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep, X0};
 use std::sync::Arc;
 
@@ -46,6 +46,8 @@ pub struct ModelSweep<'a> {
     pub sample_interval: f64,
     /// Index of the sampled observable in `model.observables()`.
     pub observable: usize,
+    /// Whether to record the state of every sample (`--points`).
+    pub points: bool,
 }
 
 impl ModelSweep<'_> {
@@ -159,7 +161,7 @@ fn pipelines(
         Storage { read_only: true },
     ];
     bindings.extend([Storage { read_only: false }; 6]);
-    bindings.extend([Uniform; 2]);
+    bindings.extend([Uniform, Uniform, Storage { read_only: false }]);
     let source = orbit_source(precision, model, lanes)?;
     kernel::pipelines(
         ctx,
@@ -186,6 +188,41 @@ pub fn run_orbits(
     measure: &OrbitMeasure,
     progress: &Progress,
 ) -> Result<OrbitResult> {
+    maglev(ctx, precision, tuning, sweep, measure, progress, false).map(|(r, _)| r)
+}
+
+/// [`run_orbits`] that also records the stroboscopic state of every sample it takes (the
+/// GPU's own points, for `--points`): per instance, oldest first, `samples_taken` of them.
+///
+/// # Errors
+/// Those of [`run_orbits`]; [`Error::Invalid`] naming `--points` when the points exceed the
+/// adapter's storage-binding limit (checked before any work).
+pub fn run_orbits_with_points(
+    ctx: &Context,
+    precision: Precision,
+    tuning: &Tuning,
+    sweep: &Sweep,
+    measure: &OrbitMeasure,
+    progress: &Progress,
+) -> Result<(OrbitResult, Vec<Vec<State>>)> {
+    let (r, points) = maglev(ctx, precision, tuning, sweep, measure, progress, true)?;
+    let states = points
+        .iter()
+        .map(|p| p.chunks_exact(4).map(State::from_column_slice).collect())
+        .collect();
+    Ok((r, states))
+}
+
+/// A maglev sweep as a [`ModelSweep`] of its magnet model's file.
+fn maglev(
+    ctx: &Context,
+    precision: Precision,
+    tuning: &Tuning,
+    sweep: &Sweep,
+    measure: &OrbitMeasure,
+    progress: &Progress,
+    points: bool,
+) -> Result<(OrbitResult, Vec<Vec<f64>>)> {
     sweep.validate("sweep")?;
     if sweep.x0 == X0::Continue {
         return Err(Error::Unsupported(
@@ -208,16 +245,20 @@ pub fn run_orbits(
         x0: &x0,
         sample_interval: 0.0,
         observable: model.observable_index(measure.observable.name())?,
+        points,
     };
     run_model_orbits(ctx, precision, tuning, &grid, measure, progress)
 }
 
 /// Runs an orbit sweep of any compiled model on the GPU in `precision` (`measure.observable`
-/// is not read: `sweep.observable` says what is sampled).
+/// is not read: `sweep.observable` says what is sampled). With `sweep.points`, also returns
+/// every instance's sampled states, oldest first, `n_states` values each (else no points).
 ///
 /// # Errors
-/// Invalid sweep or measure, naming the field; [`Error::Unsupported`] for f64 on an adapter
-/// without `SHADER_F64`, or when the buffers exceed the adapter's limits; [`Error::Model`]
+/// Invalid sweep or measure, naming the field; [`Error::Invalid`] naming `--points` when the
+/// points exceed the adapter's storage-binding limit; [`Error::Unsupported`] for f64 on an
+/// adapter without `SHADER_F64`, or when the buffers exceed the adapter's limits;
+/// [`Error::Model`]
 /// when the model's WGSL cannot be generated; [`Error::Shader`], [`Error::Gpu`];
 /// [`Error::Interrupted`] when cancelled (checked between dispatches).
 pub fn run_model_orbits(
@@ -227,7 +268,7 @@ pub fn run_model_orbits(
     sweep: &ModelSweep,
     measure: &OrbitMeasure,
     progress: &Progress,
-) -> Result<OrbitResult> {
+) -> Result<(OrbitResult, Vec<Vec<f64>>)> {
     let m = sweep.model;
     let (np, ns) = (m.n_params(), m.n_states());
     if sweep.columns.is_empty() || np == 0 || sweep.columns.len() % np != 0 {

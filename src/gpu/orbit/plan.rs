@@ -4,7 +4,7 @@
 
 use super::{ModelSweep, MAX_STEPS_PER_DISPATCH};
 use crate::engine::Precision;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::gpu::kernel::{
     encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
@@ -19,6 +19,7 @@ pub(super) const TRACK: usize = 1;
 pub(super) const EXTENT: usize = 2;
 pub(super) const PILOT: usize = 3;
 pub(super) const TAIL: usize = 4;
+pub(super) const POINTS: usize = 5;
 
 /// What the errors for exceeded adapter limits say.
 const LIMIT_WORDS: (&str, &str) = (
@@ -46,6 +47,8 @@ pub(super) struct Run<'a> {
     pub(super) chunk: u32,
     pub(super) lanes: u32,
     pub(super) real: u64,
+    /// Whether every sample's state is recorded (`--points`).
+    pub(super) points: bool,
 }
 
 impl<'a> Run<'a> {
@@ -58,10 +61,19 @@ impl<'a> Run<'a> {
         measure: &'a OrbitMeasure,
         pipes: Arc<Pipelines>,
     ) -> Result<Run<'a>> {
+        let points = sweep.points;
         let real = real_bytes(precision);
         let n_inst = sweep.instances() as u64;
         let pilot = measure.pilot();
         let s = &measure.strobe;
+        let ns = sweep.model.n_states() as u64;
+        // One state per sample and instance with `--points`, else a placeholder record.
+        let point_stride = ns * real * if points { s.samples as u64 } else { 1 };
+        if points {
+            let limit = ctx.summary.max_storage_binding;
+            let n_points = n_inst * s.samples as u64;
+            check_points_size(n_points, ns * real, limit, &ctx.summary.name)?;
+        }
         let forced = sweep.model.is_forced();
         let [cos, sin] = forcing_tables(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
         let limits = &ctx.summary;
@@ -94,11 +106,12 @@ impl<'a> Run<'a> {
         ctx.queue
             .write_buffer(&bufs.columns, 0, &encode(precision, records));
         let strides = [
-            ("state", sweep.model.n_states() as u64 * real),
+            ("state", ns * real),
             ("track", std::mem::size_of::<Track>() as u64),
             ("extent", 2 * real),
             ("pilot", pilot.max(1) as u64 * real),
             ("tail", measure.tail.max(1) as u64 * real),
+            ("points", point_stride),
         ];
         let slots = [
             Slot::Header,
@@ -112,6 +125,7 @@ impl<'a> Run<'a> {
             Slot::Whole(&bufs.hist),
             Slot::Whole(&cos),
             Slot::Whole(&sin),
+            Slot::Instances(POINTS),
         ];
         let batches = Batches::new(
             ctx,
@@ -138,7 +152,8 @@ impl<'a> Run<'a> {
             step_begin: 0,
             step_end: 0,
             mode: MODE_RECORD,
-            pad: [0; 2],
+            points: u32::from(points),
+            pad: 0,
         };
         Ok(Run {
             ctx,
@@ -152,6 +167,7 @@ impl<'a> Run<'a> {
             chunk: tuning.chunk(n_inst, 1 << 27, MAX_STEPS_PER_DISPATCH),
             lanes: tuning.lanes(ctx),
             real,
+            points,
         })
     }
 
@@ -196,5 +212,41 @@ impl<'a> Run<'a> {
         self.ctx
             .queue
             .write_buffer(&self.bufs.consts, R_Y_LO as u64 * self.real, &bytes);
+    }
+}
+
+/// Refuses `--points` when `points` stroboscopic states of `per_point` bytes each exceed
+/// `limit`, adapter `adapter`'s storage-binding size, naming the allowed number.
+fn check_points_size(points: u64, per_point: u64, limit: u64, adapter: &str) -> Result<()> {
+    if points * per_point <= limit {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        "--points",
+        format!(
+            "{points} stroboscopic states need {} bytes on the GPU, above adapter \
+             '{adapter}''s storage-binding limit of {limit} bytes (at most {} points); reduce \
+             plot.x.steps, the initial states or plot.samples, or use --backend cpu",
+            points * per_point,
+            limit / per_point,
+        ),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the arithmetic by hand: 1000 f64 states of 4 values are 32 000 bytes.
+    #[test]
+    fn points_beyond_the_binding_limit_are_refused_naming_the_flag_and_the_allowed_count() {
+        assert!(check_points_size(1000, 32, 32_000, "a").is_ok());
+        let e = check_points_size(1001, 32, 32_000, "a")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--points") && e.contains("at most 1000 points") && e.contains("32032"),
+            "{e}"
+        );
     }
 }

@@ -1,7 +1,7 @@
 //! Executing a GPU orbit run: chunked dispatches, the pilot range, the subtraction of
 //! stopped instances and the readback into an `OrbitResult`.
 
-use super::plan::{Run, EXTENT, STATE, TAIL, TRACK};
+use super::plan::{Run, EXTENT, POINTS, STATE, TAIL, TRACK};
 use super::{ADVANCE, BIN_PILOT};
 use crate::error::Result;
 use crate::gpu::kernel::{decode, Batch};
@@ -36,7 +36,8 @@ impl Run<'_> {
         ))
     }
 
-    pub(super) fn execute(self, progress: &Progress) -> Result<OrbitResult> {
+    /// Runs the sweep; with `points` also returns every recorded stroboscopic state.
+    pub(super) fn execute(self, progress: &Progress) -> Result<(OrbitResult, Vec<Vec<f64>>)> {
         let s = self.measure.strobe;
         let n = s.steps_per_period;
         let pilot = self.measure.pilot();
@@ -61,8 +62,26 @@ impl Run<'_> {
         }
         bar.finish_and_clear();
         let tracks = self.tracks()?;
+        let points = match self.points {
+            true => self.recorded_points(&tracks)?,
+            false => Vec::new(),
+        };
         self.subtract_stopped(&tracks, progress)?;
-        self.collect(range, tracks)
+        Ok((self.collect(range, tracks)?, points))
+    }
+
+    /// The states of the samples every instance took (`tracks` before `subtract_stopped`),
+    /// oldest first, `n_states` values each: exactly those its histogram counted, when it
+    /// completed.
+    fn recorded_points(&self, tracks: &[Track]) -> Result<Vec<Vec<f64>>> {
+        let values = decode(self.precision, &self.read_per_instance(POINTS)?);
+        let ns = self.sweep.model.n_states();
+        let stride = ns * self.measure.strobe.samples as usize;
+        Ok(tracks
+            .iter()
+            .zip(values.chunks_exact(stride))
+            .map(|(t, v)| v[..ns * t.taken as usize].to_vec())
+            .collect())
     }
 
     /// Dispatches `advance` with `header` over global steps [a, b) in chunks.
