@@ -98,11 +98,14 @@ if [ "$build" = 1 ]; then
         failed=1
     fi
 fi
-# Largest |difference| of u, du, v, dv between two points files with the same rows.
+# Largest |difference| of u, du, v, dv between two points files with the same rows,
+# relative to the largest |value| of the second (the states reach ~150 here, where f32
+# itself rounds at ~1e-5).
 max_diff() {
     paste -d, "$1" "$2" | awk -F, 'NR > 1 { for (k = 4; k <= 7; k++) {
-        d = $k - $(k + 7); if (d < 0) d = -d; if (d > m) m = d } }
-        END { printf "%.3g", m + 0 }'
+        d = $k - $(k + 7); if (d < 0) d = -d; if (d > m) m = d
+        a = $(k + 7); if (a < 0) a = -a; if (a > s) s = a } }
+        END { printf "%.3g", (s > 0 ? m / s : m) + 0 }'
 }
 t=$(now)
 parity_ok=1
@@ -120,10 +123,10 @@ if [ "$parity_ok" = 1 ]; then
     d32="$(max_diff "$out/parity-gpu-f32/parity.points.csv" "$cpu")"
     if awk -v a="$d64" -v b="$d32" 'BEGIN { exit !(a <= 1e-10 && b <= 1e-3) }'; then
         row parity-points "kp 7640 (P2), 9000 (P1)" ok "$(since "$t")" \
-            "max |gpu - cpu|: f64 $d64 (<= 1e-10), f32 $d32 (<= 1e-3)"
+            "max |gpu - cpu| / max |cpu|: f64 $d64 (<= 1e-10), f32 $d32 (<= 1e-3)"
     else
         row parity-points "kp 7640 (P2), 9000 (P1)" FAIL "$(since "$t")" \
-            "max |gpu - cpu|: f64 $d64 (> 1e-10?), f32 $d32 (> 1e-3?)"
+            "max |gpu - cpu| / max |cpu|: f64 $d64 (> 1e-10?), f32 $d32 (> 1e-3?)"
         failed=1
     fi
 else
