@@ -12,6 +12,7 @@ mod formats;
 mod fuzz;
 mod gpu_check;
 mod gpu_lyapunov;
+mod gpu_models;
 mod gpu_parity;
 mod harmonic_balance;
 mod histogram;

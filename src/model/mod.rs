@@ -16,7 +16,9 @@ mod params;
 mod wgsl;
 
 pub use bundled::{bundled, from_toml, load, BUNDLED};
+pub use compile::specialize;
 pub use generic::{Evaluator, Model, STATUS_DIVERGED, STATUS_RUNNING};
+pub use wgsl::instance_values;
 
 pub use derived::{Coeffs, Derived, MU0};
 

@@ -452,7 +452,7 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             let job = spec.job(scene.model);
             let total = spec.x.steps as u64 * spec.y.steps as u64;
             let range = part.range(total);
-            let tile = crate::plots::chaos_map::tile_cells(&engine, total)?;
+            let tile = crate::plots::chaos_map::tile_cells(&engine, scene.model, total)?;
             let run = run_cells(
                 &engine,
                 range.end - range.start,

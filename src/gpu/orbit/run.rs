@@ -6,9 +6,8 @@ use super::{ADVANCE, BIN_PILOT};
 use crate::error::Result;
 use crate::gpu::kernel::{decode, Batch};
 use crate::gpu::layout::{
-    Header, Track, MODE_SUBTRACT, STATUS_CONTACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
+    Header, Track, MODE_SUBTRACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
 };
-use crate::model::State;
 use crate::sweep::{auto_range, OrbitResult, Progress, Status};
 
 impl Run<'_> {
@@ -38,10 +37,7 @@ impl Run<'_> {
     }
 
     /// Runs the sweep; with `points` also returns every recorded stroboscopic state.
-    pub(super) fn execute(
-        self,
-        progress: &Progress,
-    ) -> Result<(OrbitResult, Option<Vec<Vec<State>>>)> {
+    pub(super) fn execute(self, progress: &Progress) -> Result<(OrbitResult, Vec<Vec<f64>>)> {
         let s = self.measure.strobe;
         let n = s.steps_per_period;
         let pilot = self.measure.pilot();
@@ -67,27 +63,24 @@ impl Run<'_> {
         bar.finish_and_clear();
         let tracks = self.tracks()?;
         let points = match self.points {
-            true => Some(self.recorded_points(&tracks)?),
-            false => None,
+            true => self.recorded_points(&tracks)?,
+            false => Vec::new(),
         };
         self.subtract_stopped(&tracks, progress)?;
         Ok((self.collect(range, tracks)?, points))
     }
 
     /// The states of the samples every instance took (`tracks` before `subtract_stopped`),
-    /// oldest first: exactly those its histogram counted, when it completed.
-    fn recorded_points(&self, tracks: &[Track]) -> Result<Vec<Vec<State>>> {
+    /// oldest first, `n_states` values each: exactly those its histogram counted, when it
+    /// completed.
+    fn recorded_points(&self, tracks: &[Track]) -> Result<Vec<Vec<f64>>> {
         let values = decode(self.precision, &self.read_per_instance(POINTS)?);
-        let stride = 4 * self.measure.strobe.samples as usize;
+        let ns = self.sweep.model.n_states();
+        let stride = ns * self.measure.strobe.samples as usize;
         Ok(tracks
             .iter()
             .zip(values.chunks_exact(stride))
-            .map(|(t, v)| {
-                v[..4 * t.taken as usize]
-                    .chunks_exact(4)
-                    .map(State::from_column_slice)
-                    .collect()
-            })
+            .map(|(t, v)| v[..ns * t.taken as usize].to_vec())
             .collect())
     }
 
@@ -169,24 +162,26 @@ impl Run<'_> {
     fn collect(&self, y_range: (f64, f64), tracks: Vec<Track>) -> Result<OrbitResult> {
         let ext = decode(self.precision, &self.read_per_instance(EXTENT)?);
         let tails = decode(self.precision, &self.read_per_instance(TAIL)?);
-        let hist_len = self.measure.bins as u64 * self.sweep.x.steps as u64;
+        let hist_len = self.measure.bins as u64 * self.sweep.n_columns() as u64;
         let hist: Vec<u32> =
             bytemuck::pod_collect_to_vec(&self.ctx.read(&self.bufs.hist, 0, hist_len * 4)?);
         let s = self.measure.strobe;
         let n = s.steps_per_period as u64;
         let stride = self.measure.tail.max(1) as usize;
         let tail_from = s.samples - self.measure.tail;
+        // Every event of a model reads as `Contact` (the maglev models' one event) until
+        // the sweep result carries the model's own status codes.
         let status: Vec<Status> = tracks
             .iter()
             .map(|t| match t.status {
+                STATUS_RUNNING => Status::Ok,
                 STATUS_DIVERGED => Status::Diverged { period: t.period },
-                STATUS_CONTACT => Status::Contact { period: t.period },
-                _ => Status::Ok,
+                _ => Status::Contact { period: t.period },
             })
             .collect();
         let full = n * (s.transient_periods + s.samples) as u64;
         Ok(OrbitResult {
-            columns: self.sweep.x.steps,
+            columns: self.sweep.n_columns() as u32,
             ics: self.sweep.ics(),
             bins: self.measure.bins,
             histogram: hist,

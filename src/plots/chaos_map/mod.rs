@@ -255,12 +255,14 @@ impl Spec {
 ///
 /// # Errors
 /// When not even one cell fits.
-pub fn tile_cells(engine: &Engine, total: u64) -> Result<u64> {
+pub fn tile_cells(engine: &Engine, model: Variant, total: u64) -> Result<u64> {
     let Engine::Gpu { ctx, precision, .. } = engine else {
         return Ok(total.max(1));
     };
-    let fits = |n: u64| crate::gpu::lyapunov::check_cells_fit(ctx, *precision, n as usize).is_ok();
-    crate::gpu::lyapunov::check_cells_fit(ctx, *precision, 1)?;
+    let model = model.model();
+    let fit = |n: u64| crate::gpu::lyapunov::check_cells_fit(ctx, *precision, model, n as usize);
+    let fits = |n: u64| fit(n).is_ok();
+    fit(1)?;
     if fits(total) {
         return Ok(total.max(1));
     }
@@ -366,7 +368,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         &spec.job(scene.model),
         ctx,
         &plan,
-        tile_cells(&engine, total)?,
+        tile_cells(&engine, scene.model, total)?,
     )?;
     let mut out = present(scene, spec, &run)?;
     out.summary.extend(chosen);
