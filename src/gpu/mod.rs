@@ -16,6 +16,5 @@ pub use lyapunov::{
     run_lyapunov, run_model_lyapunov, LyapunovRun, ModelCells, ModelTangent, TangentInstance,
 };
 pub use orbit::{
-    run_model_orbits, run_orbits, run_orbits_with_points, sample_period, ModelSweep,
-    MAX_STEPS_PER_DISPATCH,
+    run_model_orbits, run_orbits, run_orbits_with_points, ModelSweep, MAX_STEPS_PER_DISPATCH,
 };

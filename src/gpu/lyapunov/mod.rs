@@ -54,7 +54,7 @@ pub struct ModelCells<'a> {
     /// The initial states, `model.n_states()` values each, the same for every cell.
     pub x0: &'a [f64],
     /// Model time between two samples (renormalisations) of an autonomous model; a forced
-    /// model uses its forcing period (`orbit::sample_period`).
+    /// model uses its forcing period (`analysis::orbit::sample_period`).
     pub sample_interval: f64,
     /// Step, transient, window, period search and dead band.
     pub spec: &'a LyapunovSpec,

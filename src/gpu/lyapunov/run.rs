@@ -3,6 +3,7 @@
 
 use super::{ring, ModelCells, ModelTangent};
 use crate::analysis::lyapunov::{Class, Lyapunov, LyapunovResult};
+use crate::analysis::orbit::sample_period;
 use crate::engine::Precision;
 use crate::error::Result;
 use crate::gpu::kernel::{
@@ -11,7 +12,7 @@ use crate::gpu::kernel::{
 use crate::gpu::layout::{
     column_len, rec_len, LyapHeader, TangentTrack, R_LEN, R_ONE, STATUS_DIVERGED, STATUS_RUNNING,
 };
-use crate::gpu::orbit::{column_records, sample_period};
+use crate::gpu::orbit::column_records;
 use crate::gpu::Context;
 use crate::model::{Model, Stop};
 use crate::sweep::Progress;
@@ -219,8 +220,9 @@ impl<'a> Run<'a> {
         let cells: Vec<(f64, f64)> = (0..self.job.n_cells())
             .map(|c| {
                 let v = &self.job.cells[c * np..(c + 1) * np];
-                let t = sample_period(model, v, self.job.sample_interval)?;
-                Ok((t, model.evaluator(v).time_scale()))
+                let ev = model.evaluator(v);
+                let t = sample_period(&ev, self.job.sample_interval)?;
+                Ok((t, ev.time_scale()))
             })
             .collect::<Result<_>>()?;
         let mut out = Vec::with_capacity(tracks.len());

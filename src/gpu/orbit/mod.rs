@@ -14,6 +14,7 @@ use super::kernel::{self, Pipelines, Tuning};
 use super::layout::column_len;
 use super::shader::{cache_key, orbit_source};
 use super::Context;
+use crate::analysis::orbit::sample_period;
 use crate::engine::Precision;
 use crate::error::{Error, Result};
 use crate::model::{instance_values, specialize, Model, State};
@@ -73,36 +74,6 @@ impl ModelSweep<'_> {
     }
 }
 
-/// The time between samples of a model at one parameter point: a forcing period
-/// 2 pi / frequency, or `sample_interval` for an autonomous model (the same rule as the
-/// CPU's); errors name `sample_interval` or the frequency.
-pub fn sample_period(model: &Model, values: &[f64], sample_interval: f64) -> Result<f64> {
-    if model.is_forced() {
-        let w = model.evaluator(values).frequency();
-        if !(w.is_finite() && w > 0.0) {
-            return Err(Error::invalid(
-                "forcing frequency",
-                format!(
-                    "model {} has forcing frequency {w}; it must be positive",
-                    model.name()
-                ),
-            ));
-        }
-        return Ok(2.0 * std::f64::consts::PI / w);
-    }
-    if !(sample_interval.is_finite() && sample_interval > 0.0) {
-        return Err(Error::invalid(
-            "sample_interval",
-            format!(
-                "{sample_interval}: the autonomous model {} needs a positive, finite time \
-                 between samples",
-                model.name()
-            ),
-        ));
-    }
-    Ok(sample_interval)
-}
-
 /// The model a kernel runs for instances with parameter `values` (n_params each): `model`
 /// with every parameter that is zero in all of them folded in as a constant
 /// ([`specialize`]), or `None` when none is. A zero switches a term off (a shock or bump
@@ -142,7 +113,8 @@ pub(crate) fn column_records(
     for c in 0..n {
         let v = &values[c * np..(c + 1) * np];
         model.check(v)?;
-        out.push(sample_period(model, v, sample_interval)? / steps_per_period as f64);
+        let period = sample_period(&model.evaluator(v), sample_interval)?;
+        out.push(period / steps_per_period as f64);
         out.extend(instance_values(model, v));
     }
     Ok(out)
