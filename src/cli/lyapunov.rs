@@ -7,7 +7,7 @@ use crate::analysis::model_spectrum::{model_spectrum, Averaging, ModelSpectrum};
 use crate::analysis::orbit::Strobe;
 use crate::analysis::period::MAX_PERIOD;
 use crate::analysis::spectrum::{lyapunov_spectrum, Spectrum};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::{self, check_range, Derived, Maglev, Model, State, Variant};
 use crate::scene::{check_model, params_from_assignments};
 
@@ -189,30 +189,10 @@ fn text(s: &Spectrum, variant: Variant, spec: &LyapunovSpec, undetermined: Optio
     )
 }
 
-/// The model's parameter values with the `--set` assignments applied.
-fn values(m: &Model, sets: &[String]) -> Result<Vec<f64>> {
-    let mut v = m.defaults();
-    for a in sets {
-        let (k, x) = a.split_once('=').ok_or_else(|| {
-            Error::invalid("--set", format!("'{a}' is not NAME=VALUE (e.g. rho=20)"))
-        })?;
-        let name = k.trim().strip_prefix("params.").unwrap_or(k.trim());
-        let i = m.param_index(name)?;
-        v[i] = x.trim().parse().map_err(|_| {
-            Error::invalid(
-                format!("params.{name}"),
-                format!("'{}' is not a number", x.trim()),
-            )
-        })?;
-    }
-    m.check(&v)?;
-    Ok(v)
-}
-
 /// The spectrum of a non-maglev model: over forcing periods when it is forced, else over
 /// model time.
 fn run_model(args: &LyapunovArgs, m: &Model) -> Result<()> {
-    let v = values(m, &args.set)?;
+    let v = super::params::model_values(m, &args.set)?;
     let ev = m.evaluator(&v);
     let x0 = if !args.x0.is_empty() {
         args.x0.clone()

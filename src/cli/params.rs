@@ -1,6 +1,7 @@
 //! `maglev-bif params`: the parameter table with defaults, units, ranges and provenance.
 
-use crate::model::{Derived, Params, PARAMS};
+use crate::error::{Error, Result};
+use crate::model::{Derived, Model, Params, PARAMS};
 use crate::number::shortest;
 
 /// The table as text, followed by the derived quantities of the default set.
@@ -36,4 +37,25 @@ pub fn table() -> String {
         d.w, d.km, d.i0, d.ki, d.kc, d.me, d.de, d.ke, d.w0, d.omega
     ));
     out
+}
+
+/// The parameter values of `m` with the `--set NAME=VALUE` assignments applied, each
+/// checked against its range (errors name `params.NAME`).
+pub(super) fn model_values(m: &Model, sets: &[String]) -> Result<Vec<f64>> {
+    let mut v = m.defaults();
+    for a in sets {
+        let (k, x) = a.split_once('=').ok_or_else(|| {
+            Error::invalid("--set", format!("'{a}' is not NAME=VALUE (e.g. rho=20)"))
+        })?;
+        let name = k.trim().strip_prefix("params.").unwrap_or(k.trim());
+        let i = m.param_index(name)?;
+        v[i] = x.trim().parse().map_err(|_| {
+            Error::invalid(
+                format!("params.{name}"),
+                format!("'{}' is not a number", x.trim()),
+            )
+        })?;
+    }
+    m.check(&v)?;
+    Ok(v)
 }

@@ -5,7 +5,7 @@
 use crate::analysis::hopf::{hopf, Hopf};
 use crate::analysis::stability::maglev::{self, StabilityReport};
 use crate::analysis::stability::{linearise, sig, Linearisation};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::{self, Model};
 use std::fmt::Write;
 
@@ -55,21 +55,7 @@ fn values(m: &Model, sets: &[String]) -> Result<Vec<f64>> {
     if is_maglev(m) {
         return Ok(crate::scene::params_from_assignments(sets)?.values_for(m));
     }
-    let mut v = m.defaults();
-    for a in sets {
-        let (k, x) = a.split_once('=').ok_or_else(|| {
-            Error::invalid("--set", format!("'{a}' is not NAME=VALUE (e.g. rho=20)"))
-        })?;
-        let name = k.trim().strip_prefix("params.").unwrap_or(k.trim());
-        let i = m.param_index(name)?;
-        v[i] = x.trim().parse().map_err(|_| {
-            Error::invalid(
-                format!("params.{name}"),
-                format!("'{}' is not a number", x.trim()),
-            )
-        })?;
-    }
-    Ok(v)
+    super::params::model_values(m, sets)
 }
 
 /// Runs `stability`.
