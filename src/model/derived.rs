@@ -2,8 +2,8 @@
 //!
 //! Nothing here is typed in: W, Km, i0, ki, kc, Me, De, Ke and w0 are computed from the SI
 //! parameters, and the integrators advance the normalised form with the coefficients of
-//! [`Coeffs`]. `shaders/common.wgsl` (`coeffs_from_params`) repeats [`Coeffs::new`] operation
-//! for operation so that the GPU derives the same numbers from a swept parameter.
+//! [`Coeffs`]. The sweeps and kernels take the same quantities from the model files'
+//! `[derived]` sections instead (`models/maglev_*.toml`; tests/model_def.rs holds the two equal).
 
 use super::params::{Params, NP};
 
@@ -146,7 +146,7 @@ pub struct Coeffs {
 }
 
 impl Coeffs {
-    /// Normalised coefficients of `p` (the function `coeffs_from_params` in common.wgsl twins).
+    /// Normalised coefficients of `p`.
     pub fn new(p: &Params) -> Coeffs {
         let d = Derived::new(p);
         Coeffs::from_derived(&p.values, &d)

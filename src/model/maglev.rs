@@ -2,7 +2,8 @@
 //!
 //! State `s = (u, u', v, v')`: frame displacement x/c0 (up = toward the rail), its rate in
 //! normalised time tau = w0 t, relative spring displacement y/c0 = (z2 - z1)/c0 and its rate.
-//! Twin of `shaders/maglev.wgsl` (same formulas, same operation order).
+//! The model files `models/maglev_*.toml` state the same equations; tests/model_def.rs holds
+//! them equal.
 //!
 //! Open doubts carried from MODEL.md §9: the sign of the control law (gap-error feedback,
 //! so Me = m1 + ki ka), the normalisation basis (w0 = sqrt(k1/m1)), the deviation form of the

@@ -50,7 +50,7 @@ pub struct ParamSpec {
 use Provenance::{Assumed, Paper};
 
 /// Number of SI parameters; the order of [`PARAMS`] is the order of [`Params::values`]
-/// and of the `params` array in `shaders/common.wgsl`.
+/// (a model file's order is mapped by name: [`Params::values_for`]).
 pub const NP: usize = 21;
 
 /// The parameter table, in the fixed order shared with the GPU header.

@@ -41,11 +41,6 @@ impl Observable {
         Observable::Z2,
     ];
 
-    /// The code shared with `shaders/common.wgsl` (`OBS_*`).
-    pub fn code(self) -> u32 {
-        self as u32
-    }
-
     /// Name as written in scene files.
     pub fn name(self) -> &'static str {
         match self {

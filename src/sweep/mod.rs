@@ -64,7 +64,7 @@ impl Axis {
     }
 
     /// Value of column `c`: lo + (hi - lo) (first + c) / (full - 1); with a one-column
-    /// whole axis, lo (`axis_value` in `shaders/common.wgsl` computes the same).
+    /// whole axis, lo (the GPU receives these values from the host).
     pub fn value(&self, c: u32) -> f64 {
         if self.full <= 1 {
             return self.lo;
