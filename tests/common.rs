@@ -159,20 +159,23 @@ impl Rng {
     }
 }
 
-/// The JSON that `maglev-bif lyapunov ARGS --json` prints (the command must succeed).
-pub fn lyapunov_json(args: &[&str]) -> serde_json::Value {
+/// The JSON that `maglev-bif ARGS` prints (the command must succeed).
+pub fn cli_json(args: &[&str]) -> serde_json::Value {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .arg("lyapunov")
         .args(args)
-        .arg("--json")
         .output()
         .unwrap();
     assert!(
         out.status.success(),
-        "{}",
+        "{args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The JSON that `maglev-bif lyapunov ARGS --json` prints (the command must succeed).
+pub fn lyapunov_json(args: &[&str]) -> serde_json::Value {
+    cli_json(&[&["lyapunov"], args, &["--json"]].concat())
 }
 
 /// Asserts that window-wise chaotic exponents agree with an independent estimate of the

@@ -3,12 +3,12 @@
 //! derived here, published values, and `stability --model NAME --json` for every bundled
 //! model.
 
+use crate::common::cli_json;
 use maglev_bif::analysis::equilibrium::{equilibrium, equilibrium_from};
 use maglev_bif::analysis::hopf::{hopf, Hopf};
 use maglev_bif::analysis::stability::linearise;
 use maglev_bif::model::{bundled, Model, Params, Variant, BUNDLED, MU0};
 use nalgebra::Complex;
-use std::process::Command;
 
 fn with(m: &Model, set: &[(&str, f64)]) -> Vec<f64> {
     let mut v = m.defaults();
@@ -184,19 +184,7 @@ fn every_bundled_model_has_a_consistent_linearisation() {
 /// help text names) and the maglev JSON keeps its published keys and values.
 #[test]
 fn stability_json_works_for_every_bundled_model() {
-    let run = |args: &[&str]| -> serde_json::Value {
-        let out = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
-    };
-    let legacy = run(&["stability", "--json"]);
+    let legacy = cli_json(&["stability", "--json"]);
     assert!((legacy["kd_crit"].as_f64().unwrap() - -3.150358).abs() < 5e-7);
     assert!((legacy["hopf_omega"].as_f64().unwrap() - 76.2599).abs() < 5e-5);
     for key in [
@@ -222,7 +210,7 @@ fn stability_json_works_for_every_bundled_model() {
     ];
     assert_eq!(defaults.len(), BUNDLED.len());
     for (name, param) in defaults {
-        let j = run(&["stability", "--model", name, "--json"]);
+        let j = cli_json(&["stability", "--model", name, "--json"]);
         let m = bundled(name).unwrap();
         let l = linearise(&m, &m.defaults()).unwrap();
         assert_eq!(j["model"], name);
@@ -233,7 +221,7 @@ fn stability_json_works_for_every_bundled_model() {
         assert_eq!(j["hopf"]["value"].as_f64().unwrap(), h.value, "{name}");
     }
     // rho_H(sigma) = 20 has no real root for beta = 8/3: no Hopf point, and a note says so.
-    let j = run(&[
+    let j = cli_json(&[
         "stability",
         "--model",
         "lorenz",

@@ -2,6 +2,7 @@
 //! the exact Jacobian) against published values for Lorenz and Rossler, the divergence of the
 //! field, and the eigenvalues of a stable equilibrium; `lyapunov --model NAME --json`.
 
+use crate::common::lyapunov_json;
 use maglev_bif::analysis::model_spectrum::{model_spectrum, Averaging, ModelSpectrum};
 use maglev_bif::analysis::stability::linearise;
 use maglev_bif::model::bundled;
@@ -100,7 +101,7 @@ fn lyapunov_model_json_prints_the_exponents_as_a_list() {
             .output()
             .unwrap()
     };
-    let out = run(&[
+    let j = lyapunov_json(&[
         "--model",
         "lorenz",
         "--t-final",
@@ -111,14 +112,7 @@ fn lyapunov_model_json_prints_the_exponents_as_a_list() {
         "0.005",
         "--x0",
         "1,1,1",
-        "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let want = spectrum(
         "lorenz",
         &[1.0, 1.0, 1.0],
