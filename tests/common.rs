@@ -3,7 +3,8 @@
 
 use maglev_bif::analysis::orbit::{advance_period, cos_table};
 use maglev_bif::gpu::Context;
-use maglev_bif::model::{Maglev, Params, State, MU0};
+use maglev_bif::model::{Maglev, Params, State, Variant, MU0};
+use maglev_bif::sweep::{Axis, Sweep, X0};
 use nalgebra::{Matrix4, Vector4};
 use std::sync::OnceLock;
 
@@ -20,6 +21,24 @@ pub fn gpu() -> &'static Context {
         }
         Context::open(None).unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
     })
+}
+
+/// A sweep of the bundled maglev model of `variant` over `x` from `x0`, with the other
+/// parameters from `base`.
+pub fn maglev_sweep(variant: Variant, base: &Params, x: Axis, x0: X0) -> Sweep {
+    let model = variant.shared();
+    Sweep {
+        base: base.values_for(&model),
+        x,
+        x0,
+        sample_interval: 0.0,
+        model,
+    }
+}
+
+/// Index of the maglev models' observable `name` (u, du, v, dv, x, gap, z2, current).
+pub fn observable(name: &str) -> usize {
+    Variant::Linearized.model().observable_index(name).unwrap()
 }
 
 /// The default parameter set (MODEL.md §6) with `(name, value)` overrides.

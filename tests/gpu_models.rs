@@ -7,7 +7,7 @@ use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::engine::Precision;
 use maglev_bif::gpu::{run_model_orbits, ModelSweep, Tuning};
 use maglev_bif::model::{self, Model, BUNDLED};
-use maglev_bif::sweep::{Observable, OrbitMeasure, Progress};
+use maglev_bif::sweep::{OrbitMeasure, Progress};
 
 /// One model's sweep: the swept parameter and its range, the base values it changes, the
 /// time between samples when autonomous, steps per sample and the number of samples after
@@ -155,7 +155,7 @@ fn every_bundled_model_on_the_gpu_equals_the_cpu_in_f64_and_f32() {
                 transient_periods: TRANSIENT,
                 samples,
             },
-            observable: Observable::U,
+            observable: 0,
             bins: 16,
             y_range: None,
             tail: samples,

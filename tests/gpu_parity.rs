@@ -1,11 +1,12 @@
 //! The GPU orbit kernel (lavapipe in CI) against the f64 CPU backend and MODEL.md §7.9.
 
 use crate::common::gpu;
+use crate::common::{maglev_sweep, observable as obs_index};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::Tuning;
-use maglev_bif::model::{param_index, Params, State, Variant};
-use maglev_bif::sweep::{Axis, Observable, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
+use maglev_bif::model::{param_index, Params, Variant};
+use maglev_bif::sweep::{Axis, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use maglev_bif::Error;
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};
@@ -23,28 +24,18 @@ fn tuned(precision: Precision, tuning: Tuning) -> Engine {
 }
 
 fn kp_sweep(lo: f64, hi: f64, steps: u32, x0: X0) -> Sweep {
-    Sweep {
-        variant: Variant::Linearized,
-        base: Params::default(),
-        x: Axis::new(param_index("kp").unwrap(), lo, hi, steps),
-        x0,
-    }
+    let kp = Axis::new(param_index("kp").unwrap(), lo, hi, steps);
+    maglev_sweep(Variant::Linearized, &Params::default(), kp, x0)
 }
 
-fn measure(
-    observable: Observable,
-    n: u32,
-    transient: u32,
-    samples: u32,
-    tail: u32,
-) -> OrbitMeasure {
+fn measure(observable: &str, n: u32, transient: u32, samples: u32, tail: u32) -> OrbitMeasure {
     OrbitMeasure {
         strobe: Strobe {
             steps_per_period: n,
             transient_periods: transient,
             samples,
         },
-        observable,
+        observable: obs_index(observable),
         bins: 64,
         y_range: None,
         tail,
@@ -94,7 +85,7 @@ fn gpu_f32_matches_cpu_and_model_md_at_p1_points() {
     ];
     // Columns kp = 9000 and 12000, 1000 transient periods, h = T/400 as in §7.9.
     let s = kp_sweep(9000.0, 12000.0, 2, X0::Rest);
-    let obs = [Observable::U, Observable::Du, Observable::V, Observable::Dv];
+    let obs = ["u", "du", "v", "dv"];
     for (k, obs) in obs.into_iter().enumerate() {
         let m = measure(obs, 400, 1000, 8, 8);
         let g = run(&engine(Precision::F32), &s, &m);
@@ -123,7 +114,7 @@ fn gpu_f32_matches_cpu_and_model_md_at_p1_points() {
 #[test]
 fn period_two_alternation_at_kp_7640_on_gpu_and_cpu() {
     let s = kp_sweep(7640.0, 7640.0, 1, X0::Rest);
-    let m = measure(Observable::U, 400, 1000, 8, 8);
+    let m = measure("u", 400, 1000, 8, 8);
     for (e, f32_allowance) in [(engine(Precision::F32), 1e-5 * 27.0194), (Engine::Cpu, 0.0)] {
         let tol = 0.5e-4 + f32_allowance;
         let r = run(&e, &s, &m);
@@ -148,7 +139,7 @@ fn period_two_alternation_at_kp_7640_on_gpu_and_cpu() {
 fn wide_sweep() -> (Sweep, OrbitMeasure) {
     (
         kp_sweep(7700.0, 13000.0, 256, X0::Rest),
-        measure(Observable::U, 200, 600, 64, 64),
+        measure("u", 200, 600, 64, 64),
     )
 }
 
@@ -205,9 +196,9 @@ fn gpu_f64_matches_cpu_to_1e10_on_periodic_columns() {
 /// diverging and bounded instances, four initial states per column.
 fn boundary_sweep(columns: u32) -> Sweep {
     let x0 = X0::Grid {
-        lo: State::new(-2.0, 0.0, -2.0, 0.0),
-        hi: State::new(2.0, 0.0, 2.0, 0.0),
-        counts: [2, 1, 2, 1],
+        lo: vec![-2.0, 0.0, -2.0, 0.0],
+        hi: vec![2.0, 0.0, 2.0, 0.0],
+        counts: vec![2, 1, 2, 1],
     };
     kp_sweep(3000.0, 4500.0, columns, x0)
 }
@@ -220,7 +211,7 @@ fn boundary_sweep(columns: u32) -> Sweep {
 #[test]
 fn histogram_total_is_all_samples_minus_those_of_stopped_instances() {
     let s = boundary_sweep(16);
-    let mut m = measure(Observable::U, 100, 0, 48, 4);
+    let mut m = measure("u", 100, 0, 48, 4);
     m.y_range = Some((-400.0, 400.0));
     let cpu = run(&Engine::Cpu, &s, &m);
     for e in [engine(Precision::F32), engine(Precision::F64), Engine::Cpu] {
@@ -272,7 +263,7 @@ fn histogram_total_is_all_samples_minus_those_of_stopped_instances() {
 #[test]
 fn one_batch_equals_many_batches_chunks_and_lanes() {
     let s = boundary_sweep(75);
-    let m = measure(Observable::V, 64, 20, 40, 8);
+    let m = measure("v", 64, 20, 40, 8);
     let whole = run(&engine(Precision::F32), &s, &m);
     assert!(whole.status.iter().any(|st| *st != Status::Ok));
     for tuning in [
@@ -315,7 +306,7 @@ fn one_batch_equals_many_batches_chunks_and_lanes() {
 #[test]
 fn divergent_columns_are_reported_and_never_binned() {
     let s = kp_sweep(3000.0, 3600.0, 8, X0::Rest);
-    let m = measure(Observable::U, 100, 0, 400, 16);
+    let m = measure("u", 100, 0, 400, 16);
     for e in [engine(Precision::F32), Engine::Cpu] {
         let r = run(&e, &s, &m);
         for i in 0..8 {
@@ -349,10 +340,9 @@ fn divergent_columns_are_reported_and_never_binned() {
 }
 
 fn full_sweep(f0: f64) -> Sweep {
-    let mut s = kp_sweep(7600.0, 9000.0, 2, X0::Rest);
-    s.variant = Variant::Full;
-    s.base.set("F0", f0, "F0").unwrap();
-    s
+    let p = crate::common::params(&[("F0", f0)]);
+    let kp = Axis::new(param_index("kp").unwrap(), 7600.0, 9000.0, 2);
+    maglev_sweep(Variant::Full, &p, kp, X0::Rest)
 }
 
 /// Oracle: the f64 CPU backend at a small amplitude (F0 = 30 kN, MODEL.md §7.6: steady, far
@@ -361,7 +351,7 @@ fn full_sweep(f0: f64) -> Sweep {
 #[test]
 fn full_model_on_gpu_matches_cpu_at_30_kn() {
     let s = full_sweep(3e4);
-    let m = measure(Observable::X, 400, 300, 8, 8);
+    let m = measure("x", 400, 300, 8, 8);
     let c = run(&Engine::Cpu, &s, &m);
     for (p, tol) in [(Precision::F32, 1e-5), (Precision::F64, 1e-10)] {
         let g = run(&engine(p), &s, &m);
@@ -382,7 +372,7 @@ fn full_model_on_gpu_matches_cpu_at_30_kn() {
 #[test]
 fn full_model_reports_rail_contact_at_200_kn_on_gpu_and_cpu() {
     let s = full_sweep(2e5);
-    let m = measure(Observable::Gap, 400, 50, 8, 8);
+    let m = measure("gap", 400, 50, 8, 8);
     for e in [engine(Precision::F32), Engine::Cpu] {
         let r = run(&e, &s, &m);
         assert!(
@@ -400,7 +390,7 @@ fn full_model_reports_rail_contact_at_200_kn_on_gpu_and_cpu() {
 #[test]
 fn every_observable_matches_cpu_in_f64() {
     let s = kp_sweep(9000.0, 12000.0, 3, X0::Rest);
-    for obs in Observable::ALL {
+    for obs in ["u", "du", "v", "dv", "x", "gap", "z2"] {
         let m = measure(obs, 100, 20, 6, 6);
         let (g, c) = (
             run(&engine(Precision::F64), &s, &m),
@@ -421,11 +411,11 @@ fn every_observable_matches_cpu_in_f64() {
 /// the shader's `coeffs_from_params` on another parameter and on the i0 override.
 #[test]
 fn swept_c0_with_explicit_i0_matches_cpu_in_f64() {
-    let mut s = kp_sweep(0.0095, 0.0105, 3, X0::Rest);
-    s.x.param = param_index("c0").unwrap();
-    s.base.i0 = Some(30.5);
-    s.base.set("F0", 2e6, "F0").unwrap();
-    let m = measure(Observable::Gap, 200, 100, 6, 6);
+    let mut p = crate::common::params(&[("F0", 2e6)]);
+    p.i0 = Some(30.5);
+    let c0 = Axis::new(param_index("c0").unwrap(), 0.0095, 0.0105, 3);
+    let s = maglev_sweep(Variant::Linearized, &p, c0, X0::Rest);
+    let m = measure("gap", 200, 100, 6, 6);
     let (g, c) = (
         run(&engine(Precision::F64), &s, &m),
         run(&Engine::Cpu, &s, &m),
@@ -447,7 +437,7 @@ fn swept_c0_with_explicit_i0_matches_cpu_in_f64() {
 #[test]
 fn continuation_is_refused_on_the_gpu() {
     let s = kp_sweep(9000.0, 12000.0, 3, X0::Continue);
-    let m = measure(Observable::U, 100, 20, 6, 6);
+    let m = measure("u", 100, 20, 6, 6);
     let e = engine(Precision::F32)
         .run_orbits(&s, &m, &Progress::hidden())
         .unwrap_err();
@@ -464,21 +454,17 @@ fn steps_per_period_beyond_the_forcing_table_is_refused_on_the_gpu() {
     let s = kp_sweep(9000.0, 12000.0, 3, X0::Rest);
     let n = maglev_bif::gpu::layout::TABLE_LEN as u32 + 1;
     let e = engine(Precision::F32)
-        .run_orbits(&s, &measure(Observable::U, n, 2, 6, 6), &Progress::hidden())
+        .run_orbits(&s, &measure("u", n, 2, 6, 6), &Progress::hidden())
         .unwrap_err();
     assert!(e.to_string().contains("measure.steps_per_period"), "{e}");
-    run(
-        &engine(Precision::F32),
-        &s,
-        &measure(Observable::U, 100, 2, 6, 6),
-    );
+    run(&engine(Precision::F32), &s, &measure("u", 100, 2, 6, 6));
 }
 
 /// A run whose cancel flag is set stops with `Interrupted` on both backends.
 #[test]
 fn cancelled_runs_are_interrupted() {
     let s = kp_sweep(9000.0, 12000.0, 3, X0::Rest);
-    let m = measure(Observable::U, 100, 20, 6, 6);
+    let m = measure("u", 100, 20, 6, 6);
     let p = Progress {
         visible: false,
         cancel: Some(Arc::new(AtomicBool::new(true))),

@@ -8,7 +8,7 @@ use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::Tuning;
 use maglev_bif::model::{param_index, Params, Variant};
-use maglev_bif::sweep::{bin_index, Axis, Observable, OrbitMeasure, OrbitResult, Progress, Status};
+use maglev_bif::sweep::{bin_index, Axis, OrbitMeasure, OrbitResult, Progress, Status};
 use maglev_bif::sweep::{Sweep, X0};
 
 /// The row of `y` by counting the row edges lo + k (hi - lo) / bins, k = 1 .. bins - 1, that
@@ -53,19 +53,19 @@ fn bin_index_equals_a_direct_count_at_every_edge() {
 /// Eight chaotic columns (kp 4000-5500 from rest, MODEL.md §7.3: bounded, |u| < 145) whose
 /// every sample is kept in the tail, so the test can count them itself.
 fn chaotic_sweep() -> (Sweep, OrbitMeasure) {
-    let sweep = Sweep {
-        variant: Variant::Linearized,
-        base: Params::default(),
-        x: Axis::new(param_index("kp").unwrap(), 4000.0, 5500.0, 8),
-        x0: X0::Rest,
-    };
+    let sweep = crate::common::maglev_sweep(
+        Variant::Linearized,
+        &Params::default(),
+        Axis::new(param_index("kp").unwrap(), 4000.0, 5500.0, 8),
+        X0::Rest,
+    );
     let measure = OrbitMeasure {
         strobe: Strobe {
             steps_per_period: 100,
             transient_periods: 100,
             samples: 200,
         },
-        observable: Observable::U,
+        observable: crate::common::observable("u"),
         bins: 64,
         y_range: None,
         tail: 200,

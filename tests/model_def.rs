@@ -144,11 +144,23 @@ fn random_point(r: &mut Rng, c: &Coeffs) -> (f64, State) {
 }
 
 /// Oracle: `Maglev::deriv` under `excitation` (sinusoid, shock, bump), `Maglev::accel`'s
-/// coil current and `Observable::value`, at 100 random states and times for each of 100
+/// coil current and the observables of MODEL.md (written out below), at 100 random states and times for each of 100
 /// random parameter points per model file, to 1e-12 relative to the largest component.
 #[test]
 fn generic_maglev_right_hand_sides_equal_the_hand_written_ones() {
-    use maglev_bif::sweep::Observable;
+    // u, du, v, dv (normalised); x = c0 u, gap = c0 (1 - u), z2 = c0 (u + v) in m.
+    let observables = |c0: f64, s: &State| {
+        [
+            s[0],
+            s[1],
+            s[2],
+            s[3],
+            c0 * s[0],
+            c0 * (1.0 - s[0]),
+            c0 * (s[0] + s[2]),
+        ]
+    };
+    let names = ["u", "du", "v", "dv", "x", "gap", "z2"];
     let mut r = Rng(5);
     for (variant, name) in [
         (Variant::Linearized, "maglev_linearized"),
@@ -182,12 +194,9 @@ fn generic_maglev_right_hand_sides_equal_the_hand_written_ones() {
                     );
                 }
                 ev.observe(t, s.as_slice(), &mut o);
-                for (j, ob) in Observable::ALL.iter().enumerate() {
-                    assert!(
-                        rel(o[obs[j]], ob.value(p.get("c0").unwrap(), &s), 0.0) < 1e-14,
-                        "{name} {}",
-                        ob.name()
-                    );
+                let want = observables(p.get("c0").unwrap(), &s);
+                for (j, ob) in names.iter().enumerate() {
+                    assert!(rel(o[obs[j]], want[j], 0.0) < 1e-14, "{name} {ob}");
                 }
                 let current = hand.accel(&s, &e).current;
                 assert!(

@@ -5,7 +5,6 @@ use maglev_bif::engine::Precision;
 use maglev_bif::gpu::layout::{self, Header, LyapHeader, TangentTrack, Track};
 use maglev_bif::gpu::shader::{all_sources, lyapunov_source, orbit_source};
 use maglev_bif::model::{self, Model, Variant, BUNDLED};
-use maglev_bif::sweep::Observable;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 
 fn bundled() -> Vec<Model> {
@@ -276,8 +275,7 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 }
 
 /// Oracle: the Rust constants of `gpu::layout`, the compiled model (parameter, observable
-/// and event indices, divergence bound) and `sweep::Observable`'s names, for every bundled
-/// model.
+/// and event indices, divergence bound), for every bundled model.
 #[test]
 fn shared_constants_match_rust() {
     for m in bundled() {
@@ -319,12 +317,6 @@ fn shared_constants_match_rust() {
         match constant(&module, "REAL_MAX") {
             naga::Literal::F64(v) => assert_eq!(v, f64::MAX),
             l => panic!("REAL_MAX: {l:?}"),
-        }
-    }
-    // The maglev sweep's observables are the maglev models' by name (`gpu::run_orbits`).
-    for variant in [Variant::Linearized, Variant::Full] {
-        for o in Observable::ALL {
-            assert!(variant.model().observable_index(o.name()).is_ok(), "{o:?}");
         }
     }
 }

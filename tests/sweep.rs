@@ -4,7 +4,7 @@
 use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
 use maglev_bif::engine::Engine;
 use maglev_bif::model::{param_index, Maglev, Params, State, Variant};
-use maglev_bif::sweep::{Axis, Observable, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
+use maglev_bif::sweep::{Axis, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use maglev_bif::Error;
 
 fn kp_axis(lo: f64, hi: f64, steps: u32) -> Axis {
@@ -12,12 +12,7 @@ fn kp_axis(lo: f64, hi: f64, steps: u32) -> Axis {
 }
 
 fn sweep(x: Axis, x0: X0) -> Sweep {
-    Sweep {
-        variant: Variant::Linearized,
-        base: Params::default(),
-        x,
-        x0,
-    }
+    crate::common::maglev_sweep(Variant::Linearized, &Params::default(), x, x0)
 }
 
 fn measure(transient: u32, samples: u32, y_range: Option<(f64, f64)>) -> OrbitMeasure {
@@ -27,7 +22,7 @@ fn measure(transient: u32, samples: u32, y_range: Option<(f64, f64)>) -> OrbitMe
             transient_periods: transient,
             samples,
         },
-        observable: Observable::U,
+        observable: crate::common::observable("u"),
         bins: 32,
         y_range,
         tail: samples.min(8),
@@ -46,15 +41,15 @@ fn axis_values_and_grid_states_follow_their_formulas() {
     assert_eq!(v, [1000.0, 1500.0, 2000.0, 2500.0, 3000.0]);
     assert_eq!(kp_axis(1000.0, 3000.0, 1).value(0), 1000.0);
     let g = X0::Grid {
-        lo: State::new(0.0, 1.0, 2.0, 3.0),
-        hi: State::new(1.0, 1.0, 4.0, 3.0),
-        counts: [2, 1, 3, 1],
+        lo: vec![0.0, 1.0, 2.0, 3.0],
+        hi: vec![1.0, 1.0, 4.0, 3.0],
+        counts: vec![2, 1, 3, 1],
     };
-    let s = g.states();
+    let s = g.states(4);
     assert_eq!(g.per_column(), 6);
-    assert_eq!(s[0], State::new(0.0, 1.0, 2.0, 3.0));
-    assert_eq!(s[1], State::new(0.0, 1.0, 3.0, 3.0));
-    assert_eq!(s[5], State::new(1.0, 1.0, 4.0, 3.0));
+    assert_eq!(s[0], [0.0, 1.0, 2.0, 3.0]);
+    assert_eq!(s[1], [0.0, 1.0, 3.0, 3.0]);
+    assert_eq!(s[5], [1.0, 1.0, 4.0, 3.0]);
 }
 
 fn field_of(e: Error) -> String {
@@ -87,13 +82,18 @@ fn invalid_sweeps_name_the_field() {
     assert_eq!(run(&s, &m), "sweep.x.param");
     let mut s = ok.clone();
     s.x0 = X0::Grid {
-        lo: State::zeros(),
-        hi: State::zeros(),
-        counts: [1, 0, 1, 1],
+        lo: vec![0.0; 4],
+        hi: vec![0.0; 4],
+        counts: vec![1, 0, 1, 1],
     };
     assert_eq!(run(&s, &m), "sweep.x0.counts");
-    s.x0 = X0::List(vec![State::new(f64::NAN, 0.0, 0.0, 0.0)]);
+    s.x0 = X0::List(vec![vec![f64::NAN, 0.0, 0.0, 0.0]]);
     assert_eq!(run(&s, &m), "sweep.x0[0]");
+    s.x0 = X0::List(vec![vec![0.0; 4], vec![0.0; 3]]);
+    assert_eq!(run(&s, &m), "sweep.x0[1]");
+    let mut bad = m;
+    bad.observable = 99;
+    assert_eq!(run(&ok, &bad), "measure.observable");
     let mut bad = m;
     bad.bins = 0;
     assert_eq!(run(&ok, &bad), "measure.bins");

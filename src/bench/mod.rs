@@ -13,8 +13,8 @@ use crate::analysis::orbit::Strobe;
 use crate::engine::{Engine, Precision};
 use crate::error::{Error, Result};
 use crate::gpu::{Context, Tuning};
-use crate::model::{param_index, Params, Variant};
-use crate::sweep::{Axis, Observable, OrbitMeasure, Progress, Sweep, X0};
+use crate::model::{Params, Variant};
+use crate::sweep::{Axis, OrbitMeasure, Progress, Sweep, X0};
 use std::fmt;
 use std::time::Instant;
 
@@ -43,11 +43,13 @@ impl BenchSize {
         let most = crate::sweep::MAX_COLUMNS as f64;
         crate::model::check_range("--size", self.columns as f64, 1.0, most)?;
         crate::model::check_range("--periods", self.periods as f64, 17.0, 1e5)?;
+        let model = Variant::Linearized.shared();
         let sweep = Sweep {
-            variant: Variant::Linearized,
-            base: Params::default(),
-            x: Axis::new(param_index("kp")?, 7700.0, 13000.0, self.columns),
+            base: Params::default().values_for(&model),
+            x: Axis::new(model.param_index("kp")?, 7700.0, 13000.0, self.columns),
             x0: X0::Rest,
+            sample_interval: 0.0,
+            model,
         };
         let measure = OrbitMeasure {
             strobe: Strobe {
@@ -55,7 +57,7 @@ impl BenchSize {
                 transient_periods: self.periods - 16,
                 samples: 16,
             },
-            observable: Observable::U,
+            observable: sweep.model.observable_index("u")?,
             bins: 256,
             y_range: Some((-40.0, 60.0)),
             tail: 16,

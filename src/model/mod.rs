@@ -43,13 +43,24 @@ impl Variant {
     /// The bundled model file of this magnet model, compiled once per process
     /// (`models/maglev_linearized.toml`, `models/maglev_full.toml`).
     pub fn model(self) -> &'static Model {
-        static MODELS: [std::sync::OnceLock<Model>; 2] =
+        self.slot()
+    }
+
+    /// [`Variant::model`] as a shared handle (what a sweep holds).
+    pub fn shared(self) -> std::sync::Arc<Model> {
+        self.slot().clone()
+    }
+
+    fn slot(self) -> &'static std::sync::Arc<Model> {
+        static MODELS: [std::sync::OnceLock<std::sync::Arc<Model>>; 2] =
             [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
         let (slot, name) = match self {
             Variant::Linearized => (&MODELS[0], "maglev_linearized"),
             Variant::Full => (&MODELS[1], "maglev_full"),
         };
-        slot.get_or_init(|| bundled(name).expect("bundled maglev models compile"))
+        slot.get_or_init(|| {
+            std::sync::Arc::new(bundled(name).expect("bundled maglev models compile"))
+        })
     }
 }
 

@@ -22,7 +22,7 @@ pub fn run_orbits(
     progress: &Progress,
 ) -> Result<OrbitResult> {
     sweep.validate("sweep")?;
-    measure.validate("measure", sweep.x.steps)?;
+    measure.validate("measure", &sweep.model, sweep.x.steps)?;
     let job = Job::new(sweep, measure, progress)?;
     match sweep.x0 {
         X0::Continue => job.continuation(),
@@ -101,7 +101,7 @@ struct Job<'a> {
     sweep: &'a Sweep,
     measure: &'a OrbitMeasure,
     progress: &'a Progress,
-    model: &'static Model,
+    model: &'a Model,
     /// Parameter values of each column, in the model's order.
     columns: Vec<Vec<f64>>,
     /// RK4 step of each column.
@@ -126,13 +126,14 @@ struct Part {
 impl<'a> Job<'a> {
     fn new(sweep: &'a Sweep, measure: &'a OrbitMeasure, progress: &'a Progress) -> Result<Job<'a>> {
         let s = &measure.strobe;
-        let model = sweep.variant.model();
-        let columns: Vec<Vec<f64>> = (0..sweep.x.steps)
-            .map(|c| sweep.params(c).values_for(model))
-            .collect();
+        let model = &*sweep.model;
+        let columns: Vec<Vec<f64>> = (0..sweep.x.steps).map(|c| sweep.values(c)).collect();
         let h = columns
             .iter()
-            .map(|v| Ok(sample_period(&model.evaluator(v), 0.0)? / s.steps_per_period as f64))
+            .map(|v| {
+                let period = sample_period(&model.evaluator(v), sweep.sample_interval)?;
+                Ok(period / s.steps_per_period as f64)
+            })
             .collect::<Result<_>>()?;
         Ok(Job {
             sweep,
@@ -141,13 +142,8 @@ impl<'a> Job<'a> {
             model,
             columns,
             h,
-            x0: sweep
-                .x0
-                .states()
-                .iter()
-                .map(|x| x.as_slice().to_vec())
-                .collect(),
-            obs: model.observable_index(measure.observable.name())?,
+            x0: sweep.states(),
+            obs: measure.observable,
             table: trig_table(s.steps_per_period, model.is_forced()),
             n: s.steps_per_period,
             pilot: measure.pilot(),

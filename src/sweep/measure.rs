@@ -2,95 +2,13 @@
 
 use crate::analysis::orbit::Strobe;
 use crate::error::{Error, Result};
-use crate::model::{check_range, State};
+use crate::model::{check_range, Model};
 
 /// Most leading samples used to find an automatic y range.
 pub const PILOT_MAX: u32 = 64;
 
-/// The quantity drawn on the y axis of an orbit diagram.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Observable {
-    /// u = x / c0 (normalised frame displacement).
-    #[default]
-    U,
-    /// u' = du/dtau.
-    Du,
-    /// v = y / c0 (normalised relative spring displacement).
-    V,
-    /// v' = dv/dtau.
-    Dv,
-    /// Frame displacement x = c0 u, m (up = toward the rail).
-    X,
-    /// Air gap c0 - x = c0 (1 - u), m (perfect track).
-    Gap,
-    /// Body displacement z2 = x + y = c0 (u + v), m (taking the frame displacement as z1;
-    /// MODEL.md defines y = z2 - z1).
-    Z2,
-}
-
-impl Observable {
-    /// All observables, in code order.
-    pub const ALL: [Observable; 7] = [
-        Observable::U,
-        Observable::Du,
-        Observable::V,
-        Observable::Dv,
-        Observable::X,
-        Observable::Gap,
-        Observable::Z2,
-    ];
-
-    /// Name as written in scene files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Observable::U => "u",
-            Observable::Du => "du",
-            Observable::V => "v",
-            Observable::Dv => "dv",
-            Observable::X => "x",
-            Observable::Gap => "gap",
-            Observable::Z2 => "z2",
-        }
-    }
-
-    /// Axis label without unit (figure text, math markup).
-    pub fn label(self) -> &'static str {
-        match self {
-            Observable::U => "$u = x/c_0$",
-            Observable::Du => "$u' = du/dτ$",
-            Observable::V => "$v = y/c_0$",
-            Observable::Dv => "$v' = dv/dτ$",
-            Observable::X => "frame displacement $x$",
-            Observable::Gap => "air gap $c_0 - x$",
-            Observable::Z2 => "body displacement $z_2$",
-        }
-    }
-
-    /// Unit ("-" for normalised quantities).
-    pub fn unit(self) -> &'static str {
-        match self {
-            Observable::U | Observable::Du | Observable::V | Observable::Dv => "-",
-            _ => "m",
-        }
-    }
-
-    /// Value for state `s` with nominal gap `c0` (`observe` in `shaders/orbit.wgsl`).
-    pub fn value(self, c0: f64, s: &State) -> f64 {
-        match self {
-            Observable::U => s[0],
-            Observable::Du => s[1],
-            Observable::V => s[2],
-            Observable::Dv => s[3],
-            Observable::X => c0 * s[0],
-            Observable::Gap => c0 * (1.0 - s[0]),
-            Observable::Z2 => c0 * (s[0] + s[2]),
-        }
-    }
-}
-
 /// A stroboscopic orbit diagram: per instance, `strobe.transient_periods` discarded periods,
-/// then `strobe.samples` samples of `observable` binned into `bins` rows over `y_range`.
+/// then `strobe.samples` samples of observable `observable` of the model binned into `bins` rows over `y_range`.
 ///
 /// With `y_range = None` the range is found from the first `pilot()` samples of every
 /// instance still running after them (see [`auto_range`]); those samples are kept and binned
@@ -101,8 +19,8 @@ impl Observable {
 pub struct OrbitMeasure {
     /// Steps per period, transient and samples.
     pub strobe: Strobe,
-    /// What is sampled.
-    pub observable: Observable,
+    /// Index of the sampled quantity in the model's `observables()`.
+    pub observable: usize,
     /// Histogram rows.
     pub bins: u32,
     /// Histogram range (lo < hi), or `None` for the automatic range.
@@ -121,10 +39,22 @@ impl OrbitMeasure {
         }
     }
 
-    /// Checks every field; errors name `<path>.steps_per_period`, `<path>.bins`, ...
-    pub fn validate(&self, path: &str, columns: u32) -> Result<()> {
+    /// Checks every field for a sweep of `columns` columns of `model`; errors name
+    /// `<path>.steps_per_period`, `<path>.bins`, `<path>.observable` ...
+    pub fn validate(&self, path: &str, model: &Model, columns: u32) -> Result<()> {
         let s = &self.strobe;
         let f = |name: &str| format!("{path}.{name}");
+        if self.observable >= model.observables().len() {
+            return Err(Error::OutOfRange {
+                field: f("observable"),
+                value: self.observable.to_string(),
+                allowed: format!(
+                    "0..{} (the observables of model {})",
+                    model.observables().len(),
+                    model.name()
+                ),
+            });
+        }
         check_range(
             &f("steps_per_period"),
             s.steps_per_period as f64,

@@ -1,5 +1,6 @@
-//! Parameter sweeps: the instance grid (axis x initial states), what each instance measures,
-//! the result, and the CPU backend (`cpu`); the GPU backend is `gpu::orbit`.
+//! Parameter sweeps of any compiled model: the instance grid (axis x initial states), what
+//! each instance measures, the result, and the CPU backend (`cpu`); the GPU backend is
+//! `gpu::orbit`.
 
 pub mod cpu;
 pub mod lanes;
@@ -7,12 +8,13 @@ mod measure;
 pub mod progress;
 mod result;
 
-pub use measure::{auto_range, bin_index, Observable, OrbitMeasure, AUTO_RANGE_TRIM, PILOT_MAX};
+pub use measure::{auto_range, bin_index, OrbitMeasure, AUTO_RANGE_TRIM, PILOT_MAX};
 pub use progress::Progress;
 pub use result::{distinct_points, ColumnSummary, OrbitResult, Status, PERIOD_TOL};
 
 use crate::error::{Error, Result};
-use crate::model::{check_range, Params, State, Variant, NP, PARAMS};
+use crate::model::{check_range, Model};
+use std::sync::Arc;
 
 /// Most columns of an axis.
 pub const MAX_COLUMNS: u32 = 1_000_000;
@@ -26,7 +28,7 @@ pub const MAX_INSTANCES: u64 = 1 << 26;
 /// each with exactly the value it has in the whole axis; shards and tiles run parts).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Axis {
-    /// Index of the parameter in `PARAMS`.
+    /// Index of the parameter in the model's `params()`.
     pub param: usize,
     /// Value of the first column of the whole axis (SI).
     pub lo: f64,
@@ -72,16 +74,20 @@ impl Axis {
         self.lo + (self.hi - self.lo) * (self.first + c) as f64 / (self.full - 1) as f64
     }
 
-    /// Checks the parameter index, the column count and both ends against the parameter's
-    /// range; errors name `<path>.param`, `<path>.steps`, `<path>.range`.
-    pub fn validate(&self, path: &str) -> Result<()> {
-        if self.param >= NP {
+    /// Checks the parameter index, the column count and both ends against the range of
+    /// `model`'s parameter; errors name `<path>.param`, `<path>.steps`, `<path>.range`.
+    pub fn validate(&self, path: &str, model: &Model) -> Result<()> {
+        let Some(spec) = model.params().get(self.param) else {
             return Err(Error::OutOfRange {
                 field: format!("{path}.param"),
                 value: self.param.to_string(),
-                allowed: format!("0..{NP}"),
+                allowed: format!(
+                    "0..{} (the parameters of model {})",
+                    model.n_params(),
+                    model.name()
+                ),
             });
-        }
+        };
         check_range(
             &format!("{path}.steps"),
             self.steps as f64,
@@ -99,61 +105,55 @@ impl Axis {
                 allowed: format!("within the {} columns of the whole axis", self.full),
             });
         }
-        let spec = &PARAMS[self.param];
         let field = format!("{path}.range");
         check_range(&field, self.lo, spec.min, spec.max)?;
         check_range(&field, self.hi, spec.min, spec.max)
     }
 }
 
-/// Initial states of every column.
+/// Initial states of every column, each with one value per model state.
 #[derive(Debug, Clone, PartialEq)]
 pub enum X0 {
-    /// The equilibrium (0, 0, 0, 0).
+    /// The origin (every state 0; the equilibrium of the maglev models).
     Rest,
     /// A grid over the box [lo, hi] with `counts[i]` values of component i
     /// (lo + (hi - lo) j / (count - 1); count 1 -> lo), component 0 varying slowest.
     Grid {
         /// Lower corner.
-        lo: State,
+        lo: Vec<f64>,
         /// Upper corner.
-        hi: State,
+        hi: Vec<f64>,
         /// Values per component.
-        counts: [u32; 4],
+        counts: Vec<u32>,
     },
     /// An explicit list.
-    List(Vec<State>),
+    List(Vec<Vec<f64>>),
     /// Continuation (CPU only): sweep up, then down, starting each column from the last
     /// state of the previous one (from rest at either end; again from rest after a stop).
     Continue,
 }
 
 impl X0 {
-    /// The initial states of one column (for `Continue`, the starting state, rest).
-    pub fn states(&self) -> Vec<State> {
+    /// The initial states of one column, `n` values each (for `Continue`, the starting
+    /// state, rest).
+    pub fn states(&self, n: usize) -> Vec<Vec<f64>> {
         match self {
-            X0::Rest | X0::Continue => vec![State::zeros()],
+            X0::Rest | X0::Continue => vec![vec![0.0; n]],
             X0::List(v) => v.clone(),
-            X0::Grid { lo, hi, counts } => {
-                let at = |i: usize, j: u32| {
-                    if counts[i] <= 1 {
-                        lo[i]
-                    } else {
-                        lo[i] + (hi[i] - lo[i]) * j as f64 / (counts[i] - 1) as f64
+            X0::Grid { lo, hi, counts } => (0..self.per_column())
+                .map(|mut k| {
+                    let mut s = vec![0.0; counts.len()];
+                    for i in (0..counts.len()).rev() {
+                        let (c, j) = (counts[i], (k % counts[i] as usize) as u32);
+                        k /= counts[i] as usize;
+                        s[i] = match c <= 1 {
+                            true => lo[i],
+                            false => lo[i] + (hi[i] - lo[i]) * j as f64 / (c - 1) as f64,
+                        };
                     }
-                };
-                let mut out = Vec::new();
-                for a in 0..counts[0] {
-                    for b in 0..counts[1] {
-                        for c in 0..counts[2] {
-                            for d in 0..counts[3] {
-                                out.push(State::new(at(0, a), at(1, b), at(2, c), at(3, d)));
-                            }
-                        }
-                    }
-                }
-                out
-            }
+                    s
+                })
+                .collect(),
         }
     }
 
@@ -167,9 +167,27 @@ impl X0 {
         }
     }
 
-    /// Checks counts and finiteness; errors name `<path>`.
-    pub fn validate(&self, path: &str) -> Result<()> {
-        let finite = |s: &State| s.iter().all(|x| x.is_finite());
+    /// Checks counts, finiteness and that every state has the `n` components of `model`;
+    /// errors name `<path>`.
+    pub fn validate(&self, path: &str, model: &Model) -> Result<()> {
+        let n = model.n_states();
+        let dimension = |field: String, len: usize| {
+            let names: Vec<&str> = model
+                .states()
+                .iter()
+                .map(|s| s.name.name.as_str())
+                .collect();
+            Error::OutOfRange {
+                field,
+                value: format!("{len} values"),
+                allowed: format!(
+                    "{n} values, one per state of model {} ({})",
+                    model.name(),
+                    names.join(", ")
+                ),
+            }
+        };
+        let finite = |s: &[f64]| s.iter().all(|x| x.is_finite());
         match self {
             X0::Rest | X0::Continue => Ok(()),
             X0::List(v) => {
@@ -180,6 +198,9 @@ impl X0 {
                         allowed: format!("1..={MAX_ICS} states"),
                     });
                 }
+                if let Some(i) = v.iter().position(|s| s.len() != n) {
+                    return Err(dimension(format!("{path}[{i}]"), v[i].len()));
+                }
                 match v.iter().position(|s| !finite(s)) {
                     Some(i) => Err(Error::invalid(
                         format!("{path}[{i}]"),
@@ -189,6 +210,11 @@ impl X0 {
                 }
             }
             X0::Grid { lo, hi, counts } => {
+                for (name, len) in [("lo", lo.len()), ("hi", hi.len()), ("counts", counts.len())] {
+                    if len != n {
+                        return Err(dimension(format!("{path}.{name}"), len));
+                    }
+                }
                 if !finite(lo) || !finite(hi) {
                     return Err(Error::invalid(path, "grid corners must be finite"));
                 }
@@ -206,24 +232,35 @@ impl X0 {
     }
 }
 
-/// A one-dimensional sweep: the model variant, the base parameters, the axis and the
-/// initial states. Instance `i` is column `i / ics`, initial state `i % ics`.
-#[derive(Debug, Clone, PartialEq)]
+/// A one-dimensional sweep of a compiled model: the base parameter values, the axis, the
+/// initial states and, for an autonomous model, the time between samples. Instance `i` is
+/// column `i / ics`, initial state `i % ics`.
+#[derive(Debug, Clone)]
 pub struct Sweep {
-    /// Magnet model.
-    pub variant: Variant,
-    /// Parameters of every column except the swept one.
-    pub base: Params,
+    /// The model (bundled or read from a file).
+    pub model: Arc<Model>,
+    /// Parameter values of every column except the swept one, in the model's order.
+    pub base: Vec<f64>,
     /// The swept parameter.
     pub x: Axis,
     /// Initial states of each column.
     pub x0: X0,
+    /// Model time between two samples of an autonomous model (a forced model samples once
+    /// per forcing period and ignores this).
+    pub sample_interval: f64,
 }
 
 impl Sweep {
-    /// Parameters of column `c`.
-    pub fn params(&self, c: u32) -> Params {
-        self.base.with(self.x.param, self.x.value(c))
+    /// Parameter values of column `c`.
+    pub fn values(&self, c: u32) -> Vec<f64> {
+        let mut v = self.base.clone();
+        v[self.x.param] = self.x.value(c);
+        v
+    }
+
+    /// The initial states of one column ([`X0::states`] in the model's dimension).
+    pub fn states(&self) -> Vec<Vec<f64>> {
+        self.x0.states(self.model.n_states())
     }
 
     /// Instances per column.
@@ -236,11 +273,12 @@ impl Sweep {
         self.x.steps as usize * self.ics()
     }
 
-    /// Checks the axis, the initial states and the instance count; errors name `<path>.x`,
-    /// `<path>.x0`.
+    /// Checks the base values against the model's ranges, the axis, the initial states and
+    /// the instance count; errors name `params.NAME`, `<path>.x`, `<path>.x0`.
     pub fn validate(&self, path: &str) -> Result<()> {
-        self.x.validate(&format!("{path}.x"))?;
-        self.x0.validate(&format!("{path}.x0"))?;
+        self.model.check(&self.base)?;
+        self.x.validate(&format!("{path}.x"), &self.model)?;
+        self.x0.validate(&format!("{path}.x0"), &self.model)?;
         let n = self.instances() as u64;
         if n > MAX_INSTANCES {
             return Err(Error::OutOfRange {

@@ -17,7 +17,7 @@ use super::Context;
 use crate::analysis::orbit::sample_period;
 use crate::engine::Precision;
 use crate::error::{Error, Result};
-use crate::model::{instance_values, specialize, Model, State};
+use crate::model::{instance_values, specialize, Model};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep, X0};
 use std::sync::Arc;
 
@@ -145,9 +145,8 @@ fn pipelines(
     )
 }
 
-/// Runs an orbit sweep of a maglev [`Sweep`] on the GPU in `precision`: its magnet model's
-/// file (`Variant::model`), each column's parameters and the initial states handed to
-/// [`run_model_orbits`].
+/// Runs the orbit sweep `sweep` on the GPU in `precision`: its columns' parameter values
+/// and its initial states handed to [`run_model_orbits`].
 ///
 /// # Errors
 /// Invalid sweep or measure; [`Error::Unsupported`] for `X0::Continue`; as
@@ -160,11 +159,12 @@ pub fn run_orbits(
     measure: &OrbitMeasure,
     progress: &Progress,
 ) -> Result<OrbitResult> {
-    maglev(ctx, precision, tuning, sweep, measure, progress, false).map(|(r, _)| r)
+    grid(ctx, precision, tuning, sweep, measure, progress, false).map(|(r, _)| r)
 }
 
 /// [`run_orbits`] that also records the stroboscopic state of every sample it takes (the
-/// GPU's own points, for `--points`): per instance, oldest first, `samples_taken` of them.
+/// GPU's own points, for `--points`): per instance, oldest first, `samples_taken` states of
+/// `n_states` values each, one after the other.
 ///
 /// # Errors
 /// Those of [`run_orbits`]; [`Error::Invalid`] naming `--points` when the points exceed the
@@ -176,17 +176,12 @@ pub fn run_orbits_with_points(
     sweep: &Sweep,
     measure: &OrbitMeasure,
     progress: &Progress,
-) -> Result<(OrbitResult, Vec<Vec<State>>)> {
-    let (r, points) = maglev(ctx, precision, tuning, sweep, measure, progress, true)?;
-    let states = points
-        .iter()
-        .map(|p| p.chunks_exact(4).map(State::from_column_slice).collect())
-        .collect();
-    Ok((r, states))
+) -> Result<(OrbitResult, Vec<Vec<f64>>)> {
+    grid(ctx, precision, tuning, sweep, measure, progress, true)
 }
 
-/// A maglev sweep as a [`ModelSweep`] of its magnet model's file.
-fn maglev(
+/// A [`Sweep`] as a [`ModelSweep`].
+fn grid(
     ctx: &Context,
     precision: Precision,
     tuning: &Tuning,
@@ -201,22 +196,14 @@ fn maglev(
             "x0 = continue (continuation) runs on the CPU only; pass --backend cpu".into(),
         ));
     }
-    let model = sweep.variant.model();
-    let columns: Vec<f64> = (0..sweep.x.steps)
-        .flat_map(|c| sweep.params(c).values_for(model))
-        .collect();
-    let x0: Vec<f64> = sweep
-        .x0
-        .states()
-        .iter()
-        .flat_map(|s| s.iter().copied())
-        .collect();
+    let columns: Vec<f64> = (0..sweep.x.steps).flat_map(|c| sweep.values(c)).collect();
+    let x0: Vec<f64> = sweep.states().concat();
     let grid = ModelSweep {
-        model,
+        model: &sweep.model,
         columns: &columns,
         x0: &x0,
-        sample_interval: 0.0,
-        observable: model.observable_index(measure.observable.name())?,
+        sample_interval: sweep.sample_interval,
+        observable: measure.observable,
         points,
     };
     run_model_orbits(ctx, precision, tuning, &grid, measure, progress)
@@ -255,17 +242,6 @@ pub fn run_model_orbits(
             format!("give finite initial states of {ns} values each, at least one"),
         ));
     }
-    if sweep.observable >= m.observables().len() {
-        return Err(Error::OutOfRange {
-            field: "observable".into(),
-            value: sweep.observable.to_string(),
-            allowed: format!(
-                "0..{} (the observables of model {})",
-                m.observables().len(),
-                m.name()
-            ),
-        });
-    }
     let columns = sweep.n_columns();
     if columns > crate::sweep::MAX_COLUMNS as usize
         || sweep.instances() as u64 > crate::sweep::MAX_INSTANCES
@@ -280,7 +256,11 @@ pub fn run_model_orbits(
             ),
         });
     }
-    measure.validate("measure", columns as u32)?;
+    let measure = &OrbitMeasure {
+        observable: sweep.observable,
+        ..*measure
+    };
+    measure.validate("measure", m, columns as u32)?;
     // The forcing table holds 2 N half-step values in a fixed-size uniform buffer.
     crate::model::check_range(
         "measure.steps_per_period",

@@ -3,6 +3,7 @@
 
 use super::spec::{InitialStates, NamedStart, Spec};
 use crate::engine::Ran;
+use crate::model::definition::ExprDef;
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series};
 use crate::scene::Scene;
 use crate::sweep::{OrbitResult, Status};
@@ -25,7 +26,14 @@ pub(super) fn stopped(r: &OrbitResult, c: u32) -> usize {
         .count()
 }
 
-pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> Figure {
+/// The figure of `spec` of `scene` with the y observable `y`.
+pub(super) fn figure(
+    scene: &Scene,
+    spec: &Spec,
+    y: &ExprDef,
+    r: &OrbitResult,
+    ran: &Ran,
+) -> Figure {
     let (x0, x1) = spec.edges();
     let dx = (x1 - x0) / spec.x.steps as f64;
     let (y0, y1) = r.y_range;
@@ -110,11 +118,7 @@ pub(super) fn figure(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> 
                 ran.short()
             )),
             x: Axis::fixed(spec.x.label(), x0, x1),
-            y: Axis::fixed(
-                format!("{} [{}]", spec.observable.label(), spec.observable.unit()),
-                y0,
-                y1,
-            ),
+            y: Axis::fixed(format!("{} [{}]", y.doc, y.unit), y0, y1),
             layers,
             legend,
         }],

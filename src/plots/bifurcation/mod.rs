@@ -90,8 +90,12 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
 /// result `r`, computed by `ran`.
 pub fn present(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> Result<Rendered> {
     let (sweep, measure) = spec.sweep(&scene.params, scene.model);
-    let mut out = Rendered::new(figure(scene, spec, r, ran), table(spec, &sweep, r, ran));
-    out.data = Some(dataset(spec, &out.table, r));
+    let y = &sweep.model.observables()[measure.observable];
+    let mut out = Rendered::new(
+        figure(scene, spec, y, r, ran),
+        table(spec, &sweep, y, r, ran),
+    );
+    out.data = Some(dataset(spec, y, &out.table, r));
     let (rows, cols) = (spec.bins as usize, spec.x.steps as usize);
     out.extra
         .push((".npy".into(), npy_bytes_u32(rows, cols, &r.histogram)?));

@@ -2,10 +2,10 @@
 
 use crate::analysis::orbit::Strobe;
 use crate::error::{Error, Result};
-use crate::model::{check_range, Params, State, Variant};
+use crate::model::{check_range, Model, Params, Variant};
 use crate::plots::axis::AxisSpec;
 use crate::scene::check_model;
-use crate::sweep::{Axis as SweepAxis, Observable, OrbitMeasure, Sweep, MAX_INSTANCES, X0};
+use crate::sweep::{Axis as SweepAxis, OrbitMeasure, Sweep, MAX_INSTANCES, X0};
 use serde::{Deserialize, Serialize};
 
 /// Most columns of a diagram.
@@ -24,30 +24,31 @@ pub enum NamedStart {
     Continue,
 }
 
-/// A grid of initial states over a box of normalised states.
+/// A grid of initial states over a box of model states.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GridStates {
-    /// Lower corner (u, u', v, v').
-    pub lo: [f64; 4],
+    /// Lower corner, one value per model state (maglev: u, u', v, v').
+    pub lo: Vec<f64>,
     /// Upper corner.
-    pub hi: [f64; 4],
+    pub hi: Vec<f64>,
     /// Values per component (lo + (hi - lo) j / (count - 1)).
-    pub counts: [u32; 4],
+    pub counts: Vec<u32>,
 }
 
 /// Initial states of every column.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(
     untagged,
-    expecting = "plot.x0 must be \"rest\", \"continue\", a list of normalised states \
+    expecting = "plot.x0 must be \"rest\", \"continue\", a list of model states \
                  [[u, du, v, dv], ...] or a grid { lo = [...], hi = [...], counts = [...] }"
 )]
 pub enum InitialStates {
     /// `"rest"` or `"continue"`.
     Named(NamedStart),
-    /// Explicit states; several reveal coexisting attractors.
-    List(Vec<[f64; 4]>),
+    /// Explicit states, one value per model state each; several reveal coexisting
+    /// attractors.
+    List(Vec<Vec<f64>>),
     /// A grid over a box.
     Grid(GridStates),
 }
@@ -70,9 +71,11 @@ pub struct Spec {
     /// RK4 steps per forcing period (8..=2048; MODEL.md §7 uses 400).
     #[serde(default = "defaults::steps_per_period")]
     pub steps_per_period: u32,
-    /// Quantity on the y axis: u, du, v, dv (normalised), x, gap, z2 (m).
-    #[serde(default)]
-    pub observable: Observable,
+    /// Quantity on the y axis: an observable of the model (maglev: u, du, v, dv
+    /// normalised, x, gap, z2 in m, current); default: the model's first (filled in by
+    /// `validate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observable: Option<String>,
     /// Histogram rows (2..=4096).
     #[serde(default = "defaults::bins")]
     pub bins: u32,
@@ -110,7 +113,7 @@ mod defaults {
     }
 }
 
-fn check_state(field: &str, s: &[f64; 4]) -> Result<()> {
+fn check_state(field: &str, s: &[f64]) -> Result<()> {
     for (k, v) in s.iter().enumerate() {
         check_range(&format!("{field}[{k}]"), *v, -1e3, 1e3)?;
     }
@@ -121,7 +124,16 @@ impl Spec {
     /// Checks every field and that every column is a valid model; errors name `plot.<field>`.
     pub fn validate(mut self, params: &Params, variant: Variant) -> Result<Spec> {
         crate::plots::reject_pulse_inputs(params, "bifurcation")?;
+        let model = variant.model();
         self.x.validate("plot.x", 2, MAX_COLUMNS)?;
+        let first = model.observables().first().map(|o| o.name.name.clone());
+        let observable = self.observable.take().or(first).unwrap_or_default();
+        model.observable_index(&observable).map_err(|e| match e {
+            Error::Invalid { message, .. } => Error::invalid("plot.observable", message),
+            e => e,
+        })?;
+        self.observable = Some(observable);
+        self.x0_states().validate("plot.x0", model)?;
         match &self.x0 {
             InitialStates::Named(_) => {}
             InitialStates::List(v) => {
@@ -158,7 +170,7 @@ impl Spec {
         // The sweep's own limits (histogram cells ...), named as the scene names them.
         self.sweep(params, variant)
             .1
-            .validate("plot", self.x.steps)?;
+            .validate("plot", model, self.x.steps)?;
         let max_tail = self.samples.clamp(2, 1024) as f64;
         let tail = *self.tail.get_or_insert(defaults::tail(self.samples));
         if !(2.0..=max_tail).contains(&(tail as f64)) {
@@ -194,31 +206,38 @@ impl Spec {
     }
 
     fn x0_states(&self) -> X0 {
-        let st = |s: &[f64; 4]| State::from(*s);
         match &self.x0 {
             InitialStates::Named(NamedStart::Rest) => X0::Rest,
             InitialStates::Named(NamedStart::Continue) => X0::Continue,
-            InitialStates::List(v) => X0::List(v.iter().map(st).collect()),
+            InitialStates::List(v) => X0::List(v.clone()),
             InitialStates::Grid(g) => X0::Grid {
-                lo: st(&g.lo),
-                hi: st(&g.hi),
-                counts: g.counts,
+                lo: g.lo.clone(),
+                hi: g.hi.clone(),
+                counts: g.counts.clone(),
             },
         }
     }
 
+    /// The index of the y observable in `model` (valid after `validate`).
+    fn observable_index(&self, model: &Model) -> usize {
+        let name = self.observable.as_deref().unwrap_or_default();
+        model.observable_index(name).unwrap_or(0)
+    }
+
     /// The sweep and the measure of this diagram.
     pub fn sweep(&self, base: &Params, variant: Variant) -> (Sweep, OrbitMeasure) {
+        let model = variant.shared();
         let sweep = Sweep {
-            variant,
-            base: base.clone(),
+            base: base.values_for(&model),
             x: SweepAxis::new(
-                self.x.index(),
+                model.param_index(&self.x.param).unwrap_or(0),
                 self.x.range[0],
                 self.x.range[1],
                 self.x.steps,
             ),
             x0: self.x0_states(),
+            sample_interval: 0.0,
+            model,
         };
         let measure = OrbitMeasure {
             strobe: Strobe {
@@ -226,7 +245,7 @@ impl Spec {
                 transient_periods: self.transient_periods,
                 samples: self.samples,
             },
-            observable: self.observable,
+            observable: self.observable_index(&sweep.model),
             bins: self.bins,
             y_range: self.y_range.map(|[lo, hi]| (lo, hi)),
             tail: self.tail(),

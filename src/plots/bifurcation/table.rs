@@ -4,22 +4,22 @@ use super::spec::{Spec, MAX_POINTS};
 use crate::analysis::orbit::{model_periods, sample_period, trig_table};
 use crate::engine::{Engine, Ran};
 use crate::error::{Error, Result};
-use crate::model::{State, PARAMS};
+use crate::model::definition::ExprDef;
 use crate::output::{Dataset, Table, Values, Variable};
 use crate::plots::RunContext;
 use crate::sweep::{OrbitMeasure, OrbitResult, Sweep, X0};
 use rayon::prelude::*;
 
-pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, ran: &Ran) -> Table {
+pub(super) fn table(spec: &Spec, sweep: &Sweep, y: &ExprDef, r: &OrbitResult, ran: &Ran) -> Table {
     let s: Vec<_> = (0..spec.x.steps)
         .map(|c| r.column_summary(&sweep.x, c))
         .collect();
-    let unit = spec.observable.unit();
+    let unit = y.unit.as_str();
     let num = |f: &dyn Fn(&crate::sweep::ColumnSummary) -> f64| s.iter().map(f).collect();
     let mut t = Table::default()
         .with(
             &spec.x.param,
-            PARAMS[spec.x.index()].unit,
+            &sweep.model.params()[sweep.x.param].unit,
             num(&|c| c.value),
         )
         .with(
@@ -62,9 +62,7 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, ran: &Ran) -> T
     t.notes = vec![
         format!(
             "one row per column of {} = {}; {} initial states per column",
-            spec.x.param,
-            spec.observable.name(),
-            r.ics
+            spec.x.param, y.name.name, r.ics
         ),
         format!(
             "distinct: stroboscopic points in the last {} samples of the column's bounded \
@@ -90,21 +88,21 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, r: &OrbitResult, ran: &Ran) -> T
 /// The diagram's dataset: the per-column table over the swept parameter plus the histogram
 /// `count` (`count_up`, `count_down` for continuation) over (observable bin centre, swept
 /// parameter), row 0 = lowest y.
-pub(super) fn dataset(spec: &Spec, table: &Table, r: &OrbitResult) -> Dataset {
+pub(super) fn dataset(spec: &Spec, y_def: &ExprDef, table: &Table, r: &OrbitResult) -> Dataset {
     let mut ds = Dataset::from_table(table);
     let (bins, cols) = (spec.bins as usize, spec.x.steps as usize);
     let (lo, hi) = r.y_range;
     let width = (hi - lo) / bins as f64;
     let centres = (0..bins).map(|k| lo + (k as f64 + 0.5) * width).collect();
-    let y = spec.observable.name();
+    let y = y_def.name.name.as_str();
     let x = ds.variables[0].dims[0].clone();
     let mut coord = Variable::new(
         y,
         &[y],
         &[bins],
         Values::F64(centres),
-        spec.observable.unit(),
-        &format!("{} (histogram bin centre)", spec.observable.label()),
+        &y_def.unit,
+        &format!("{} (histogram bin centre)", y_def.doc),
     );
     coord.attrs.insert("bin_width".into(), width.into());
     coord
@@ -150,24 +148,25 @@ pub(super) fn check_points(sweep: &Sweep, m: &OrbitMeasure) -> Result<()> {
 }
 
 /// Every stroboscopic state of every instance on the CPU in f64: the samples
-/// `sweep::cpu::run_orbits` takes (the same `model_periods` on the model file), recomputed.
+/// `sweep::cpu::run_orbits` takes (the same `model_periods` on the model), recomputed; per
+/// instance, oldest first, `n_states` values per sample.
 pub(super) fn cpu_points(
     sweep: &Sweep,
     m: &OrbitMeasure,
     ctx: &RunContext,
-) -> Result<Vec<Vec<State>>> {
-    let ics = sweep.x0.states();
-    let model = sweep.variant.model();
+) -> Result<Vec<Vec<f64>>> {
+    let ics = sweep.states();
+    let model = &*sweep.model;
     let s = &m.strobe;
     let table = trig_table(s.steps_per_period, model.is_forced());
     let columns: Vec<(Vec<f64>, f64)> = (0..sweep.x.steps)
         .map(|c| {
-            let values = sweep.params(c).values_for(model);
-            let h = sample_period(&model.evaluator(&values), 0.0)? / s.steps_per_period as f64;
-            Ok((values, h))
+            let values = sweep.values(c);
+            let period = sample_period(&model.evaluator(&values), sweep.sample_interval)?;
+            Ok((values, period / s.steps_per_period as f64))
         })
         .collect::<Result<_>>()?;
-    let states: Vec<Vec<State>> = (0..sweep.instances())
+    let states: Vec<Vec<f64>> = (0..sweep.instances())
         .into_par_iter()
         .map(|i| {
             if ctx.cancel.load(std::sync::atomic::Ordering::Relaxed) {
@@ -175,11 +174,11 @@ pub(super) fn cpu_points(
             }
             let (values, h) = &columns[i / ics.len()];
             let mut ev = model.evaluator(values);
-            let mut out = Vec::with_capacity(s.samples as usize);
+            let mut out = Vec::with_capacity(s.samples as usize * model.n_states());
             let periods = (0, s.transient_periods, s.samples);
-            let x0 = ics[i % ics.len()];
-            model_periods(&mut ev, x0.as_slice(), *h, &table, periods, |_, _, x| {
-                out.push(State::from_column_slice(x))
+            let x0 = &ics[i % ics.len()];
+            model_periods(&mut ev, x0, *h, &table, periods, |_, _, x| {
+                out.extend_from_slice(x)
             });
             out
         })
@@ -191,35 +190,43 @@ pub(super) fn cpu_points(
 }
 
 /// The `--points` table: every recorded stroboscopic state (`states` per instance, oldest
-/// first) with its column value, initial state and sample number; the notes name the
-/// backend that computed them.
-pub(super) fn points(sweep: &Sweep, states: &[Vec<State>], engine: &Engine) -> Table {
+/// first, `n_states` values each) with its column value, initial state and sample number;
+/// the notes name the backend that computed them.
+pub(super) fn points(sweep: &Sweep, states: &[Vec<f64>], engine: &Engine) -> Table {
     let ics = sweep.ics();
-    let flat: Vec<[f64; 7]> = states
+    let model = &*sweep.model;
+    let n = model.n_states();
+    let rows: Vec<(f64, f64, f64, &[f64])> = states
         .iter()
         .enumerate()
         .flat_map(|(i, samples)| {
             let (x, ic) = (sweep.x.value((i / ics) as u32), (i % ics) as f64);
             samples
-                .iter()
+                .chunks_exact(n)
                 .enumerate()
-                .map(move |(n, s)| [x, ic, n as f64, s[0], s[1], s[2], s[3]])
+                .map(move |(k, s)| (x, ic, k as f64, s))
         })
         .collect();
-    let col = |k: usize| flat.iter().map(|r| r[k]).collect();
-    let name = PARAMS[sweep.x.param].name;
+    let param = &model.params()[sweep.x.param];
     let mut t = Table::default()
-        .with(name, PARAMS[sweep.x.param].unit, col(0))
-        .with("ic", "-", col(1))
-        .with("n", "-", col(2))
-        .with("u", "-", col(3))
-        .with("du", "-", col(4))
-        .with("v", "-", col(5))
-        .with("dv", "-", col(6));
+        .with(
+            &param.name.name,
+            &param.unit,
+            rows.iter().map(|r| r.0).collect(),
+        )
+        .with("ic", "-", rows.iter().map(|r| r.1).collect())
+        .with("n", "-", rows.iter().map(|r| r.2).collect());
+    for (j, st) in model.states().iter().enumerate() {
+        t = t.with(
+            &st.name.name,
+            &st.unit,
+            rows.iter().map(|r| r.3[j]).collect(),
+        );
+    }
     t.notes = vec![
-        "stroboscopic states (normalised), sample n after the transient, of every instance \
-         (a stopped one up to its stop); those of completed instances within the y range \
-         are exactly the samples the histogram counts"
+        "stroboscopic states, sample n after the transient, of every instance (a stopped one \
+         up to its stop); those of completed instances within the y range are exactly the \
+         samples the histogram counts"
             .into(),
         format!("computed by: {}", engine.describe()),
     ];
