@@ -1,28 +1,7 @@
-//! Where sweeps run: the user's choice of backend and precision, and the `auto` rule.
+//! Where sweeps run: the opened backend ([`Engine`]) and the `auto` rule.
 
-/// Which backend runs parameter sweeps.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum Backend {
-    /// A hardware GPU when there is one, else the faster of the software adapter and the CPU
-    /// (by the measured rule of [`auto_choice`]); never an error for a missing adapter.
-    #[default]
-    Auto,
-    /// WGSL compute shaders through wgpu (a real GPU or the lavapipe software adapter).
-    Gpu,
-    /// The f64 CPU reference path (rayon over instances).
-    Cpu,
-}
+pub use crate::backend::{Backend, Precision};
+
 
 /// Instance-steps per second of `bench` (its default sweep) on the 2-core development
 /// machine, the measurement `auto` rests on (BENCHMARKS.md, "The automatic backend").
@@ -79,26 +58,6 @@ pub fn auto_choice(
     }
 }
 
-/// Floating-point precision of GPU sweeps (the CPU path is always f64).
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Default,
-    serde::Serialize,
-    serde::Deserialize,
-    clap::ValueEnum,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum Precision {
-    /// 32-bit floats (every adapter).
-    #[default]
-    F32,
-    /// 64-bit floats (adapters with SHADER_F64, e.g. Vulkan; lavapipe has it).
-    F64,
-}
 
 use crate::error::Result;
 use crate::gpu::{AdapterSummary, Context, Tuning};

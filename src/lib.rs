@@ -12,6 +12,7 @@
 //!   right-hand side (linearised and full magnet) and the inputs.
 //! - [`integrate`]: RK4 and Dormand-Prince 5(4) on nalgebra vectors, typed stop outcomes.
 //! - [`analysis`]: stroboscopic orbits, periods, stability, Lyapunov, harmonic balance.
+//! - [`backend`]: the backend and precision a user chooses.
 //! - [`sweep`]: parameter sweeps (axis x initial states), orbit measures and results, the
 //!   CPU backend; [`gpu`]: the wgpu context and the WGSL orbit and Lyapunov kernels
 //!   (`shaders/`); [`engine`]: the opened backend that runs a sweep;
@@ -24,6 +25,7 @@
 //!   [`number`]: numbers as people read them.
 
 pub mod analysis;
+pub mod backend;
 pub mod bench;
 pub mod budget;
 pub mod cancel;

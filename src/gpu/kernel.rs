@@ -5,7 +5,7 @@
 
 use super::Context;
 use crate::analysis::orbit::{cos_table, step_cosines};
-use crate::engine::Precision;
+use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
 use crate::sweep::Progress;

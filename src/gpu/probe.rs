@@ -5,7 +5,7 @@
 
 use super::kernel::{decode, encode, pipelines};
 use super::Context;
-use crate::engine::Precision;
+use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::expr::wgsl::Float;
 use crate::model::Model;

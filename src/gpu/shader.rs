@@ -3,7 +3,7 @@
 //! per-component helpers on `ModelState`, then `shaders/common.wgsl`, `shaders/rk4.wgsl` and
 //! the kernel. Nothing model-specific is written by hand.
 
-use crate::engine::Precision;
+use crate::backend::Precision;
 use crate::error::Result;
 use crate::gpu::probe::float_of;
 use crate::model::{Model, BUNDLED};

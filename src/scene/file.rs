@@ -2,7 +2,7 @@
 
 use super::image::ImageFile;
 use super::lists::too_big;
-use crate::engine::{Backend, Precision};
+use crate::backend::{Backend, Precision};
 use crate::error::{Error, Result};
 use crate::model::Variant;
 use crate::plots::Plot;

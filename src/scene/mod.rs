@@ -14,7 +14,7 @@ pub use resolved::resolved_toml;
 pub use validate::{check_model, params_from_map};
 
 use crate::budget::MAX_SCENE_BYTES;
-use crate::engine::{Backend, Precision};
+use crate::backend::{Backend, Precision};
 use crate::error::{Error, Result};
 use crate::model::{Params, Variant};
 use crate::plots::Plot;

@@ -12,7 +12,7 @@ use super::kernel::{self, Pipelines, Tuning};
 use super::shader::{cache_key, lyapunov_source};
 use super::Context;
 use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
-use crate::engine::Precision;
+use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
 use crate::model::{Model, Params, State, Variant};

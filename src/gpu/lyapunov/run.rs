@@ -4,7 +4,7 @@
 use super::{ring, ModelCells, ModelTangent};
 use crate::analysis::lyapunov::{Class, Lyapunov, LyapunovResult};
 use crate::analysis::orbit::sample_period;
-use crate::engine::Precision;
+use crate::backend::Precision;
 use crate::error::Result;
 use crate::gpu::kernel::{
     decode, encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,

@@ -15,7 +15,7 @@ use super::layout::column_len;
 use super::shader::{cache_key, orbit_source};
 use super::Context;
 use crate::analysis::orbit::sample_period;
-use crate::engine::Precision;
+use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::model::{instance_values, specialize, Model, State};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep, X0};

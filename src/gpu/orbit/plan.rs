@@ -3,7 +3,7 @@
 //! states.
 
 use super::{ModelSweep, MAX_STEPS_PER_DISPATCH};
-use crate::engine::Precision;
+use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::kernel::{
     encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
