@@ -11,17 +11,13 @@
 
 use crate::error::{Error, Result};
 use crate::number::shortest;
-use crate::plots::Plot;
-use crate::scene::Scene;
+use crate::scene::{Plot, Scene};
 use crate::sweep::X0;
 
 /// Default work budget in instance-steps: minutes on a GPU (the software adapter runs about
 /// 5e8 per second on two cores), under an hour on the CPU backend. The largest paper scene
 /// needs 3.8e9.
 pub const DEFAULT_STEPS: f64 = 1e11;
-
-/// Largest scene file read, in bytes (scenes are a few kB; the limit bounds parsing memory).
-pub const MAX_SCENE_BYTES: u64 = 1 << 20;
 
 /// What a run needs.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -2,7 +2,6 @@
 
 pub use crate::backend::{Backend, Precision};
 
-
 /// Instance-steps per second of `bench` (its default sweep) on the 2-core development
 /// machine, the measurement `auto` rests on (BENCHMARKS.md, "The automatic backend").
 pub struct Measured {
@@ -57,7 +56,6 @@ pub fn auto_choice(
         Err(rates)
     }
 }
-
 
 use crate::error::Result;
 use crate::gpu::{AdapterSummary, Context, Tuning};

@@ -2,8 +2,9 @@
 //! panels with the harmonic-balance curves, folds, stability styles and sweep overlay.
 
 use maglev_bif::model::Derived;
-use maglev_bif::plots::{build, Plot, RunContext};
+use maglev_bif::plots::{build, RunContext};
 use maglev_bif::render::{Layer, Stroke};
+use maglev_bif::scene::Plot;
 use maglev_bif::scene::Scene;
 use maglev_bif::Error;
 use std::path::Path;

@@ -8,8 +8,9 @@ use maglev_bif::analysis::lyapunov::{largest_lyapunov, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::engine::Backend;
 use maglev_bif::model::{Derived, Maglev, State, Variant};
-use maglev_bif::plots::{build, Plot, Rendered, RunContext};
+use maglev_bif::plots::{build, Rendered, RunContext};
 use maglev_bif::render::{Layer, Scale};
+use maglev_bif::scene::Plot;
 use maglev_bif::scene::Scene;
 use maglev_bif::Error;
 use std::sync::atomic::AtomicBool;
@@ -296,7 +297,7 @@ fn invalid_fields_name_the_field() {
 /// name says.
 #[test]
 fn committed_chaos_scenes_validate() {
-    use maglev_bif::plots::chaos_map::Measure;
+    use maglev_bif::scene::plot::chaos_map::Measure;
     for (file, measure) in [
         ("chaos_kp_kd_lyapunov", Measure::Lyapunov),
         ("chaos_kp_omega_period", Measure::Period),

@@ -8,8 +8,9 @@ use crate::analysis::orbit::Strobe;
 use crate::analysis::period::MAX_PERIOD;
 use crate::analysis::spectrum::{lyapunov_spectrum, Spectrum};
 use crate::error::Result;
+use crate::model::check_model;
 use crate::model::{self, check_range, Derived, Maglev, Model, State, Variant};
-use crate::scene::{check_model, params_from_assignments};
+use crate::scene::params_from_assignments;
 
 /// The maglev magnet model that `--model` names, if it names one (`linearized`, `full`,
 /// or the bundled file names).

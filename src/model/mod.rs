@@ -6,6 +6,7 @@
 
 mod bundled;
 pub mod compile;
+mod constraints;
 pub mod definition;
 mod derived;
 mod generic;
@@ -17,6 +18,7 @@ mod wgsl;
 
 pub use bundled::{bundled, from_toml, load, BUNDLED};
 pub use compile::specialize;
+pub use constraints::check_model;
 pub use generic::{Evaluator, Model, STATUS_DIVERGED, STATUS_RUNNING};
 pub use wgsl::instance_values;
 

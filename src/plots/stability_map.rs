@@ -2,58 +2,16 @@
 //! coloured by the largest real part of the equilibrium eigenvalues (MODEL.md §5), with the
 //! Hurwitz boundary D3 = 0 drawn and kd_crit of the scene's parameters marked.
 
-use super::axis::AxisSpec;
 use super::Rendered;
 use crate::analysis::stability::{coefficients, hurwitz, kd_crit, max_real_eigenvalue};
-use crate::error::{Error, Result};
-use crate::model::{Params, Variant};
+use crate::error::Result;
+use crate::model::Params;
 use crate::output::Table;
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series};
+use crate::scene::plot::axis::AxisSpec;
+use crate::scene::plot::stability_map::Spec;
 use crate::scene::Scene;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
-
-/// The `[plot]` table of a stability map.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Spec {
-    /// Horizontal parameter axis (1..=2000 steps).
-    pub x: AxisSpec,
-    /// Vertical parameter axis (1..=2000 steps).
-    pub y: AxisSpec,
-}
-
-impl Default for Spec {
-    fn default() -> Self {
-        Spec {
-            x: AxisSpec {
-                param: "kd".into(),
-                range: [-8.0, 4.0],
-                steps: 240,
-            },
-            y: AxisSpec {
-                param: "kp".into(),
-                range: [2500.0, 13000.0],
-                steps: 200,
-            },
-        }
-    }
-}
-
-impl Spec {
-    /// Checks both axes; errors name `plot.x...` / `plot.y...`.
-    pub fn validate(self, _params: &Params, _variant: Variant) -> Result<Spec> {
-        self.x.validate("plot.x", 1, 2000)?;
-        self.y.validate("plot.y", 1, 2000)?;
-        if self.x.param == self.y.param {
-            return Err(Error::invalid(
-                "plot.y.param",
-                "must differ from plot.x.param",
-            ));
-        }
-        Ok(self)
-    }
-}
 
 /// Largest real eigenvalue and the sign of D3 at one point.
 fn cell(p: &Params) -> (f64, f64) {

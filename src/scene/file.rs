@@ -2,10 +2,10 @@
 
 use super::image::ImageFile;
 use super::lists::too_big;
+use super::Plot;
 use crate::backend::{Backend, Precision};
 use crate::error::{Error, Result};
 use crate::model::Variant;
-use crate::plots::Plot;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -171,7 +171,7 @@ fn plot_error(text: &str, message: &str) -> Option<String> {
     let mut plot = table.get("plot")?.as_table()?.clone();
     let kind = plot.remove("kind")?.as_str()?.to_string();
     let sub = toml::to_string(&plot).ok()?;
-    let Some(e) = crate::plots::spec_error(&kind, &sub) else {
+    let Some(e) = super::plot::spec_error(&kind, &sub) else {
         return long_array(&table, message);
     };
     let field = e

@@ -4,21 +4,24 @@
 mod file;
 mod image;
 mod lists;
+pub mod plot;
 mod resolved;
 pub mod schema;
 mod validate;
 
 pub use file::{apply_override, parse, SceneFile};
 pub use image::{ColormapName, Format, Image, ImageFile, Style};
+pub use plot::Plot;
 pub use resolved::resolved_toml;
-pub use validate::{check_model, params_from_map};
+pub use validate::params_from_map;
 
-use crate::budget::MAX_SCENE_BYTES;
 use crate::backend::{Backend, Precision};
 use crate::error::{Error, Result};
 use crate::model::{Params, Variant};
-use crate::plots::Plot;
 use std::path::Path;
+
+/// Largest scene file read, in bytes (scenes are a few kB; the limit bounds parsing memory).
+pub const MAX_SCENE_BYTES: u64 = 1 << 20;
 
 /// The embedded default scene, rendered by `render` with no argument: the seed paper's
 /// Figure 13 bifurcation diagram over kp (`scenes/fig13_bifurcation_kp.toml`).

@@ -636,7 +636,7 @@ fn table(out: &mut String, fields: &[Field]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plots;
+    use crate::scene::plot as plots;
     use serde::de::{self, Deserialize, Visitor};
     use std::collections::BTreeSet;
 

@@ -3,7 +3,7 @@
 
 use super::{Scene, SceneFile};
 use crate::error::{Error, Result};
-use crate::model::{check_range, param_index, Derived, Params, Variant, PARAMS};
+use crate::model::{check_model, check_range, param_index, Derived, Params, PARAMS};
 use crate::output::MAX_FILE_NAME;
 use std::collections::BTreeMap;
 
@@ -81,29 +81,4 @@ pub fn params_from_map(map: &BTreeMap<String, f64>) -> Result<Params> {
         p.set("Omega", omega / w0, "params.omega")?;
     }
     Ok(p)
-}
-
-/// Physical constraints that span several parameters; `field` names the value that set ka
-/// (or the varied parameter) in errors.
-pub fn check_model(p: &Params, variant: Variant, field: &str) -> Result<()> {
-    let d = Derived::new(p);
-    let ka = p.get("ka")?;
-    if d.me <= 0.0 {
-        return Err(Error::OutOfRange {
-            field: field.into(),
-            value: format!("ka = {ka}"),
-            allowed: format!(
-                "ka > -m1/ki = {:.6} A s^2/m (the apparent frame mass m1 + ki*ka must stay positive)",
-                -p.get("m1")? / d.ki
-            ),
-        });
-    }
-    if variant == Variant::Full && ka < 0.0 {
-        return Err(Error::OutOfRange {
-            field: field.into(),
-            value: format!("ka = {ka}"),
-            allowed: "ka >= 0 for model = \"full\" (MODEL.md §2.6)".into(),
-        });
-    }
-    Ok(())
 }

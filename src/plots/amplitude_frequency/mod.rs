@@ -7,18 +7,16 @@
 //! "frame" is u = x/c0. Amplitudes are (max - min)/2, normalised by the gap c0.
 
 mod layers;
-mod spec;
 mod table;
 
-pub use spec::{FrequencyUnit, Spec, SweepSpec, OMEGA_MAX, OMEGA_MIN, SWEEP_MAX_STEP};
-
-use super::vary::family;
 use super::Rendered;
 use crate::analysis::continuation::{continue_branch, Branch, ContinuationOptions};
 use crate::analysis::frequency_sweep::{sweep_up_down, SweepOptions, UpDown};
 use crate::error::{Error, Result};
 use crate::model::{Derived, Maglev, Params, Variant};
 use crate::render::{Axis, Figure, Panel};
+use crate::scene::plot::amplitude_frequency::Spec;
+use crate::scene::plot::vary::family;
 use crate::scene::Scene;
 
 /// A computed curve: its labels, branch, optional sweep, and frequency factor.

@@ -1,8 +1,9 @@
 //! The raw-data tables of an amplitude-frequency diagram: the continued curves (one row per
 //! point) with a summary per curve, and the brute-force sweeps.
 
-use super::{Curve, FrequencyUnit, Spec};
+use super::Curve;
 use crate::output::Table;
+use crate::scene::plot::amplitude_frequency::{FrequencyUnit, Spec};
 
 /// The curve table (curve, Omega, the axis frequency unless normalised, amplitudes,
 /// stability, largest multiplier) and one summary line per curve (points, folds).

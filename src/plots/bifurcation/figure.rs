@@ -1,9 +1,9 @@
 //! The figure of a bifurcation diagram: the log-density raster (or the two directions of a
 //! continuation as points) and the bands of diverged columns.
 
-use super::spec::{InitialStates, NamedStart, Spec};
 use crate::engine::Ran;
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale, Series};
+use crate::scene::plot::bifurcation::{InitialStates, NamedStart, Spec};
 use crate::scene::Scene;
 use crate::sweep::{OrbitResult, Status};
 

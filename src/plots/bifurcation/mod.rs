@@ -3,15 +3,13 @@
 //! diverged columns marked, on the GPU or the CPU backend.
 
 mod figure;
-mod spec;
 mod table;
-
-pub use spec::{GridStates, InitialStates, NamedStart, Spec};
 
 use super::{Rendered, RunContext};
 use crate::engine::{Backend, Engine, Ran};
 use crate::error::Result;
 use crate::output::npy_bytes_u32;
+use crate::scene::plot::bifurcation::Spec;
 use crate::scene::Scene;
 use crate::shard;
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};

@@ -1,12 +1,12 @@
 //! The per-column table of a bifurcation diagram and the `--points` dump.
 
-use super::spec::{Spec, MAX_POINTS};
 use crate::analysis::orbit::{model_periods, sample_period, trig_table};
 use crate::engine::{Engine, Ran};
 use crate::error::{Error, Result};
 use crate::model::{State, PARAMS};
 use crate::output::{Dataset, Table, Values, Variable};
 use crate::plots::RunContext;
+use crate::scene::plot::bifurcation::{Spec, MAX_POINTS};
 use crate::sweep::{OrbitMeasure, OrbitResult, Sweep, X0};
 use rayon::prelude::*;
 

@@ -1,9 +1,9 @@
 //! The `[plot]` table of `kind = "amplitude_frequency"` and its validation.
 
+use super::vary::Vary;
 use crate::analysis::harmonic_balance::HbOptions;
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, Variant};
-use crate::plots::vary::Vary;
 use crate::render::colormap::CATEGORICAL;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -36,7 +36,7 @@ pub enum FrequencyUnit {
 
 impl FrequencyUnit {
     /// Factor from Omega to this unit for a model with time scale `w0` (1/s).
-    pub(super) fn factor(self, w0: f64) -> f64 {
+    pub fn factor(self, w0: f64) -> f64 {
         match self {
             FrequencyUnit::Normalised => 1.0,
             FrequencyUnit::RadPerS => w0,
@@ -44,7 +44,7 @@ impl FrequencyUnit {
         }
     }
 
-    pub(super) fn label(self) -> &'static str {
+    pub fn label(self) -> &'static str {
         match self {
             FrequencyUnit::Normalised => "forcing frequency $Ω = ω/ω_0$ [-]",
             FrequencyUnit::RadPerS => "forcing frequency $ω$ [rad/s]",
@@ -52,7 +52,7 @@ impl FrequencyUnit {
         }
     }
 
-    pub(super) fn column(self) -> (&'static str, &'static str) {
+    pub fn column(self) -> (&'static str, &'static str) {
         match self {
             FrequencyUnit::Normalised => ("Omega", "-"),
             FrequencyUnit::RadPerS => ("omega", "rad/s"),
@@ -134,7 +134,7 @@ impl Default for Spec {
 impl Spec {
     /// Checks ranges; errors name `plot.<field>`.
     pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
-        crate::plots::reject_pulse_inputs(params, "amplitude_frequency")?;
+        super::reject_pulse_inputs(params, "amplitude_frequency")?;
         if variant != Variant::Linearized {
             return Err(Error::invalid(
                 "model",
@@ -210,7 +210,7 @@ impl Spec {
     }
 
     /// The balance settings of this plot (other fields at their defaults).
-    pub(super) fn hb_options(&self) -> HbOptions {
+    pub fn hb_options(&self) -> HbOptions {
         HbOptions {
             harmonics: self.harmonics,
             time_samples: self.time_samples,

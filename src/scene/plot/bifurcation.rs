@@ -1,17 +1,16 @@
 //! The `[plot]` table of a bifurcation diagram, its validation and the sweep it describes.
 
+use super::axis::AxisSpec;
 use crate::analysis::orbit::Strobe;
 use crate::error::{Error, Result};
-use crate::model::{check_range, Params, State, Variant};
-use crate::plots::axis::AxisSpec;
-use crate::scene::check_model;
+use crate::model::{check_model, check_range, Params, State, Variant};
 use crate::sweep::{Axis as SweepAxis, Observable, OrbitMeasure, Sweep, MAX_INSTANCES, X0};
 use serde::{Deserialize, Serialize};
 
 /// Most columns of a diagram.
 const MAX_COLUMNS: u32 = 1_000_000;
 /// Most rows `--points` writes (instances x samples).
-pub(super) const MAX_POINTS: u64 = 200_000;
+pub const MAX_POINTS: u64 = 200_000;
 
 /// `x0 = "rest"` or `"continue"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -120,7 +119,7 @@ fn check_state(field: &str, s: &[f64; 4]) -> Result<()> {
 impl Spec {
     /// Checks every field and that every column is a valid model; errors name `plot.<field>`.
     pub fn validate(mut self, params: &Params, variant: Variant) -> Result<Spec> {
-        crate::plots::reject_pulse_inputs(params, "bifurcation")?;
+        super::reject_pulse_inputs(params, "bifurcation")?;
         self.x.validate("plot.x", 2, MAX_COLUMNS)?;
         match &self.x0 {
             InitialStates::Named(_) => {}
@@ -240,7 +239,7 @@ impl Spec {
     }
 
     /// Column edges: half a step beyond the first and last value.
-    pub(super) fn edges(&self) -> (f64, f64) {
+    pub fn edges(&self) -> (f64, f64) {
         let half = 0.5 * (self.x.range[1] - self.x.range[0]) / (self.x.steps - 1) as f64;
         (self.x.range[0] - half, self.x.range[1] + half)
     }

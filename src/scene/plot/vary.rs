@@ -4,8 +4,7 @@
 use super::axis::{param_at, symbol};
 use crate::analysis::stability::kd_crit;
 use crate::error::{Error, Result};
-use crate::model::{check_range, param_index, Params, Variant, PARAMS};
-use crate::scene::check_model;
+use crate::model::{check_model, check_range, param_index, Params, Variant, PARAMS};
 use serde::{Deserialize, Serialize};
 
 /// One series per value of a parameter: `vary = { param = "kd", values = [...] }`.
