@@ -132,7 +132,7 @@ pub fn scene_cost(scene: &Scene, points: bool) -> Cost {
     let png = 4.0 * w * h;
     let (instance_steps, data, table) = match &scene.plot {
         Plot::Bifurcation(s) => {
-            let x0 = s.sweep(&scene.params, scene.model).0.x0;
+            let x0 = s.sweep(&scene.model, &scene.values).0.x0;
             let continuation = x0 == X0::Continue;
             let cols = s.x.steps as f64;
             let ics = x0.per_column() as f64;

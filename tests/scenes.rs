@@ -220,8 +220,10 @@ fn every_numeric_field_out_of_range_is_rejected_by_name() {
         base.remove("provenance");
         let mut leaves = vec![];
         numeric_leaves("", &toml::Value::Table(base.clone()), &mut leaves);
+        // Defaults included: the maglev scenes have 40 or more, those of the small bundled
+        // models (3 to 8 parameters) 16 or more.
         assert!(
-            leaves.len() > 25,
+            leaves.len() >= 16,
             "{name}: only {} numeric fields",
             leaves.len()
         );

@@ -28,6 +28,7 @@ mod reference;
 mod reliability;
 mod render;
 mod scale;
+mod scene_models;
 mod scenes;
 mod shaders;
 mod stability;

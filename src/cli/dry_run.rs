@@ -96,7 +96,7 @@ fn calibrate(scene: &Scene, ctx: &RunContext) -> Result<Option<(Engine, Fit)>> {
     };
     let (run, max_periods, pilot_steps): (Box<TimedRun>, u32, f64) = match &scene.plot {
         Plot::Bifurcation(spec) => {
-            let (sweep, measure) = spec.sweep(&scene.params, scene.model);
+            let (sweep, measure) = spec.sweep(&scene.model, &scene.values);
             if sweep.x0 == X0::Continue {
                 return Ok(None);
             }
@@ -143,7 +143,7 @@ fn calibrate(scene: &Scene, ctx: &RunContext) -> Result<Option<(Engine, Fit)>> {
                     spec.cells_in(&scene.params, n..n + 1)
                 })
                 .collect();
-            let job = spec.job(scene.model);
+            let job = spec.job(scene.maglev());
             let run = move |e: &Engine, p: u32| {
                 let mut j = job.clone();
                 j.spec.strobe.transient_periods = 0;
@@ -194,7 +194,7 @@ fn calibrate(scene: &Scene, ctx: &RunContext) -> Result<Option<(Engine, Fit)>> {
 fn calibration_steps(scene: &Scene) -> f64 {
     match &scene.plot {
         Plot::Bifurcation(spec) => {
-            let (sweep, m) = spec.sweep(&scene.params, scene.model);
+            let (sweep, m) = spec.sweep(&scene.model, &scene.values);
             let ics = sweep.ics() as u64;
             let k = (CALIBRATION_INSTANCES / ics).clamp(1, sweep.x.steps as u64);
             (k * ics) as f64 * m.strobe.steps_per_period as f64

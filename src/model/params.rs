@@ -290,10 +290,14 @@ impl Params {
         Ok(())
     }
 
-    /// The same set with parameter `i` replaced (no range check: sweeps check their axes).
+    /// The same set with parameter `i` replaced (no range check: sweeps check their axes);
+    /// `i = NP` is `i0`, the maglev model files' last parameter (0 = from the weight).
     pub fn with(&self, i: usize, value: f64) -> Params {
         let mut p = self.clone();
-        p.values[i] = value;
+        match i {
+            NP => p.i0 = (value > 0.0).then_some(value),
+            _ => p.values[i] = value,
+        }
         p
     }
 }

@@ -39,7 +39,7 @@ fn run_periods(
 
 /// Integrates and builds the figure, the trajectory table and the Poincare points file.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let m = Maglev::new(scene.model, &scene.params);
+    let m = Maglev::new(scene.maglev(), &scene.params);
     let w0 = Derived::new(&scene.params).w0;
     let table = cos_table(spec.steps_per_period);
     let mut s = State::from(spec.x0);

@@ -20,7 +20,7 @@ fn cell(p: &Params) -> (f64, f64) {
 
 /// Computes the map and builds the figure and table.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let (ix, iy) = (spec.x.index(), spec.y.index());
+    let (ix, iy) = (spec.x.index(&scene.model), spec.y.index(&scene.model));
     let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
     let base = &scene.params;
     let at = |i: usize, j: usize| {
@@ -91,8 +91,8 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     ));
     let panel = Panel {
         title: None,
-        x: Axis::fixed(spec.x.label(), xr.0, xr.1),
-        y: Axis::fixed(spec.y.label(), yr.0, yr.1),
+        x: Axis::fixed(spec.x.label(&scene.model), xr.0, xr.1),
+        y: Axis::fixed(spec.y.label(&scene.model), yr.0, yr.1),
         layers,
         legend: true,
     };
@@ -156,7 +156,8 @@ fn robust_range(values: &[f64]) -> f64 {
 }
 
 fn boundary(spec: &Spec, base: &Params) -> Vec<Layer> {
-    let (ix, iy) = (spec.x.index(), spec.y.index());
+    let m = crate::model::Variant::Linearized.model();
+    let (ix, iy) = (spec.x.index(m), spec.y.index(m));
     let style = |s: &mut Series| {
         s.color = Some(Rgb(20, 20, 20));
         s.size = 2.0;

@@ -60,7 +60,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let sets = family(spec.vary.as_ref(), &scene.params)?;
     let runs: Vec<Run> = sets
         .iter()
-        .map(|(p, _)| integrate(spec, p, scene.model))
+        .map(|(p, _)| integrate(spec, p, scene.maglev()))
         .collect();
     let longest = runs.iter().max_by_key(|r| r.t.len()).expect("one run");
     let mut table = Table::default().with("t", "s", longest.t.clone());

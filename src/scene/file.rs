@@ -5,7 +5,6 @@ use super::lists::too_big;
 use super::Plot;
 use crate::backend::{Backend, Precision};
 use crate::error::{Error, Result};
-use crate::model::Variant;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -18,9 +17,11 @@ pub struct SceneFile {
     pub title: String,
     /// Output stem: `<stem>.png`, `.csv`, `.scene.toml` are written into the output folder.
     pub output: String,
-    /// Magnet model: "linearized" (seed eq. 7, default) or "full" (MODEL.md §2.6).
-    #[serde(default)]
-    pub model: Variant,
+    /// The model: "linearized" (maglev, seed eq. 7, default) or "full" (maglev, MODEL.md
+    /// §2.6), another bundled model by name (`maglev-bif models`), or a model file's path
+    /// relative to the scene file (docs/models.md).
+    #[serde(default = "linearized")]
+    pub model: String,
     /// Sweep backend: "auto" (default), "gpu" or "cpu".
     #[serde(default)]
     pub backend: Backend,
@@ -42,6 +43,10 @@ pub struct SceneFile {
     /// Written by `render` into resolved scenes for provenance; ignored on load.
     #[serde(default)]
     pub provenance: Option<toml::Table>,
+}
+
+fn linearized() -> String {
+    "linearized".into()
 }
 
 /// Parses scene text, applies `overrides` (`dotted.path=VALUE`), and deserialises it.

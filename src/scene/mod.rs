@@ -17,8 +17,9 @@ pub use validate::params_from_map;
 
 use crate::backend::{Backend, Precision};
 use crate::error::{Error, Result};
-use crate::model::{Params, Variant};
+use crate::model::{Model, Params, Variant};
 use std::path::Path;
+use std::sync::Arc;
 
 /// Largest scene file read, in bytes (scenes are a few kB; the limit bounds parsing memory).
 pub const MAX_SCENE_BYTES: u64 = 1 << 20;
@@ -34,13 +35,21 @@ pub struct Scene {
     pub title: String,
     /// Output file stem.
     pub output: String,
-    /// Magnet model.
-    pub model: Variant,
+    /// The model (bundled or read from a model file).
+    pub model: Arc<Model>,
+    /// How the resolved scene names the model: "linearized", "full", a bundled name, or the
+    /// model file's absolute path.
+    pub model_source: String,
+    /// The model's parameter values (defaults plus `[params]`), in its order.
+    pub values: Vec<f64>,
+    /// The maglev magnet model when `model` is a bundled maglev model; the kinds that read
+    /// `variant` and `params` refuse other models at validation.
+    pub variant: Option<Variant>,
     /// Sweep backend.
     pub backend: Backend,
     /// GPU precision.
     pub precision: Precision,
-    /// All SI parameters (defaults plus overrides).
+    /// The maglev parameters (defaults plus overrides; the defaults for other models).
     pub params: Params,
     /// Formats, pixel size, dpi, text size and colour map.
     pub image: Image,
@@ -110,6 +119,12 @@ impl Scene {
 
     /// Parses and validates scene text; `origin` names it in errors.
     pub fn from_text(origin: &str, text: &str, overrides: &[String]) -> Result<Scene> {
-        validate::validate(parse(origin, text, overrides)?)
+        validate::validate(parse(origin, text, overrides)?, origin)
+    }
+
+    /// The maglev magnet model of a kind that only the maglev models support (validated:
+    /// such a scene has one).
+    pub fn maglev(&self) -> Variant {
+        self.variant.unwrap_or_default()
     }
 }

@@ -15,7 +15,7 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<S
     let s = |v: &str| toml::Value::String(v.to_string());
     root.insert("title".into(), s(&scene.title));
     root.insert("output".into(), s(&scene.output));
-    root.insert("model".into(), s(scene.model.name()));
+    root.insert("model".into(), s(&scene.model_source));
     root.insert(
         "backend".into(),
         toml::Value::try_from(scene.backend).expect("enum"),
@@ -25,11 +25,20 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<S
         toml::Value::try_from(scene.precision).expect("enum"),
     );
     let mut params = toml::Table::new();
-    for (spec, v) in PARAMS.iter().zip(scene.params.values) {
-        params.insert(spec.name.into(), toml::Value::Float(v));
-    }
-    if let Some(i0) = scene.params.i0 {
-        params.insert("i0".into(), toml::Value::Float(i0));
+    match scene.variant {
+        Some(_) => {
+            for (spec, v) in PARAMS.iter().zip(scene.params.values) {
+                params.insert(spec.name.into(), toml::Value::Float(v));
+            }
+            if let Some(i0) = scene.params.i0 {
+                params.insert("i0".into(), toml::Value::Float(i0));
+            }
+        }
+        None => {
+            for (p, &v) in scene.model.params().iter().zip(&scene.values) {
+                params.insert(p.name.name.clone(), toml::Value::Float(v));
+            }
+        }
     }
     root.insert("params".into(), toml::Value::Table(params));
     root.insert(
@@ -40,12 +49,23 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<S
         "plot".into(),
         toml::Value::try_from(&scene.plot).map_err(|e| ser("plot", &e))?,
     );
-    let d = Derived::new(&scene.params);
-    let mut derived = table_of(&d);
-    derived.insert(
-        "normalised".into(),
-        toml::Value::Table(table_of(&Coeffs::from_derived(&scene.params.values, &d))),
-    );
+    let mut derived = toml::Table::new();
+    match scene.variant {
+        Some(_) => {
+            let d = Derived::new(&scene.params);
+            derived = table_of(&d);
+            derived.insert(
+                "normalised".into(),
+                toml::Value::Table(table_of(&Coeffs::from_derived(&scene.params.values, &d))),
+            );
+        }
+        None => {
+            let ev = scene.model.evaluator(&scene.values);
+            for (d, v) in scene.model.derived().iter().zip(ev.derived()) {
+                derived.insert(d.name.name.clone(), toml::Value::Float(v));
+            }
+        }
+    }
     root.insert("derived".into(), toml::Value::Table(derived));
     let mut prov = toml::Table::new();
     prov.insert(

@@ -432,7 +432,7 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
     };
     let (header, payload) = match &scene.plot {
         Plot::Bifurcation(spec) => {
-            let (sweep, mut measure) = spec.sweep(&scene.params, scene.model);
+            let (sweep, mut measure) = spec.sweep(&scene.model, &scene.values);
             if sweep.x0 == X0::Continue {
                 return Err(Error::invalid(
                     "plot.x0",
@@ -450,10 +450,10 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             (header, orbit::encode(&r))
         }
         Plot::ChaosMap(spec) => {
-            let job = spec.job(scene.model);
+            let job = spec.job(scene.maglev());
             let total = spec.x.steps as u64 * spec.y.steps as u64;
             let range = part.range(total);
-            let tile = crate::plots::chaos_map::tile_cells(&engine, scene.model, total)?;
+            let tile = crate::plots::chaos_map::tile_cells(&engine, scene.maglev(), total)?;
             let run = run_cells(
                 &engine,
                 range.end - range.start,

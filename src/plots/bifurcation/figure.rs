@@ -117,7 +117,7 @@ pub(super) fn figure(
                 spec.steps_per_period,
                 ran.short()
             )),
-            x: Axis::fixed(spec.x.label(), x0, x1),
+            x: Axis::fixed(spec.x.label(&scene.model), x0, x1),
             y: Axis::fixed(format!("{} [{}]", y.doc, y.unit), y0, y1),
             layers,
             legend,

@@ -26,7 +26,7 @@ use table::{check_points, cpu_points, dataset, points, table};
 /// when `ctx.resume` is set; in one piece with `--points`), so that shards, resumed runs and
 /// one run give the same data.
 pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
-    let (sweep, mut measure) = spec.sweep(&scene.params, scene.model);
+    let (sweep, mut measure) = spec.sweep(&scene.model, &scene.values);
     let continuation = sweep.x0 == X0::Continue;
     if ctx.points {
         check_points(&sweep, &measure)?;
@@ -87,7 +87,7 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
 /// The figure, table, data and provenance of the diagram `spec` of `scene` from its sweep's
 /// result `r`, computed by `ran`.
 pub fn present(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> Result<Rendered> {
-    let (sweep, measure) = spec.sweep(&scene.params, scene.model);
+    let (sweep, measure) = spec.sweep(&scene.model, &scene.values);
     let y = &sweep.model.observables()[measure.observable];
     let mut out = Rendered::new(
         figure(scene, spec, y, r, ran),

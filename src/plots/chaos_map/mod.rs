@@ -9,7 +9,7 @@ use super::{Rendered, RunContext};
 use crate::analysis::lyapunov::Class;
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::model::{Variant, PARAMS};
+use crate::model::Variant;
 use crate::output::{npy_bytes_f64, Dataset, Table};
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale};
 use crate::scene::plot::axis::AxisSpec;
@@ -145,10 +145,10 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
         &engine,
         total,
         &|r| spec.cells_in(&scene.params, r),
-        &spec.job(scene.model),
+        &spec.job(scene.maglev()),
         ctx,
         &plan,
-        tile_cells(&engine, scene.model, total)?,
+        tile_cells(&engine, scene.maglev(), total)?,
     )?;
     let mut out = present(scene, spec, &run)?;
     out.summary.extend(chosen);
@@ -195,7 +195,7 @@ pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
             )
         }
         Measure::Period => {
-            let (labels, colors) = categories(shown, spec.max_period as usize, scene.model);
+            let (labels, colors) = categories(shown, spec.max_period as usize, scene.maglev());
             (
                 "stroboscopic period and class".to_string(),
                 Raster {
@@ -222,8 +222,8 @@ pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
                 spec.periods,
                 spec.steps_per_period
             )),
-            x: Axis::fixed(spec.x.label(), ex.0, ex.1),
-            y: Axis::fixed(spec.y.label(), ey.0, ey.1),
+            x: Axis::fixed(spec.x.label(&scene.model), ex.0, ex.1),
+            y: Axis::fixed(spec.y.label(&scene.model), ey.0, ey.1),
             layers: vec![Layer::Raster(raster)],
             legend: spec.measure == Measure::Period,
         }],
@@ -231,7 +231,7 @@ pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
     };
     let xs = (0..ny).flat_map(|_| (0..nx as u32).map(|i| spec.x.value(i)));
     let ys = (0..ny as u32).flat_map(|j| std::iter::repeat_n(spec.y.value(j), nx));
-    let unit = |a: &AxisSpec| PARAMS[a.index()].unit;
+    let unit = |a: &AxisSpec| scene.model.params()[a.index(&scene.model)].unit.as_str();
     let mut table = Table::default()
         .with(&spec.x.param, unit(&spec.x), xs.collect())
         .with(&spec.y.param, unit(&spec.y), ys.collect())

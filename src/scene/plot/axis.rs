@@ -1,16 +1,16 @@
 //! `AxisSpec`: a swept model parameter as written in a scene
 //! (`x = { param = "kp", range = [3000.0, 13000.0], steps = 800 }`), shared by every kind that
-//! sweeps (bifurcation, chaos maps, stability maps).
+//! sweeps (bifurcation, chaos maps, stability maps); the parameter is one of the scene's model.
 
 use crate::error::{Error, Result};
-use crate::model::{check_range, param_index, PARAMS};
+use crate::model::{check_range, Model};
 use serde::{Deserialize, Serialize};
 
 /// A swept parameter: name, inclusive range and number of values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AxisSpec {
-    /// Parameter name (see `maglev-bif params`).
+    /// Parameter name (see `maglev-bif model show NAME`).
     pub param: String,
     /// First and last value, in the parameter's unit.
     pub range: [f64; 2],
@@ -18,10 +18,10 @@ pub struct AxisSpec {
     pub steps: u32,
 }
 
-/// Index of parameter `name` given in `{field}.param`; an unknown name is reported as
-/// `{field}.param = NAME` with the list of known parameters.
-pub fn param_at(field: &str, name: &str) -> Result<usize> {
-    param_index(name).map_err(|e| match e {
+/// Index of parameter `name` of `model` given in `{field}.param`; an unknown name is
+/// reported as `{field}.param = NAME` with the list of the model's parameters.
+pub fn param_at(field: &str, model: &Model, name: &str) -> Result<usize> {
+    model.param_index(name).map_err(|e| match e {
         Error::UnknownParam { known, .. } => Error::UnknownParam {
             name: format!("{field}.param = {name}"),
             known,
@@ -31,11 +31,18 @@ pub fn param_at(field: &str, name: &str) -> Result<usize> {
 }
 
 impl AxisSpec {
-    /// Checks the parameter name, the range against the parameter's allowed range, and
-    /// `1 <= steps <= max_steps`; `field` is the path used in errors (e.g. "plot.x").
-    pub fn validate(&self, field: &str, min_steps: u32, max_steps: u32) -> Result<()> {
-        let i = param_at(field, &self.param)?;
-        let spec = &PARAMS[i];
+    /// Checks the parameter name against `model`, the range against the parameter's allowed
+    /// range, and `min_steps <= steps <= max_steps`; `field` is the path used in errors (e.g.
+    /// "plot.x").
+    pub fn validate(
+        &self,
+        field: &str,
+        model: &Model,
+        min_steps: u32,
+        max_steps: u32,
+    ) -> Result<()> {
+        let i = param_at(field, model, &self.param)?;
+        let spec = &model.params()[i];
         for (k, v) in self.range.iter().enumerate() {
             check_range(&format!("{field}.range[{k}]"), *v, spec.min, spec.max)?;
         }
@@ -53,9 +60,9 @@ impl AxisSpec {
         )
     }
 
-    /// Index of the parameter in `PARAMS` (valid after `validate`).
-    pub fn index(&self) -> usize {
-        param_index(&self.param).expect("validated axis")
+    /// Index of the parameter in `model.params()` (valid after `validate` with `model`).
+    pub fn index(&self, model: &Model) -> usize {
+        model.param_index(&self.param).expect("validated axis")
     }
 
     /// Value number `i`: lo + (hi - lo) i / (steps - 1); a single step gives lo.
@@ -68,9 +75,9 @@ impl AxisSpec {
         }
     }
 
-    /// Axis label with unit in math markup, e.g. "$k_p$ [A/m]".
-    pub fn label(&self) -> String {
-        let unit = PARAMS[self.index()].unit;
+    /// Axis label with the unit of `model`'s parameter in math markup, e.g. "$k_p$ [A/m]".
+    pub fn label(&self, model: &Model) -> String {
+        let unit = &model.params()[self.index(model)].unit;
         format!("{} [{unit}]", symbol(&self.param))
     }
 }
@@ -94,20 +101,22 @@ pub fn symbol(name: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::Variant;
 
     /// Oracle: values and errors worked out by hand.
     #[test]
     fn axis_values_and_errors() {
+        let m = Variant::Linearized.model();
         let a = AxisSpec {
             param: "kp".into(),
             range: [1000.0, 2000.0],
             steps: 5,
         };
-        a.validate("plot.x", 1, 100).unwrap();
+        a.validate("plot.x", m, 1, 100).unwrap();
         assert_eq!(a.value(0), 1000.0);
         assert_eq!(a.value(4), 2000.0);
         assert_eq!(a.value(1), 1250.0);
-        assert_eq!(a.label(), "$k_p$ [A/m]");
+        assert_eq!(a.label(m), "$k_p$ [A/m]");
         assert_eq!(symbol("F0"), "$F_0$");
         assert_eq!(symbol("Omega"), "$Ω$");
         assert_eq!(symbol("c"), "$c$");
@@ -117,7 +126,7 @@ mod tests {
             ..a.clone()
         };
         assert!(bad
-            .validate("plot.x", 1, 100)
+            .validate("plot.x", m, 1, 100)
             .unwrap_err()
             .to_string()
             .contains("plot.x.steps"));
@@ -126,7 +135,7 @@ mod tests {
             ..a.clone()
         };
         assert!(bad
-            .validate("plot.x", 1, 100)
+            .validate("plot.x", m, 1, 100)
             .unwrap_err()
             .to_string()
             .contains("plot.x.param"));
@@ -134,13 +143,13 @@ mod tests {
             range: [2.0, 1.0],
             ..a.clone()
         };
-        assert!(bad.validate("plot.x", 1, 100).is_err());
+        assert!(bad.validate("plot.x", m, 1, 100).is_err());
         let bad = AxisSpec {
             range: [-1.0, 1.0],
             ..a
         };
         assert!(bad
-            .validate("plot.x", 1, 100)
+            .validate("plot.x", m, 1, 100)
             .unwrap_err()
             .to_string()
             .contains("plot.x.range[0]"));

@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::model::{check_model, check_range, Model, Params, Variant};
 use crate::sweep::{Axis as SweepAxis, OrbitMeasure, Sweep, MAX_INSTANCES, X0};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Most columns of a diagram.
 const MAX_COLUMNS: u32 = 1_000_000;
@@ -61,13 +62,14 @@ pub struct Spec {
     /// Initial states per column (default "rest"; lists up to 64 states, grids up to 1024).
     #[serde(default = "defaults::x0")]
     pub x0: InitialStates,
-    /// Forcing periods discarded first (0..=1e6).
+    /// Sample periods discarded first (0..=1e6): forcing periods, or `sample_interval`s of an
+    /// autonomous model.
     #[serde(default = "defaults::transient_periods")]
     pub transient_periods: u32,
     /// Stroboscopic samples per instance (1..=1e5).
     #[serde(default = "defaults::samples")]
     pub samples: u32,
-    /// RK4 steps per forcing period (8..=2048; MODEL.md §7 uses 400).
+    /// RK4 steps per sample period (8..=2048; MODEL.md §7 uses 400).
     #[serde(default = "defaults::steps_per_period")]
     pub steps_per_period: u32,
     /// Quantity on the y axis: an observable of the model (maglev: u, du, v, dv
@@ -83,6 +85,10 @@ pub struct Spec {
     /// or more, widened by 5 % (samples outside are counted, not drawn).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y_range: Option<[f64; 2]>,
+    /// Model time between two samples of an autonomous model (one without forcing; required
+    /// there, refused for a forced model, which samples once per forcing period).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_interval: Option<f64>,
     /// Last samples per instance searched for distinct points (the apparent period),
     /// 2..=min(samples, 1024); default: 64, or `samples` when fewer (filled in by
     /// `validate`, so a short run need not set it).
@@ -120,11 +126,43 @@ fn check_state(field: &str, s: &[f64]) -> Result<()> {
 }
 
 impl Spec {
-    /// Checks every field and that every column is a valid model; errors name `plot.<field>`.
-    pub fn validate(mut self, params: &Params, variant: Variant) -> Result<Spec> {
-        super::reject_pulse_inputs(params, "bifurcation")?;
-        let model = variant.model();
-        self.x.validate("plot.x", 2, MAX_COLUMNS)?;
+    /// Checks every field against `model` at parameter values `values` (`maglev`: the
+    /// maglev parameters and variant, whose every column must also be a valid suspension);
+    /// errors name `plot.<field>`.
+    pub fn validate(
+        mut self,
+        model: &Arc<Model>,
+        values: &[f64],
+        maglev: Option<(&Params, Variant)>,
+    ) -> Result<Spec> {
+        if let Some((params, _)) = maglev {
+            super::reject_pulse_inputs(params, "bifurcation")?;
+        }
+        self.x.validate("plot.x", model, 2, MAX_COLUMNS)?;
+        match (model.is_forced(), self.sample_interval) {
+            (true, Some(_)) => {
+                return Err(Error::invalid(
+                    "plot.sample_interval",
+                    format!(
+                        "model {} is forced and samples once per forcing period; remove \
+                         sample_interval",
+                        model.name()
+                    ),
+                ))
+            }
+            (false, None) => {
+                return Err(Error::invalid(
+                    "plot.sample_interval",
+                    format!(
+                        "model {} is autonomous (no forcing): give the model time between \
+                         two samples, e.g. sample_interval = 0.5",
+                        model.name()
+                    ),
+                ))
+            }
+            (false, Some(dt)) => check_range("plot.sample_interval", dt, 1e-9, 1e6)?,
+            (true, None) => {}
+        }
         let first = model.observables().first().map(|o| o.name.name.clone());
         let observable = self.observable.take().or(first).unwrap_or_default();
         model.observable_index(&observable).map_err(|e| match e {
@@ -167,7 +205,7 @@ impl Spec {
         )?;
         check_range("plot.bins", self.bins as f64, 2.0, 4096.0)?;
         // The sweep's own limits (histogram cells ...), named as the scene names them.
-        self.sweep(params, variant)
+        self.sweep(model, values)
             .1
             .validate("plot", model, self.x.steps)?;
         let max_tail = self.samples.clamp(2, 1024) as f64;
@@ -197,9 +235,11 @@ impl Spec {
                 allowed: format!("at most {MAX_INSTANCES}"),
             });
         }
-        let ix = self.x.index();
-        for i in 0..self.x.steps {
-            check_model(&params.with(ix, self.x.value(i)), variant, "plot.x.range")?;
+        if let Some((params, variant)) = maglev {
+            let ix = self.x.index(model);
+            for i in 0..self.x.steps {
+                check_model(&params.with(ix, self.x.value(i)), variant, "plot.x.range")?;
+            }
         }
         Ok(self)
     }
@@ -223,11 +263,11 @@ impl Spec {
         model.observable_index(name).unwrap_or(0)
     }
 
-    /// The sweep and the measure of this diagram.
-    pub fn sweep(&self, base: &Params, variant: Variant) -> (Sweep, OrbitMeasure) {
-        let model = variant.shared();
+    /// The sweep of `model` from parameter values `base` and the measure of this diagram.
+    pub fn sweep(&self, model: &Arc<Model>, base: &[f64]) -> (Sweep, OrbitMeasure) {
         let sweep = Sweep {
-            base: base.values_for(&model),
+            model: model.clone(),
+            base: base.to_vec(),
             x: SweepAxis::new(
                 model.param_index(&self.x.param).unwrap_or(0),
                 self.x.range[0],
@@ -235,8 +275,7 @@ impl Spec {
                 self.x.steps,
             ),
             x0: self.x0_states(),
-            sample_interval: 0.0,
-            model,
+            sample_interval: self.sample_interval.unwrap_or(0.0),
         };
         let measure = OrbitMeasure {
             strobe: Strobe {

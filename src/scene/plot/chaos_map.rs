@@ -141,7 +141,7 @@ impl Spec {
             ));
         }
         for (name, axis) in [("plot.x", &self.x), ("plot.y", &self.y)] {
-            axis.validate(name, 2, 2000)?;
+            axis.validate(name, variant.model(), 2, 2000)?;
         }
         let n = self.x0.states().len();
         check_range("plot.x0 (number of states)", n as f64, 1.0, 16.0)?;
@@ -174,7 +174,8 @@ impl Spec {
     /// Every cell must be a valid model (e.g. ka keeps the apparent frame mass positive);
     /// the error names the axis whose range crosses the limit.
     fn check_cells(&self, params: &Params, variant: Variant) -> Result<()> {
-        let (ix, iy) = (self.x.index(), self.y.index());
+        let m = variant.model();
+        let (ix, iy) = (self.x.index(m), self.y.index(m));
         for j in 0..self.y.steps {
             for i in 0..self.x.steps {
                 let p = params.with(ix, self.x.value(i)).with(iy, self.y.value(j));
@@ -219,7 +220,8 @@ impl Spec {
 
     /// The parameter sets of cells `range` of [`Spec::cells`] (a tile of the map).
     pub fn cells_in(&self, base: &Params, range: std::ops::Range<u64>) -> Vec<Params> {
-        let (ix, iy, nx) = (self.x.index(), self.y.index(), self.x.steps as u64);
+        let m = Variant::Linearized.model();
+        let (ix, iy, nx) = (self.x.index(m), self.y.index(m), self.x.steps as u64);
         range
             .map(|n| {
                 let (i, j) = ((n % nx) as u32, (n / nx) as u32);

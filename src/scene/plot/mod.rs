@@ -10,8 +10,8 @@ pub mod stability_map;
 pub mod time_response;
 pub mod vary;
 
-use crate::error::Result;
-use crate::model::{Params, Variant};
+use crate::error::{Error, Result};
+use crate::model::{Model, Params, Variant};
 use serde::{Deserialize, Serialize};
 
 /// What a scene draws; `kind` in the `[plot]` table selects the variant.
@@ -62,15 +62,49 @@ impl Plot {
         }
     }
 
-    /// Checks every field of the spec; errors name `plot.<field>`.
-    pub fn validate(self, params: &Params, variant: Variant) -> Result<Plot> {
+    /// The kind as `plot.kind` spells it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Plot::TimeResponse(_) => "time_response",
+            Plot::PhasePortrait(_) => "phase_portrait",
+            Plot::StabilityMap(_) => "stability_map",
+            Plot::AmplitudeFrequency(_) => "amplitude_frequency",
+            Plot::ChaosMap(_) => "chaos_map",
+            Plot::Bifurcation(_) => "bifurcation",
+        }
+    }
+
+    /// Checks every field of the spec against `model` at parameter values `values`
+    /// (`maglev`: the maglev parameters and variant when it is a bundled maglev model);
+    /// errors name `plot.<field>`. The kinds other than bifurcation run the maglev models
+    /// only so far and refuse other models, naming `model`.
+    pub fn validate(
+        self,
+        model: &std::sync::Arc<Model>,
+        values: &[f64],
+        maglev: Option<(&Params, Variant)>,
+    ) -> Result<Plot> {
+        if let Plot::Bifurcation(s) = self {
+            return Ok(Plot::Bifurcation(s.validate(model, values, maglev)?));
+        }
+        let Some((params, variant)) = maglev else {
+            return Err(Error::invalid(
+                "model",
+                format!(
+                    "kind = \"{}\" runs the maglev models only (\"linearized\", \"full\"); \
+                     model {} can draw kind = \"bifurcation\"",
+                    self.kind(),
+                    model.name()
+                ),
+            ));
+        };
         Ok(match self {
             Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
             Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
             Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
             Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(params, variant)?),
-            Plot::Bifurcation(s) => Plot::Bifurcation(s.validate(params, variant)?),
+            Plot::Bifurcation(s) => Plot::Bifurcation(s.validate(model, values, maglev)?),
         })
     }
 }

@@ -34,9 +34,9 @@ impl Default for Spec {
 
 impl Spec {
     /// Checks both axes; errors name `plot.x...` / `plot.y...`.
-    pub fn validate(self, _params: &Params, _variant: Variant) -> Result<Spec> {
-        self.x.validate("plot.x", 1, 2000)?;
-        self.y.validate("plot.y", 1, 2000)?;
+    pub fn validate(self, _params: &Params, variant: Variant) -> Result<Spec> {
+        self.x.validate("plot.x", variant.model(), 1, 2000)?;
+        self.y.validate("plot.y", variant.model(), 1, 2000)?;
         if self.x.param == self.y.param {
             return Err(Error::invalid(
                 "plot.y.param",

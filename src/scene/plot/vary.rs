@@ -1,7 +1,7 @@
 //! `vary`: one curve or series per value of a model parameter, shared by the kinds that draw
 //! families (time responses, amplitude-frequency curves).
 
-use super::axis::{param_at, symbol};
+use super::axis::symbol;
 use crate::analysis::stability::kd_crit;
 use crate::error::{Error, Result};
 use crate::model::{check_model, check_range, param_index, Params, Variant, PARAMS};
@@ -34,7 +34,14 @@ impl Vary {
     /// parameter's range and the model's constraints; errors name `{field}.param`,
     /// `{field}.values[k]`.
     pub fn validate(&self, field: &str, base: &Params, variant: Variant, max: usize) -> Result<()> {
-        let i = param_at(field, &self.param)?;
+        // The maglev parameter table (the families set `Params`, whose i0 is not swept).
+        let i = param_index(&self.param).map_err(|e| match e {
+            Error::UnknownParam { known, .. } => Error::UnknownParam {
+                name: format!("{field}.param = {}", self.param),
+                known,
+            },
+            e => e,
+        })?;
         if self.relative_to == Some(Reference::KdCrit) && self.param != "kd" {
             return Err(Error::invalid(
                 format!("{field}.relative_to"),
