@@ -33,3 +33,4 @@ mod scenes;
 mod shaders;
 mod stability;
 mod sweep;
+mod user_model;

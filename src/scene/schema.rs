@@ -203,14 +203,7 @@ const PHASE_PORTRAIT: &[Field] = &[
         "integer",
         "1000",
         "0..=1e6",
-        "sample periods discarded first: forcing periods, or sample_interval of an autonomous model (see stroboscopic samples below)",
-    ),
-    f(
-        "plot.sample_interval",
-        "float",
-        "required for an autonomous model, refused for a forced one",
-        "1e-9..=1e6",
-        "model time between two samples of a model without forcing (Lorenz, Rossler)",
+        "forcing periods discarded first (see stroboscopic samples below)",
     ),
     f(
         "plot.periods",
@@ -539,7 +532,14 @@ const BIFURCATION: &[Field] = &[
         "integer",
         "1000",
         "0..=1e6",
-        "forcing periods discarded first (see stroboscopic samples below)",
+        "sample periods discarded first: forcing periods, or sample_interval of an autonomous model (see stroboscopic samples below)",
+    ),
+    f(
+        "plot.sample_interval",
+        "float",
+        "required for an autonomous model, refused for a forced one",
+        "1e-9..=1e6",
+        "model time between two samples of a model without forcing (Lorenz, Rossler)",
     ),
     f(
         "plot.samples",

@@ -1,0 +1,134 @@
+//! A user model written from docs/models.md alone (a forced damped pendulum, in a file of its
+//! own next to its scenes) renders a bifurcation diagram on the GPU and the CPU, which agree,
+//! and whose small-forcing branch is the linearised response.
+
+use maglev_bif::engine::{Backend, Precision};
+use maglev_bif::plots::{build, Rendered, RunContext};
+use maglev_bif::scene::Scene;
+use std::path::PathBuf;
+
+/// theta'' + c theta' + sin(theta) = F cos(Omega t), written from docs/models.md (sections,
+/// forcing phase, observables, divergence bound).
+const PENDULUM: &str = r#"
+[model]
+name = "driven_pendulum"
+title = "Forced damped pendulum, theta'' + c theta' + sin(theta) = F cos(Omega t)"
+source = "written for tests/user_model.rs from docs/models.md"
+
+[states]
+theta = { unit = "rad", doc = "angle from the downward vertical" }
+dtheta = { unit = "rad/s", doc = "angular rate" }
+
+[parameters]
+c = { default = 0.5, min = 0.0, max = 10.0, unit = "-", doc = "damping" }
+F = { default = 0.01, min = 0.0, max = 10.0, unit = "-", doc = "forcing amplitude" }
+Omega = { default = 0.8, min = 0.01, max = 10.0, unit = "-", doc = "forcing frequency" }
+
+[forcing]
+phase = "phi"
+frequency = "Omega"
+
+[rhs]
+theta = "dtheta"
+dtheta = "F * cos(phi) - c * dtheta - sin(theta)"
+
+[observables]
+theta = { value = "theta", unit = "rad", label = "angle" }
+dtheta = { value = "dtheta", unit = "rad/s", label = "angular rate" }
+
+[divergence]
+bound = 1e6
+states = ["dtheta"]
+"#;
+
+/// A diagram over the forcing amplitude F, from rest.
+const DIAGRAM: &str = r#"title = "Driven pendulum"
+output = "pendulum_f"
+model = "pendulum.toml"
+precision = "f32"
+
+[plot]
+kind = "bifurcation"
+x = { param = "F", range = [0.002, 0.02], steps = 10 }
+transient_periods = 60
+samples = 16
+steps_per_period = 128
+observable = "theta"
+bins = 32
+"#;
+
+/// The model and scene files in a fresh folder; returns the scene's path.
+fn files(name: &str, scene: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "maglev-bif-user-model-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(dir.join("pendulum.toml"), PENDULUM).expect("model file");
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, scene).expect("scene file");
+    path
+}
+
+fn render(scene: &Scene, backend: Backend, precision: Precision) -> Rendered {
+    let _ = crate::common::gpu();
+    let ctx = RunContext {
+        backend: Some(backend),
+        precision: Some(precision),
+        ..RunContext::default()
+    };
+    build(scene, &ctx).unwrap_or_else(|e| panic!("{backend:?} {precision:?}: {e}"))
+}
+
+fn column<'a>(r: &'a Rendered, name: &str) -> &'a [f64] {
+    &r.table
+        .columns
+        .iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+        .values
+}
+
+/// Oracle: the linearised pendulum. For small F the orbit settles on theta = A cos(Omega t -
+/// delta), A = F / sqrt((1 - Omega^2)^2 + (c Omega)^2), tan delta = c Omega / (1 - Omega^2),
+/// so the stroboscopic sample (forcing phase 0) is F (1 - Omega^2) / ((1 - Omega^2)^2 +
+/// (c Omega)^2): one point per column, to 2e-4 relative (with A < 0.04 the cubic term of
+/// sin(theta) moves the samples by less than 6e-5 relative; 60 transient periods damp the
+/// start by e^-118). The GPU in f32 agrees with the CPU in f64 to 1e-4 relative, in f64
+/// (software sin) to 1e-10.
+#[test]
+fn user_pendulum_diagram_on_gpu_and_cpu_is_the_linear_response_at_small_forcing() {
+    let path = files("diagram", DIAGRAM);
+    let scene = Scene::load(Some(&path), &[]).unwrap();
+    assert_eq!(scene.model.name(), "driven_pendulum");
+    let cpu = render(&scene, Backend::Cpu, Precision::F64);
+    let (c, omega) = (0.5, 0.8);
+    let d = (1.0 - omega * omega) * (1.0 - omega * omega) + (c * omega) * (c * omega);
+    let f = column(&cpu, "F");
+    let (lo, hi) = (column(&cpu, "min"), column(&cpu, "max"));
+    assert_eq!(column(&cpu, "distinct"), [1.0; 10]);
+    for k in 0..10 {
+        let want = f[k] * (1.0 - omega * omega) / d;
+        for got in [lo[k], hi[k]] {
+            assert!(
+                ((got - want) / want).abs() < 2e-4,
+                "F = {}: {got} vs linear {want}",
+                f[k]
+            );
+        }
+    }
+    for (precision, tol) in [(Precision::F32, 1e-4), (Precision::F64, 1e-10)] {
+        let gpu = render(&scene, Backend::Gpu, precision);
+        for name in ["min", "max"] {
+            for (g, c) in column(&gpu, name).iter().zip(column(&cpu, name)) {
+                assert!(
+                    ((g - c) / c).abs() < tol,
+                    "{precision:?} {name}: {g} vs {c}"
+                );
+            }
+        }
+        assert_eq!(column(&gpu, "distinct"), [1.0; 10], "{precision:?}");
+        assert!(gpu.summary[0].starts_with("gpu"), "{:?}", gpu.summary);
+    }
+}
