@@ -7,7 +7,7 @@ use crate::common::gpu;
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::engine::Backend;
-use maglev_bif::model::{Derived, Maglev, State, Variant};
+use maglev_bif::model::Variant;
 use maglev_bif::plots::{build, Plot, Rendered, RunContext};
 use maglev_bif::render::{Layer, Scale};
 use maglev_bif::scene::Scene;
@@ -123,8 +123,8 @@ fn kp_kd_map_has_the_known_classes_and_matches_single_points() {
             let mut p = maglev_bif::model::Params::default();
             p.set("kp", kp, "kp").unwrap();
             p.set("kd", kd, "kd").unwrap();
-            let m = Maglev::new(Variant::Linearized, &p);
-            let one = largest_lyapunov(&m, Derived::new(&p).w0, State::zeros(), &spec).unwrap();
+            let m = Variant::Linearized.model();
+            let one = largest_lyapunov(m, &p.values_for(m), &[0.0; 4], 0.0, &spec).unwrap();
             match one {
                 Lyapunov::Bounded(b) => {
                     assert_eq!(lle_tau[c], b.lle, "cell {i},{j}");

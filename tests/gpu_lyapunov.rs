@@ -11,7 +11,7 @@ use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::stability::max_real_eigenvalue;
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::{run_lyapunov, LyapunovRun, TangentInstance, Tuning};
-use maglev_bif::model::{Derived, Maglev, Params, State, Stop, Variant};
+use maglev_bif::model::{Maglev, Params, State, Stop, Variant};
 use maglev_bif::plots::chaos_map::cells::{compute_cells, CellJob, CellResult};
 use maglev_bif::plots::RunContext;
 use maglev_bif::sweep::Progress;
@@ -50,8 +50,8 @@ fn gpu_run(
 }
 
 fn cpu_one(variant: Variant, p: &Params, s0: State, spec: &LyapunovSpec) -> Lyapunov {
-    let m = Maglev::new(variant, p);
-    largest_lyapunov(&m, Derived::new(p).w0, s0, spec).unwrap()
+    let m = variant.model();
+    largest_lyapunov(m, &p.values_for(m), s0.as_slice(), 0.0, spec).unwrap()
 }
 
 fn bounded(l: &Lyapunov) -> (f64, f64, Class) {
@@ -356,7 +356,7 @@ fn batches_chunks_and_lanes_do_not_change_results() {
 /// Oracle: MODEL.md §7.3 (kp = 3000 diverges from rest) and §7.6 (the full model reaches the
 /// rail at 200 kN, oscillates at 30 kN), and the f64 CPU backend: the same status at the same
 /// time; the bounded full-model cells with the CPU's exponent to 1e-8 relative in f64 (the
-/// kernel's analytic Jacobian against the CPU's central differences) and 1e-4 in f32.
+/// the model's exact Jacobian on both sides, evaluated by different code) and 1e-4 in f32.
 #[test]
 fn stops_and_the_full_model_match_the_cpu() {
     let sp = spec(200, 100, 100);

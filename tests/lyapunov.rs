@@ -10,7 +10,7 @@ use maglev_bif::analysis::lyapunov::{
 };
 use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
 use maglev_bif::analysis::spectrum::lyapunov_spectrum;
-use maglev_bif::model::{Derived, Maglev, Params, State, Stop, Variant};
+use maglev_bif::model::{Derived, Maglev, Model, Params, State, Stop, Variant};
 use nalgebra::{Complex, Matrix4};
 
 fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
@@ -26,9 +26,15 @@ fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> Lyapunov
     }
 }
 
+/// The bundled model file of `variant` and the values of `p` for it.
+fn model(variant: Variant, p: &Params) -> (&'static Model, Vec<f64>) {
+    let m = variant.model();
+    (m, p.values_for(m))
+}
+
 fn bounded(p: &Params, variant: Variant, s0: State, spec: &LyapunovSpec) -> (f64, f64, Class) {
-    let m = Maglev::new(variant, p);
-    match largest_lyapunov(&m, Derived::new(p).w0, s0, spec).unwrap() {
+    let (m, v) = model(variant, p);
+    match largest_lyapunov(m, &v, s0.as_slice(), 0.0, spec).unwrap() {
         Lyapunov::Bounded(r) => (r.lle, r.lle_per_s, r.class),
         other => panic!("expected a bounded orbit, got {other:?}"),
     }
@@ -98,7 +104,7 @@ fn linear_case_exponent_equals_largest_eigenvalue_real_part() {
 /// windows are short (40 + 200 periods) so that the oscillating part of a single vector's
 /// growth (both pairs complex) stays visible: a period counted twice or lost at either end
 /// (as when one renormalisation in ten is skipped) moves the exponent by about 2 %, against
-/// 1e-9 allowed (rounding; 1e-7 for the full model, whose Jacobian is central differences).
+/// 1e-9 allowed (rounding; both models' Jacobians are exact).
 #[test]
 fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
     for kd in [KD_CRIT - 0.5, -0.9] {
@@ -106,18 +112,12 @@ fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
         let want = exact_linear_exponent(&p, 100, 40, 200);
         assert_eq!(want > 0.0, kd < KD_CRIT, "kd {kd}: {want}");
         for variant in [Variant::Linearized, Variant::Full] {
-            let m = Maglev::new(variant, &p);
-            // The CPU's full-model Jacobian is central differences (measured error 2e-8 here).
-            let tol = if variant == Variant::Full { 1e-7 } else { 1e-9 };
+            let (m, v) = model(variant, &p);
+            let tol = 1e-9;
             for interval in [1, 7] {
-                let r = largest_lyapunov_every(
-                    &m,
-                    Derived::new(&p).w0,
-                    State::zeros(),
-                    &spec(100, 40, 200),
-                    interval,
-                )
-                .unwrap();
+                let r =
+                    largest_lyapunov_every(m, &v, &[0.0; 4], 0.0, &spec(100, 40, 200), interval)
+                        .unwrap();
                 let Lyapunov::Bounded(r) = r else {
                     panic!("{r:?}")
                 };
@@ -138,10 +138,9 @@ fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
 #[test]
 fn renormalisation_interval_does_not_change_a_chaotic_exponent() {
     let p = params(&[("kp", 4500.0)]);
-    let m = Maglev::new(Variant::Linearized, &p);
-    let w0 = Derived::new(&p).w0;
+    let (m, v) = model(Variant::Linearized, &p);
     let sp = spec(200, 200, 2000);
-    let lle = |interval| match largest_lyapunov_every(&m, w0, State::zeros(), &sp, interval) {
+    let lle = |interval| match largest_lyapunov_every(m, &v, &[0.0; 4], 0.0, &sp, interval) {
         Ok(Lyapunov::Bounded(r)) => r.lle,
         other => panic!("{other:?}"),
     };
@@ -192,13 +191,8 @@ fn spectrum_sum_equals_the_divergence_of_the_field() {
     let c = &m.c;
     let div = -(c.dl + c.ze) / c.gam - c.ze / c.mu;
     assert!((div - m.divergence_linearized()).abs() < 1e-12 * div.abs());
-    let s = lyapunov_spectrum(
-        &m,
-        Derived::new(&p).w0,
-        State::zeros(),
-        &spec(400, 200, 500),
-    )
-    .unwrap();
+    let (model, v) = model(Variant::Linearized, &p);
+    let s = lyapunov_spectrum(model, &v, &[0.0; 4], 0.0, &spec(400, 200, 500)).unwrap();
     let sum: f64 = s.exponents.iter().sum();
     assert!((sum - div).abs() < 1e-4 * div.abs(), "sum {sum} vs {div}");
     assert!(s.exponents.windows(2).all(|w| w[0] >= w[1]));
@@ -238,7 +232,6 @@ fn kaplan_yorke_by_definition(sorted: &[f64]) -> f64 {
 fn p1_exponents_equal_log_floquet_multipliers_over_the_period() {
     let p = params(&[("kp", 12000.0)]);
     let m = Maglev::new(Variant::Linearized, &p);
-    let w0 = Derived::new(&p).w0;
     let table = cos_table(400);
     let mut x = State::zeros();
     for _ in 0..1000 {
@@ -279,7 +272,8 @@ fn p1_exponents_equal_log_floquet_multipliers_over_the_period() {
         (lle - floquet[0]).abs() < 1e-3 * floquet[0].abs(),
         "{lle} vs {floquet:?}"
     );
-    let s = lyapunov_spectrum(&m, w0, State::zeros(), &spec(400, 1000, 2000)).unwrap();
+    let (model, v) = model(Variant::Linearized, &p);
+    let s = lyapunov_spectrum(model, &v, &[0.0; 4], 0.0, &spec(400, 1000, 2000)).unwrap();
     let e = s.exponents;
     for (got, want) in e.iter().zip(&floquet) {
         assert!(
@@ -334,10 +328,9 @@ fn chaotic_points_are_positive_and_kp_7640_is_period_two() {
 #[test]
 fn divergent_and_rail_touching_instances_report_their_status() {
     let p = params(&[("kp", 3000.0)]);
-    let m = Maglev::new(Variant::Linearized, &p);
-    let w0 = Derived::new(&p).w0;
+    let (m, v) = model(Variant::Linearized, &p);
     let sp = spec(400, 100, 100);
-    let r = largest_lyapunov(&m, w0, State::zeros(), &sp).unwrap();
+    let r = largest_lyapunov(m, &v, &[0.0; 4], 0.0, &sp).unwrap();
     assert!(
         matches!(
             r,
@@ -349,12 +342,12 @@ fn divergent_and_rail_touching_instances_report_their_status() {
         "{r:?}"
     );
     assert_eq!(r.class(), Class::Diverged);
-    let e = lyapunov_spectrum(&m, w0, State::zeros(), &sp).unwrap_err();
+    let e = lyapunov_spectrum(m, &v, &[0.0; 4], 0.0, &sp).unwrap_err();
     assert!(matches!(e, maglev_bif::Error::Trajectory { .. }), "{e:?}");
 
     let p = params(&[("F0", 2e5)]);
-    let m = Maglev::new(Variant::Full, &p);
-    let r = largest_lyapunov(&m, w0, State::zeros(), &sp).unwrap();
+    let (m, v) = model(Variant::Full, &p);
+    let r = largest_lyapunov(m, &v, &[0.0; 4], 0.0, &sp).unwrap();
     assert_eq!(r.class(), Class::Contact, "{r:?}");
 }
 

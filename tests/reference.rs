@@ -34,18 +34,24 @@ fn assert_rounds_to(got: &State, want: [f64; 4], unit: f64) {
     }
 }
 
+/// The period of stroboscopic states by `detect_period` (tolerance 1e-5, up to 16).
+fn period_of(s: &[State]) -> Option<usize> {
+    let flat: Vec<f64> = s.iter().flat_map(|x| x.iter().copied()).collect();
+    detect_period(&flat, 4, 1e-5, 16)
+}
+
 /// Oracle: MODEL.md §7.9 (RK4 h = T/400 checked against adaptive 8th order there), to its
 /// printed precision.
 #[test]
 fn stroboscopic_fixed_points_match_model_md() {
     let s = strobe(9000.0, 1.1e7, -0.9);
-    assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
+    assert_eq!(period_of(&s), Some(1));
     assert_rounds_to(&s[63], [16.8263, 2.9437, -18.5548, -0.4555], 1e-4);
     let s = strobe(12000.0, 1.1e7, -0.9);
-    assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
+    assert_eq!(period_of(&s), Some(1));
     assert_rounds_to(&s[63], [9.2533, 0.7634, -9.6425, 0.5834], 1e-4);
     let s = strobe(7600.0, 2e6, -0.9);
-    assert_eq!(detect_period(&s, 1e-5, 16), Some(1));
+    assert_eq!(period_of(&s), Some(1));
     assert_rounds_to(&s[63], [6.23960, 1.90904, -6.44781, -1.06082], 1e-5);
 }
 
@@ -54,7 +60,7 @@ fn stroboscopic_fixed_points_match_model_md() {
 #[test]
 fn period_two_alternation_at_kp_7640() {
     let s = strobe(7640.0, 1.1e7, -0.9);
-    assert_eq!(detect_period(&s, 1e-5, 16), Some(2));
+    assert_eq!(period_of(&s), Some(2));
     let (hi, lo) = if s[63][0] > s[62][0] {
         (s[63][0], s[62][0])
     } else {

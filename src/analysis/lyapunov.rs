@@ -1,16 +1,17 @@
-//! Largest Lyapunov exponent of one instance by the tangent method, with period detection and
-//! classification (CPU, f64).
+//! Largest Lyapunov exponent of one instance of any model by the tangent method
+//! ([`tangent`]), with period detection and classification (CPU, f64).
 //!
-//! The tangent vectors are integrated beside the state by RK4 applied to the combined system
-//! (x' = f(x, tau), Y' = J(x, tau) Y), with the Jacobian evaluated at the same RK stages as
-//! the state. The tangent propagator is then the exact derivative of the discrete RK4
-//! period map of [`advance_period`](crate::analysis::orbit::advance_period). Forcing values
-//! come from the same table as the orbit kernel, so the state part is bit for bit the orbit
-//! of [`strobe_samples`](crate::analysis::orbit::strobe_samples).
+//! The forcing comes from the same table as the orbit and Lyapunov kernels, so the state
+//! part is bit for bit the orbit of `analysis::orbit::model_periods`, and the GPU kernel
+//! (`shaders/lyapunov.wgsl`) is the twin of [`largest_lyapunov`].
 
-use crate::analysis::orbit::{cos_table, step_cosines, Strobe};
+use crate::analysis::orbit::{sample_period, trig_table, Strobe};
 use crate::analysis::period::detect_period;
-use crate::model::{check_range, Excitation, Maglev, State, Stop};
+use crate::analysis::tangent::{self, Lost, Schedule};
+use crate::error::Error;
+use crate::model::{
+    check_range, Evaluator, Excitation, Maglev, Model, State, Stop, STATUS_DIVERGED,
+};
 use crate::Result;
 use nalgebra::SMatrix;
 
@@ -135,78 +136,155 @@ impl Lyapunov {
     }
 }
 
-/// Largest Lyapunov exponent of the orbit from `s0` at tau = 0 under the sinusoidal force,
-/// in 1/tau and in 1/s (`w0` = `Derived::w0`, 1/s), with its period and class.
+/// Largest Lyapunov exponent of `model` at parameter point `values` along the orbit from
+/// `x0` at time 0, in 1/(model time) and 1/s (times the model's time scale), with its
+/// period and class.
 ///
-/// Method: one tangent vector, started along u, integrated with the variational equations
-/// and renormalised every forcing period T; the exponent is the mean of the log-growths over
-/// the `spec.strobe.samples` periods after the transient, divided by T. The stroboscopic
-/// samples of the same window give the period ([`detect_period`]). The answer depends on the
-/// step (`steps_per_period`) and, for chaotic orbits, strongly on the window length: chaotic
-/// exponents converge slowly (MODEL.md §7.4).
+/// Method: one tangent vector, started along the first state, integrated with the
+/// variational equations of the exact Jacobian ([`tangent`]) and renormalised after every
+/// sample: a forcing period of a forced model, `sample_interval` model time of an
+/// autonomous one (`orbit::sample_period`), in `spec.strobe.steps_per_period` RK4 steps.
+/// The exponent is the mean of the log-growths over the `spec.strobe.samples` samples after
+/// the transient, divided by their time; the samples of the same window give the period
+/// ([`detect_period`]). The answer depends on the step and, for chaotic orbits, strongly on
+/// the window length: chaotic exponents converge slowly (MODEL.md §7.4).
 ///
 /// # Errors
-/// [`Error::OutOfRange`](crate::Error::OutOfRange) for an invalid `spec` or `w0`. A diverging
-/// or rail-touching orbit is not an error: it gives [`Lyapunov::Stopped`].
+/// [`Error::OutOfRange`](crate::Error::OutOfRange) for an invalid `spec` or parameter
+/// value, [`Error::Invalid`](crate::Error::Invalid) for `x0` of the wrong length or a bad
+/// sampling period. An orbit that meets a stop condition is not an error: it gives
+/// [`Lyapunov::Stopped`].
 ///
 /// # References
 /// Benettin, Galgani, Giorgilli, Strelcyn, Meccanica 15, 9 (1980).
-pub fn largest_lyapunov(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<Lyapunov> {
-    largest_lyapunov_every(m, w0, s0, spec, 1)
+pub fn largest_lyapunov(
+    model: &Model,
+    values: &[f64],
+    x0: &[f64],
+    sample_interval: f64,
+    spec: &LyapunovSpec,
+) -> Result<Lyapunov> {
+    Ok(lyapunov_and_samples(model, values, x0, sample_interval, spec, 1)?.0)
 }
 
-/// [`largest_lyapunov`] with the tangent renormalised only every `interval` periods (and at
-/// the ends of the transient and of the window) instead of every period. In exact arithmetic
-/// the log-growth over the window does not depend on where it is cut, so neither does the
-/// exponent: a check on the renormalisation bookkeeping. `interval = 1` is
-/// [`largest_lyapunov`]; long intervals risk overflowing the tangent (reported as diverged).
+/// [`largest_lyapunov`] with the tangent renormalised only every `interval` samples (and at
+/// the ends of the transient and of the window) instead of every sample. In exact
+/// arithmetic the log-growth over the window does not depend on where it is cut, so neither
+/// does the exponent: a check on the renormalisation bookkeeping. Long intervals risk
+/// overflowing the tangent (reported as diverged).
 ///
 /// # Errors
 /// As [`largest_lyapunov`]; [`Error::OutOfRange`](crate::Error::OutOfRange) naming
 /// `interval` outside 1..=1e6.
 pub fn largest_lyapunov_every(
-    m: &Maglev,
-    w0: f64,
-    s0: State,
+    model: &Model,
+    values: &[f64],
+    x0: &[f64],
+    sample_interval: f64,
     spec: &LyapunovSpec,
     interval: u32,
 ) -> Result<Lyapunov> {
     check_range("interval", interval as f64, 1.0, 1e6)?;
-    Ok(lyapunov_and_samples(m, w0, s0, spec, interval)?.0)
+    Ok(lyapunov_and_samples(model, values, x0, sample_interval, spec, interval)?.0)
 }
 
-/// [`largest_lyapunov`] together with the stroboscopic samples of the averaging window
-/// (empty for a stopped orbit), e.g. to tell coexisting attractors apart.
+/// [`largest_lyapunov`] together with the samples of the averaging window, `n_states`
+/// values each (empty for a stopped orbit), e.g. to tell coexisting attractors apart.
 ///
 /// # Errors
 /// As [`largest_lyapunov`].
 pub fn largest_lyapunov_samples(
-    m: &Maglev,
-    w0: f64,
-    s0: State,
+    model: &Model,
+    values: &[f64],
+    x0: &[f64],
+    sample_interval: f64,
     spec: &LyapunovSpec,
-) -> Result<(Lyapunov, Vec<State>)> {
-    lyapunov_and_samples(m, w0, s0, spec, 1)
+) -> Result<(Lyapunov, Vec<f64>)> {
+    lyapunov_and_samples(model, values, x0, sample_interval, spec, 1)
 }
 
-/// [`largest_lyapunov_samples`] renormalising every `interval` periods.
+/// The checked evaluator, the sampling period and the forcing table of a tangent run of `model` at
+/// `values` from `x0` under `spec` (shared with the spectrum).
+pub(crate) fn prepare<'m>(
+    model: &'m Model,
+    values: &[f64],
+    x0: &[f64],
+    sample_interval: f64,
+    spec: &LyapunovSpec,
+) -> Result<(Evaluator<'m>, f64, Vec<[f64; 2]>)> {
+    spec.validate()?;
+    model.check(values)?;
+    if x0.len() != model.n_states() {
+        return Err(Error::invalid(
+            "initial state",
+            format!(
+                "model {} has {} states, got {} values",
+                model.name(),
+                model.n_states(),
+                x0.len()
+            ),
+        ));
+    }
+    let ev = model.evaluator(values);
+    let period = sample_period(&ev, sample_interval)?;
+    let table = trig_table(spec.strobe.steps_per_period, model.is_forced());
+    Ok((ev, period, table))
+}
+
+/// The schedule of `spec`'s window (samples `period` model time apart) with
+/// renormalisation every `interval` samples.
+pub(crate) fn schedule<'t>(
+    spec: &LyapunovSpec,
+    period: f64,
+    table: &'t [[f64; 2]],
+    interval: u32,
+) -> Schedule<'t> {
+    let s = &spec.strobe;
+    Schedule {
+        h: period / s.steps_per_period as f64,
+        table,
+        transient: s.transient_periods as u64,
+        samples: s.samples as u64,
+        renorm: interval as u64 * s.steps_per_period as u64,
+    }
+}
+
+/// The stop of a lost run, as the classes name it: every event of a model is `Contact`
+/// (the maglev models' one event), a lost tangent is a divergence.
+pub(crate) fn stop_of(lost: Lost) -> (Stop, f64) {
+    match lost {
+        Lost::Stopped {
+            code: STATUS_DIVERGED,
+            t,
+        }
+        | Lost::Tangent { t } => (Stop::Diverged, t),
+        Lost::Stopped { t, .. } => (Stop::Contact, t),
+    }
+}
+
+/// [`largest_lyapunov_samples`] renormalising every `interval` samples.
 fn lyapunov_and_samples(
-    m: &Maglev,
-    w0: f64,
-    s0: State,
+    model: &Model,
+    values: &[f64],
+    x0: &[f64],
+    sample_interval: f64,
     spec: &LyapunovSpec,
     interval: u32,
-) -> Result<(Lyapunov, Vec<State>)> {
-    spec.validate()?;
-    check_range("w0", w0, f64::MIN_POSITIVE, f64::MAX)?;
-    Ok(match tangent_run::<1>(m, s0, &spec.strobe, interval) {
-        Err((stop, t)) => (Lyapunov::Stopped { stop, t }, vec![]),
+) -> Result<(Lyapunov, Vec<f64>)> {
+    let (mut ev, period, table) = prepare(model, values, x0, sample_interval, spec)?;
+    let plan = schedule(spec, period, &table, interval);
+    Ok(match tangent::run(&mut ev, x0, 1, &plan, true) {
+        Err(lost) => {
+            let (stop, t) = stop_of(lost);
+            (Lyapunov::Stopped { stop, t }, vec![])
+        }
         Ok(run) => {
-            let lle = run.exponents[0];
-            let period = detect_period(&run.samples, spec.period_tol, spec.max_period);
+            let lle = run.logs[0] / (spec.strobe.samples as f64 * period);
+            let n = model.n_states();
+            let period = detect_period(&run.samples, n, spec.period_tol, spec.max_period);
             let result = LyapunovResult {
                 lle,
-                lle_per_s: lle * w0,
+                lle_per_s: lle * ev.time_scale(),
                 period,
                 class: Class::of(period, lle, spec.dead_band),
             };
@@ -215,7 +293,9 @@ fn lyapunov_and_samples(
     })
 }
 
-/// State and `C` tangent vectors after one RK4 step of size `h` under the table forcing
+/// The hand-written maglev model's state and `C` tangent vectors after one RK4 step (what
+/// `analysis::floquet` still uses until it runs on [`tangent::Tangent`]) of size `h` under the
+/// table forcing
 /// `cosines` (start, middle, end of the step). The state part is exactly
 /// [`rk4_step_table`](crate::integrate::rk4_step_table); the tangent part is RK4 on
 /// Y' = J Y with J taken at the same stage states.
@@ -247,122 +327,9 @@ pub fn rk4_step_tangent<const C: usize>(
     )
 }
 
-/// Exponents (1/tau, in the order of the tangent columns) and stroboscopic samples of one
-/// tangent run.
-pub(crate) struct TangentRun<const C: usize> {
-    pub exponents: [f64; C],
-    pub samples: Vec<State>,
-}
-
-/// Integrates the orbit from `s0` with `C` tangent vectors (started as the first `C` unit
-/// vectors), re-orthonormalised by modified Gram-Schmidt at the end of every `interval`-th
-/// period and at the ends of the transient and of the window, and averages the log of the
-/// diagonal of R over the kept periods. `Err((stop, t))` at the first step that diverges or
-/// touches the rail, or when a tangent norm is not finite.
-pub(crate) fn tangent_run<const C: usize>(
-    m: &Maglev,
-    s0: State,
-    strobe: &Strobe,
-    interval: u32,
-) -> Result<TangentRun<C>, (Stop, f64)> {
-    let table = cos_table(strobe.steps_per_period);
-    let n = strobe.steps_per_period as usize;
-    let period = m.c.period();
-    let h = period / n as f64;
-    let mut s = s0;
-    let mut y = SMatrix::<f64, 4, C>::identity();
-    let mut sums = [0.0; C];
-    let mut samples = Vec::with_capacity(strobe.samples as usize);
-    let total = strobe.transient_periods + strobe.samples;
-    for p in 0..total {
-        for k in 0..n {
-            (s, y) = rk4_step_tangent(m, &s, &y, h, step_cosines(&table, k));
-            if let Some(stop) = m.stop(&s, 0.0) {
-                return Err((stop, p as f64 * period + (k + 1) as f64 * h));
-            }
-        }
-        let end = p + 1;
-        if end % interval == 0 || end == strobe.transient_periods || end == total {
-            let logs = orthonormalise(&mut y);
-            if logs.iter().any(|l| !l.is_finite()) {
-                // The tangent overflowed (or collapsed) while the state stayed in bounds, e.g.
-                // a near-contact gap in the full model: no finite exponent, call it diverged.
-                return Err((Stop::Diverged, end as f64 * period));
-            }
-            if p >= strobe.transient_periods {
-                for (sum, l) in sums.iter_mut().zip(logs) {
-                    *sum += l;
-                }
-            }
-        }
-        if p >= strobe.transient_periods {
-            samples.push(s);
-        }
-    }
-    let span = strobe.samples as f64 * period;
-    Ok(TangentRun {
-        exponents: sums.map(|x| x / span),
-        samples,
-    })
-}
-
-/// Modified Gram-Schmidt on the columns of `y` in place; returns log |R_jj| per column.
-fn orthonormalise<const C: usize>(y: &mut SMatrix<f64, 4, C>) -> [f64; C] {
-    std::array::from_fn(|j| {
-        for i in 0..j {
-            let qi = y.column(i).clone_owned();
-            let r = qi.dot(&y.column(j));
-            y.column_mut(j).axpy(-r, &qi, 1.0);
-        }
-        let norm = y.column(j).norm();
-        y.column_mut(j).unscale_mut(norm);
-        norm.ln()
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrate::rk4_step_table;
-    use crate::model::{Params, Variant};
-
-    /// Oracle: the orbit kernel `rk4_step_table` (state part, bit for bit) and central
-    /// differences of it (tangent part, the derivative of the discrete step).
-    #[test]
-    fn tangent_step_is_the_derivative_of_the_orbit_step() {
-        for variant in [Variant::Linearized, Variant::Full] {
-            let mut p = Params::default();
-            p.set("F0", 1e5, "F0").unwrap();
-            let m = Maglev::new(variant, &p);
-            let s = State::new(0.3, -1.2, 2.5, 0.7);
-            let c = [0.9, 0.7, 0.4];
-            let h = 0.01;
-            let (s1, y1) = rk4_step_tangent::<4>(&m, &s, &SMatrix::identity(), h, c);
-            assert_eq!(s1, rk4_step_table(&m, &s, h, c));
-            for k in 0..4 {
-                let d = 1e-5;
-                let (mut sp, mut sm) = (s, s);
-                sp[k] += d;
-                sm[k] -= d;
-                let fd =
-                    (rk4_step_table(&m, &sp, h, c) - rk4_step_table(&m, &sm, h, c)) / (2.0 * d);
-                let err = (fd - y1.column(k)).amax();
-                assert!(err < 1e-6, "{variant:?} column {k}: {err}");
-            }
-        }
-    }
-
-    /// Oracle: orthonormality of the result and |det| preserved (product of the R diagonal).
-    #[test]
-    fn gram_schmidt_gives_orthonormal_columns_and_the_volume() {
-        let mut y = nalgebra::Matrix4::<f64>::new(
-            2.0, 1.0, 0.0, 0.3, 0.5, 3.0, 1.0, 0.0, 0.0, 0.2, 1.5, 1.0, 1.0, 0.0, 0.1, 0.7,
-        );
-        let det = y.determinant().abs();
-        let logs = orthonormalise(&mut y);
-        assert!((y.transpose() * y - nalgebra::Matrix4::identity()).amax() < 1e-14);
-        assert!((logs.iter().sum::<f64>() - det.ln()).abs() < 1e-13);
-    }
 
     /// Oracle: the field names in the error.
     #[test]
@@ -409,7 +376,15 @@ mod tests {
             }),
             "dead_band"
         );
-        let m = Maglev::new(Variant::Linearized, &Params::default());
-        assert!(largest_lyapunov(&m, 0.0, State::zeros(), &ok).is_err());
+        let m = crate::model::Variant::Linearized.model();
+        let e = largest_lyapunov(m, &m.defaults(), &[0.0; 3], 0.0, &ok).unwrap_err();
+        assert!(e.to_string().contains("initial state"), "{e}");
+        let mut v = m.defaults();
+        v[m.param_index("kp").unwrap()] = -1.0;
+        let e = largest_lyapunov(m, &v, &[0.0; 4], 0.0, &ok).unwrap_err();
+        assert!(e.to_string().contains("params.kp"), "{e}");
+        let lorenz = crate::model::bundled("lorenz").unwrap();
+        let e = largest_lyapunov(&lorenz, &lorenz.defaults(), &[1.0; 3], 0.0, &ok).unwrap_err();
+        assert!(e.to_string().contains("sample_interval"), "{e}");
     }
 }

@@ -14,4 +14,5 @@ pub mod orbit;
 pub mod period;
 pub mod spectrum;
 pub mod stability;
+pub mod tangent;
 pub mod trig;

@@ -1,16 +1,15 @@
-//! The Lyapunov spectrum of any model (CPU, f64): all n exponents by the tangent method
-//! with the model's exact Jacobian, re-orthonormalised by modified Gram-Schmidt (QR).
+//! The Lyapunov spectrum of any model over a chosen averaging (CPU, f64): all n exponents
+//! by the tangent method ([`tangent`]) with the model's exact Jacobian.
 //!
 //! Forced models are averaged over whole forcing periods, autonomous ones over model time;
 //! both are re-orthonormalised every [`RENORM_STEPS`] steps, so that stiff models (the
-//! forced van der Pol oscillator) do not lose the contracting directions to rounding. The state and the n
-//! tangent vectors advance together by RK4 on (x' = f(t, x), Y' = J(t, x) Y), with J taken
-//! at the same stage states as f, so the tangent map is the exact derivative of the RK4 step.
+//! forced van der Pol oscillator) do not lose the contracting directions to rounding.
 
+use super::orbit::trig_table;
 use super::spectrum::kaplan_yorke;
+use super::tangent::{self, Schedule};
 use crate::error::{Error, Result};
 use crate::model::{check_range, Evaluator, Model};
-use nalgebra::DMatrix;
 
 /// Steps between re-orthonormalisations.
 pub const RENORM_STEPS: u64 = 10;
@@ -104,70 +103,6 @@ pub struct ModelSpectrum {
     pub averaged_time: f64,
 }
 
-/// One RK4 step of the state `x` and the tangent matrix `y` (n x n) at time `t`, through
-/// `ev`'s right-hand side and exact Jacobian: stage s at t + c_s h from x + c_s h k_(s-1)
-/// (c = 0, 1/2, 1/2, 1), weights 1, 2, 2, 1 over 6.
-fn step(ev: &mut Evaluator, t: f64, x: &mut [f64], y: &mut DMatrix<f64>, h: f64, w: &mut Work) {
-    let n = x.len();
-    w.xs.copy_from_slice(x);
-    w.ys.copy_from(y);
-    w.sum_x.fill(0.0);
-    w.sum_y.fill(0.0);
-    for (s, (c, weight)) in [(0.0, 1.0), (0.5, 2.0), (0.5, 2.0), (1.0, 1.0)]
-        .into_iter()
-        .enumerate()
-    {
-        let a = c * h;
-        if s > 0 {
-            for ((xs, xj), kj) in w.xs.iter_mut().zip(x.iter()).zip(&w.k) {
-                *xs = xj + kj * a;
-            }
-            w.ys.copy_from(y);
-            w.ys.zip_apply(&w.l, |o, l| *o += l * a);
-        }
-        ev.deriv(t + a, &w.xs, &mut w.k);
-        ev.jacobian(t + a, &w.xs, &mut w.jac);
-        for (k, v) in w.jac.iter().enumerate() {
-            w.jm[(k / n, k % n)] = *v;
-        }
-        w.jm.mul_to(&w.ys, &mut w.l);
-        for (sx, kj) in w.sum_x.iter_mut().zip(&w.k) {
-            *sx += weight * kj;
-        }
-        w.sum_y.zip_apply(&w.l, |o, l| *o += l * weight);
-    }
-    for (xj, sx) in x.iter_mut().zip(&w.sum_x) {
-        *xj += sx * (h / 6.0);
-    }
-    y.zip_apply(&w.sum_y, |o, d| *o += d * (h / 6.0));
-}
-
-/// Stage buffers of [`step`] (allocated once per run).
-struct Work {
-    xs: Vec<f64>,
-    k: Vec<f64>,
-    sum_x: Vec<f64>,
-    jac: Vec<f64>,
-    jm: DMatrix<f64>,
-    ys: DMatrix<f64>,
-    l: DMatrix<f64>,
-    sum_y: DMatrix<f64>,
-}
-
-/// Modified Gram-Schmidt on the columns of `y` in place; log |R_jj| into `logs`.
-fn orthonormalise(y: &mut DMatrix<f64>, logs: &mut [f64]) {
-    for (j, log) in logs.iter_mut().enumerate() {
-        for i in 0..j {
-            let r = y.column(i).dot(&y.column(j));
-            let qi = y.column(i).clone_owned();
-            y.column_mut(j).axpy(-r, &qi, 1.0);
-        }
-        let norm = y.column(j).norm();
-        y.column_mut(j).unscale_mut(norm);
-        *log = norm.ln();
-    }
-}
-
 /// All Lyapunov exponents of `model` at `values` along the orbit from `x0` at t = 0.
 ///
 /// # Errors
@@ -197,48 +132,25 @@ pub fn model_spectrum(
     }
     let mut ev = model.evaluator(values);
     let (h, transient, kept, renorm) = avg.steps(&ev)?;
-    let mut x = x0.to_vec();
-    let mut y = DMatrix::<f64>::identity(n, n);
-    let mut w = Work {
-        xs: vec![0.0; n],
-        k: vec![0.0; n],
-        sum_x: vec![0.0; n],
-        jac: vec![0.0; n * n],
-        jm: DMatrix::zeros(n, n),
-        ys: DMatrix::zeros(n, n),
-        l: DMatrix::zeros(n, n),
-        sum_y: DMatrix::zeros(n, n),
+    let table = match avg {
+        Averaging::Periods {
+            steps_per_period, ..
+        } => trig_table(*steps_per_period, true),
+        Averaging::Time { .. } => trig_table(1, false),
     };
-    let (mut sums, mut logs) = (vec![0.0; n], vec![0.0; n]);
-    let total = transient + kept;
-    for k in 0..total {
-        let t = k as f64 * h;
-        step(&mut ev, t, &mut x, &mut y, h, &mut w);
-        let end = k + 1;
-        if let Some(code) = ev.stop(end as f64 * h, &x) {
-            return Err(Error::Trajectory {
-                what: model.status_name(code).to_string(),
-                t: end as f64 * h / ev.time_scale(),
-                hint: "the spectrum needs a bounded orbit: change the parameters or the start"
-                    .into(),
-            });
-        }
-        if end % renorm == 0 || end == transient || end == total {
-            orthonormalise(&mut y, &mut logs);
-            if logs.iter().any(|l| !l.is_finite()) {
-                return Err(Error::Trajectory {
-                    what: "has a tangent that over- or underflowed".into(),
-                    t: end as f64 * h / ev.time_scale(),
-                    hint: "shorten the step (--steps-per-period, --dt)".into(),
-                });
-            }
-            if end > transient {
-                sums.iter_mut().zip(&logs).for_each(|(s, l)| *s += l);
-            }
-        }
-    }
+    let per = (table.len() / 2) as u64;
+    let plan = Schedule {
+        h,
+        table: &table,
+        transient: transient / per,
+        samples: kept / per,
+        renorm,
+    };
+    let hint = "the spectrum needs a bounded orbit: change the parameters or the start";
+    let run = tangent::run(&mut ev, x0, n, &plan, false)
+        .map_err(|lost| lost.error(model, ev.time_scale(), hint))?;
     let span = kept as f64 * h;
-    let mut exponents: Vec<f64> = sums.iter().map(|s| s / span).collect();
+    let mut exponents: Vec<f64> = run.logs.iter().map(|s| s / span).collect();
     exponents.sort_by(|a, b| b.total_cmp(a));
     let ts = ev.time_scale();
     Ok(ModelSpectrum {

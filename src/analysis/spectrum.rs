@@ -1,64 +1,75 @@
-//! Full Lyapunov spectrum of one instance (four tangent vectors, QR every period) and its
-//! Kaplan-Yorke dimension, on the CPU.
+//! Full Lyapunov spectrum of one instance of any model (n tangent vectors, QR every
+//! sample) with its period, class and Kaplan-Yorke dimension, on the CPU.
 
-use crate::analysis::lyapunov::{tangent_run, Class, LyapunovSpec};
+use crate::analysis::lyapunov::{prepare, schedule, Class, LyapunovSpec};
 use crate::analysis::period::detect_period;
-use crate::model::{check_range, Maglev, State, Stop};
-use crate::{Error, Result};
+use crate::analysis::tangent;
+use crate::model::Model;
+use crate::Result;
 
-/// The four Lyapunov exponents of one bounded orbit, its period and dimension.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+/// The n Lyapunov exponents of one bounded orbit, its period and dimension.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Spectrum {
-    /// Exponents in 1/tau, largest first.
-    pub exponents: [f64; 4],
+    /// Exponents in 1/(model time), largest first.
+    pub exponents: Vec<f64>,
     /// The same in 1/s.
-    pub per_s: [f64; 4],
-    /// Stroboscopic period in the averaging window, if any up to `max_period`.
+    pub per_s: Vec<f64>,
+    /// Period in samples (forcing periods) in the averaging window, if any up to
+    /// `max_period`.
     pub period: Option<usize>,
-    /// Kaplan-Yorke dimension of the attractor of the stroboscopic map (the attractor of the
-    /// flow in the extended phase space (state, forcing phase) has one dimension more).
+    /// Kaplan-Yorke dimension of the attractor of the stroboscopic map of a forced model (the
+    /// attractor of the flow in the extended phase space (state, forcing phase) has one
+    /// dimension more), of the flow of an autonomous one.
     pub kaplan_yorke: f64,
     /// Classification from `period` and the largest exponent.
     pub class: Class,
 }
 
-/// All four Lyapunov exponents of the orbit from `s0` at tau = 0, in 1/tau and 1/s
-/// (`w0` = `Derived::w0`), with the period, the class and the Kaplan-Yorke dimension.
+/// All Lyapunov exponents of `model` at `values` along the orbit from `x0` at time 0, in
+/// 1/(model time) and 1/s, with the period, the class and the Kaplan-Yorke dimension;
+/// `sample_interval` is the model time between samples of an autonomous model (a forced one
+/// samples once per forcing period).
 ///
-/// Method: four tangent vectors (started as the identity) integrated with the variational
-/// equations, re-orthonormalised by modified Gram-Schmidt (QR) every forcing period; each
-/// exponent is the mean log of its R diagonal entry over the `spec.strobe.samples` periods
-/// after the transient, divided by the period. Their sum is the mean divergence of the field.
+/// Method: n tangent vectors (started as the identity) integrated with the variational
+/// equations of the exact Jacobian ([`tangent`]), re-orthonormalised by modified
+/// Gram-Schmidt (QR) after every sample; each exponent is the mean log of its R diagonal
+/// entry over the `spec.strobe.samples` samples after the transient, divided by their time.
+/// Their sum is the mean divergence of the field.
 ///
 /// # Errors
-/// [`Error::OutOfRange`] for an invalid `spec` or `w0`; [`Error::Trajectory`] when the orbit
-/// diverges or touches the rail (no spectrum exists then).
+/// As [`largest_lyapunov`](crate::analysis::lyapunov::largest_lyapunov) for the inputs;
+/// [`Error::Trajectory`](crate::Error::Trajectory) when the orbit meets a stop condition
+/// (no spectrum exists then).
 ///
 /// # References
 /// Benettin, Galgani, Giorgilli, Strelcyn, Meccanica 15, 9 and 21 (1980);
 /// Kaplan and Yorke, Lecture Notes in Mathematics 730, 204 (1979).
-pub fn lyapunov_spectrum(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<Spectrum> {
-    spec.validate()?;
-    check_range("w0", w0, f64::MIN_POSITIVE, f64::MAX)?;
-    let run = tangent_run::<4>(m, s0, &spec.strobe, 1).map_err(|(stop, t)| Error::Trajectory {
-        what: match stop {
-            Stop::Diverged => "diverged",
-            Stop::Contact => "touched the rail",
-        }
-        .to_string(),
-        t: t / w0,
-        hint: "the spectrum needs a bounded orbit: lower F0 or pick a stable parameter point"
-            .to_string(),
+pub fn lyapunov_spectrum(
+    model: &Model,
+    values: &[f64],
+    x0: &[f64],
+    sample_interval: f64,
+    spec: &LyapunovSpec,
+) -> Result<Spectrum> {
+    let (mut ev, period, table) = prepare(model, values, x0, sample_interval, spec)?;
+    let n = model.n_states();
+    let plan = schedule(spec, period, &table, 1);
+    let run = tangent::run(&mut ev, x0, n, &plan, true).map_err(|lost| {
+        let hint = "the spectrum needs a bounded orbit: lower the forcing or pick a stable \
+                    parameter point";
+        lost.error(model, ev.time_scale(), hint)
     })?;
-    let mut exponents = run.exponents;
+    let span = spec.strobe.samples as f64 * period;
+    let mut exponents: Vec<f64> = run.logs.iter().map(|l| l / span).collect();
     exponents.sort_by(|a, b| b.total_cmp(a));
-    let period = detect_period(&run.samples, spec.period_tol, spec.max_period);
+    let period = detect_period(&run.samples, n, spec.period_tol, spec.max_period);
+    let ts = ev.time_scale();
     Ok(Spectrum {
-        exponents,
-        per_s: exponents.map(|l| l * w0),
+        per_s: exponents.iter().map(|l| l * ts).collect(),
         period,
         kaplan_yorke: kaplan_yorke(&exponents),
         class: Class::of(period, exponents[0], spec.dead_band),
+        exponents,
     })
 }
 

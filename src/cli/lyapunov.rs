@@ -8,7 +8,7 @@ use crate::analysis::orbit::Strobe;
 use crate::analysis::period::MAX_PERIOD;
 use crate::analysis::spectrum::{lyapunov_spectrum, Spectrum};
 use crate::error::Result;
-use crate::model::{self, check_range, Derived, Maglev, Model, State, Variant};
+use crate::model::{self, check_range, Model, Variant};
 use crate::scene::{check_model, params_from_assignments};
 
 /// The maglev magnet model that `--model` names, if it names one (`linearized`, `full`,
@@ -107,8 +107,8 @@ pub fn run(args: &LyapunovArgs) -> Result<()> {
         period_tol: 1e-5,
         dead_band: 1e-3,
     };
-    let m = Maglev::new(variant, &params);
-    let s = lyapunov_spectrum(&m, Derived::new(&params).w0, State::zeros(), &spec)?;
+    let m = variant.model();
+    let s = lyapunov_spectrum(m, &params.values_for(m), &[0.0; 4], 0.0, &spec)?;
     let undetermined = undetermined(&s, args.periods);
     if args.json {
         let (class, kaplan_yorke) = match &undetermined {
@@ -151,7 +151,7 @@ fn undetermined(s: &Spectrum, periods: u32) -> Option<String> {
 /// The report as text.
 fn text(s: &Spectrum, variant: Variant, spec: &LyapunovSpec, undetermined: Option<&str>) -> String {
     let st = &spec.strobe;
-    let row = |v: &[f64; 4]| {
+    let row = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:>+12.6}"))
             .collect::<Vec<_>>()

@@ -4,7 +4,9 @@
 //! register tape (no allocation per evaluation). The generated WGSL is cached per precision.
 
 use super::check_range;
-use super::compile::{Slots, G_DERIVED, G_EVENTS, G_INSTANCE, G_JACOBIAN, G_OBSERVABLES, G_RHS};
+use super::compile::{
+    Slots, G_DERIVED, G_EVENTS, G_INSTANCE, G_JACOBIAN, G_OBSERVABLES, G_RHS, G_RHS_JACOBIAN,
+};
 use super::definition::{Definition, EventDef, ExprDef, ParamDef, StateDef};
 use crate::error::{Error, Result};
 use crate::expr::wgsl::Float;
@@ -334,6 +336,25 @@ impl<'m> Evaluator<'m> {
     pub fn jacobian_table(&mut self, t: f64, x: &[f64], trig: [f64; 2], out: &mut [f64]) {
         self.load(t, x, trig);
         self.run(G_JACOBIAN, out);
+    }
+
+    /// dx/dt into `dx` and the exact Jacobian (row-major, as [`Evaluator::jacobian`]) into
+    /// `jac` from one run of their shared code, with the forcing's cos(w t), sin(w t) given.
+    #[inline]
+    pub fn deriv_jacobian_table(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        trig: [f64; 2],
+        dx: &mut [f64],
+        jac: &mut [f64],
+    ) {
+        self.load(t, x, trig);
+        self.model.tape.run(G_RHS_JACOBIAN, &mut self.regs);
+        let outputs = &self.model.tape.groups[G_RHS_JACOBIAN].outputs;
+        for (o, &r) in dx.iter_mut().chain(jac.iter_mut()).zip(outputs) {
+            *o = self.regs[r as usize];
+        }
     }
 
     /// Every observable at (t, x), in declaration order.

@@ -179,7 +179,11 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
             |x| long_section.push(*x),
         )?;
     }
-    let period = detect_period(&long_section, 1e-5, MAX_PERIOD);
+    let flat: Vec<f64> = long_section
+        .iter()
+        .flat_map(|x| x.iter().copied())
+        .collect();
+    let period = detect_period(&flat, 4, 1e-5, MAX_PERIOD);
     let period_text = match period {
         Some(p) => format!("period {p}"),
         None => format!("aperiodic (no period <= {MAX_PERIOD})"),

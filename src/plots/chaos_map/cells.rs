@@ -1,20 +1,21 @@
-//! Per-cell work of a chaos map: the largest exponent, period and class from every initial
-//! state of every cell, merged into one result per cell. [`compute_cells`] is the one entry
-//! point; a backend (the CPU's `largest_lyapunov_samples` or the GPU's `run_lyapunov`)
-//! reports one [`Instance`] per (cell, initial state) and [`merge`] turns them into
-//! [`CellResult`]s.
+//! Per-cell work of a chaos map of any model: the largest exponent, period and class from
+//! every initial state of every cell, merged into one result per cell.
+//! [`compute_model_cells`] is the one entry point; a backend (the CPU's
+//! `largest_lyapunov_samples` or the GPU's `run_model_lyapunov`) reports one [`Instance`]
+//! per (cell, initial state) and [`merge`] turns them into [`CellResult`]s. [`compute_cells`]
+//! is the same for a maglev scene's parameter sets.
 
 use crate::analysis::lyapunov::{largest_lyapunov_samples, Class, Lyapunov, LyapunovSpec};
 use crate::engine::{Engine, Precision};
 use crate::error::{Error, Result};
-use crate::gpu::{run_lyapunov, LyapunovRun};
-use crate::model::{Derived, Maglev, Params, State, Variant};
+use crate::gpu::{run_model_lyapunov, ModelCells};
+use crate::model::{Model, Params, State, Variant};
 use crate::plots::RunContext;
 use crate::sweep::Progress;
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
 
-/// What every cell computes; the same for every backend.
+/// What every cell of a maglev map computes; the same for every backend.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellJob {
     /// Magnet model.
@@ -28,23 +29,41 @@ pub struct CellJob {
     pub attractor_tol: f64,
 }
 
+/// What every cell of a map of any model computes; the same for every backend.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelJob<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// Initial states, `model.n_states()` values each, each started at time 0.
+    pub x0: &'a [f64],
+    /// Model time between two samples of an autonomous model (a forced one samples once
+    /// per forcing period).
+    pub sample_interval: f64,
+    /// Step, transient, averaging window, period search and dead band.
+    pub spec: &'a LyapunovSpec,
+    /// Two periodic attractors of equal period are the same when the bounding boxes of their
+    /// samples agree to `attractor_tol` times the attractor size.
+    pub attractor_tol: f64,
+}
+
 /// One initial state's outcome, as a backend reports it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Instance {
-    /// Largest exponent, 1/tau (NaN for a stopped instance).
+    /// Largest exponent, 1/(model time) (NaN for a stopped instance).
     pub lle: f64,
     /// Period / class, or the stop.
     pub class: Class,
-    /// Component-wise minimum of the stroboscopic samples of the averaging window.
-    pub lo: State,
+    /// Component-wise minimum of the samples of the averaging window.
+    pub lo: Vec<f64>,
     /// Component-wise maximum of the same samples.
-    pub hi: State,
+    pub hi: Vec<f64>,
 }
 
 /// Merged outcome of one cell.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CellResult {
-    /// Largest exponent over the bounded instances, 1/tau (NaN when none stayed bounded).
+    /// Largest exponent over the bounded instances, 1/(model time) (NaN when none stayed
+    /// bounded).
     pub lle: f64,
     /// The same in 1/s.
     pub lle_per_s: f64,
@@ -53,7 +72,7 @@ pub struct CellResult {
     pub class: Class,
     /// Distinct bounded attractors reached from the cell's initial states.
     pub attractors: usize,
-    /// Initial states whose orbit diverged or touched the rail.
+    /// Initial states whose orbit met a stop condition (diverged, touched the rail).
     pub escaped: usize,
 }
 
@@ -78,23 +97,57 @@ pub struct CellRun {
     pub precision_used: &'static str,
 }
 
-/// Computes every cell (`cells[i]` is the full parameter set of cell i) on `engine`.
-///
-/// The CPU path is f64, rayon over cells, with a progress bar when `ctx.progress` and
-/// `ctx.cancel` checked before every cell. The GPU path runs every instance in the engine's
-/// precision (`gpu::run_lyapunov`), with a progress bar over instance-steps and `ctx.cancel`
-/// checked between dispatches.
+/// [`compute_model_cells`] for a maglev map: `cells[i]` is the full parameter set of cell
+/// i, `job.model` the magnet model's file (`Variant::model`).
 ///
 /// # Errors
-/// [`Error::Interrupted`] when `ctx.cancel` is set; [`Error::OutOfRange`] for an invalid
-/// `job.spec` or, on the GPU, for what its kernel cannot do (the field named `plot.<field>`);
-/// GPU failures.
+/// As [`compute_model_cells`].
 pub fn compute_cells(
     cells: &[Params],
     job: &CellJob,
     engine: &Engine,
     ctx: &RunContext,
 ) -> Result<CellRun> {
+    let model = job.model.model();
+    let values: Vec<f64> = cells.iter().flat_map(|p| p.values_for(model)).collect();
+    let x0: Vec<f64> = job.x0.iter().flat_map(|s| s.iter().copied()).collect();
+    let job = ModelJob {
+        model,
+        x0: &x0,
+        sample_interval: 0.0,
+        spec: &job.spec,
+        attractor_tol: job.attractor_tol,
+    };
+    compute_model_cells(&values, &job, engine, ctx)
+}
+
+/// Computes every cell on `engine`: `cells` holds `job.model.n_params()` values per cell.
+///
+/// The CPU path is f64, rayon over cells, with a progress bar when `ctx.progress` and
+/// `ctx.cancel` checked before every cell. The GPU path runs every instance in the engine's
+/// precision (`gpu::run_model_lyapunov`), with a progress bar over instance-steps and
+/// `ctx.cancel` checked between dispatches.
+///
+/// # Errors
+/// [`Error::Interrupted`] when `ctx.cancel` is set; [`Error::Invalid`] without initial
+/// states; [`Error::OutOfRange`] for an invalid `job.spec` or parameter value or, on the
+/// GPU, for what its kernel cannot do (the field named `plot.<field>`); GPU failures.
+pub fn compute_model_cells(
+    cells: &[f64],
+    job: &ModelJob,
+    engine: &Engine,
+    ctx: &RunContext,
+) -> Result<CellRun> {
+    let (ns, np) = (job.model.n_states(), job.model.n_params());
+    if job.x0.is_empty() || job.x0.len() % ns != 0 {
+        return Err(Error::invalid(
+            "x0",
+            format!(
+                "give at least one initial state of {ns} values (model {})",
+                job.model.name()
+            ),
+        ));
+    }
     let (results, precision_used) = match engine {
         Engine::Cpu => (cpu_cells(cells, job, ctx)?, "f64"),
         Engine::Gpu {
@@ -102,27 +155,29 @@ pub fn compute_cells(
             precision,
             tuning,
         } => {
-            let run = LyapunovRun {
-                variant: job.model,
+            let run = ModelCells {
+                model: job.model,
                 cells,
-                x0: &job.x0,
-                spec: &job.spec,
+                x0: job.x0,
+                sample_interval: job.sample_interval,
+                spec: job.spec,
             };
             let progress = Progress {
                 visible: ctx.progress,
                 cancel: Some(ctx.cancel.clone()),
             };
-            let out = run_lyapunov(gpu, *precision, tuning, &run, &progress).map_err(in_plot)?;
-            let n = job.x0.len();
+            let out =
+                run_model_lyapunov(gpu, *precision, tuning, &run, &progress).map_err(in_plot)?;
+            let ics = job.x0.len() / ns;
             let results = cells
-                .iter()
-                .zip(out.chunks(n))
-                .map(|(p, inst)| {
+                .chunks(np.max(1))
+                .zip(out.chunks(ics))
+                .map(|(v, inst)| {
                     let instances: Vec<Instance> = inst
                         .iter()
-                        .map(|i| instance_of(i.lyapunov, i.lo, i.hi))
+                        .map(|i| instance_of(&i.lyapunov, i.lo.clone(), i.hi.clone()))
                         .collect();
-                    merge(&instances, Derived::new(p).w0, job.attractor_tol)
+                    merge(&instances, time_scale(job.model, v), job.attractor_tol)
                 })
                 .collect();
             let name = match precision {
@@ -137,6 +192,11 @@ pub fn compute_cells(
         backend_used: engine.describe(),
         precision_used,
     })
+}
+
+/// Model time units per second at parameter point `v`.
+fn time_scale(model: &Model, v: &[f64]) -> f64 {
+    model.evaluator(v).time_scale()
 }
 
 /// A field named in an error of the GPU kernel, as the scene calls it (`plot.<field>`).
@@ -156,55 +216,63 @@ fn in_plot(e: Error) -> Error {
 }
 
 /// The CPU backend: every instance by [`largest_lyapunov_samples`], cells in parallel.
-fn cpu_cells(cells: &[Params], job: &CellJob, ctx: &RunContext) -> Result<Vec<CellResult>> {
+fn cpu_cells(cells: &[f64], job: &ModelJob, ctx: &RunContext) -> Result<Vec<CellResult>> {
     job.spec.validate()?;
     let s = job.spec.strobe;
+    let (ns, np) = (job.model.n_states(), job.model.n_params());
+    let ics = job.x0.len() / ns;
     // The state and one tangent vector per initial state, as `budget::scene_cost` counts.
     let per_cell = 2
-        * job.x0.len() as u64
+        * ics as u64
         * s.steps_per_period as u64
         * (s.transient_periods as u64 + s.samples as u64);
     let progress = Progress {
         visible: ctx.progress,
         cancel: None,
     };
-    let bar = progress.bar(cells.len() as u64 * per_cell, "cpu chaos map");
+    let n_cells = cells.len() / np.max(1);
+    let bar = progress.bar(n_cells as u64 * per_cell, "cpu chaos map");
     let results = cells
-        .par_iter()
-        .map(|p| {
+        .par_chunks(np.max(1))
+        .map(|v| {
             if ctx.cancel.load(Ordering::SeqCst) {
                 return Err(Error::Interrupted);
             }
-            let m = Maglev::new(job.model, p);
-            let w0 = Derived::new(p).w0;
             let instances = job
                 .x0
-                .iter()
-                .map(|s0| cpu_instance(&m, w0, *s0, &job.spec))
+                .chunks(ns)
+                .map(|x0| cpu_instance(job, v, x0))
                 .collect::<Result<Vec<_>>>()?;
             bar.inc(per_cell);
-            Ok(merge(&instances, w0, job.attractor_tol))
+            Ok(merge(
+                &instances,
+                time_scale(job.model, v),
+                job.attractor_tol,
+            ))
         })
         .collect::<Result<Vec<_>>>();
     bar.finish_and_clear();
     results
 }
 
-/// One instance on the CPU: exponent, class and the box of its stroboscopic samples.
-fn cpu_instance(m: &Maglev, w0: f64, s0: State, spec: &LyapunovSpec) -> Result<Instance> {
-    let (run, samples) = largest_lyapunov_samples(m, w0, s0, spec)?;
-    let lo = samples
-        .iter()
-        .fold(State::repeat(f64::INFINITY), |a, s| a.inf(s));
-    let hi = samples
-        .iter()
-        .fold(State::repeat(f64::NEG_INFINITY), |a, s| a.sup(s));
-    Ok(instance_of(run, lo, hi))
+/// One instance on the CPU: exponent, class and the box of its window's samples.
+fn cpu_instance(job: &ModelJob, values: &[f64], x0: &[f64]) -> Result<Instance> {
+    let (model, ns) = (job.model, job.model.n_states());
+    let (run, samples) =
+        largest_lyapunov_samples(model, values, x0, job.sample_interval, job.spec)?;
+    let (mut lo, mut hi) = (vec![f64::INFINITY; ns], vec![f64::NEG_INFINITY; ns]);
+    for s in samples.chunks(ns) {
+        for (k, &x) in s.iter().enumerate() {
+            lo[k] = lo[k].min(x);
+            hi[k] = hi[k].max(x);
+        }
+    }
+    Ok(instance_of(&run, lo, hi))
 }
 
 /// An instance from its outcome and the box [lo, hi] of its window's samples.
-fn instance_of(run: Lyapunov, lo: State, hi: State) -> Instance {
-    match run {
+fn instance_of(run: &Lyapunov, lo: Vec<f64>, hi: Vec<f64>) -> Instance {
+    match *run {
         Lyapunov::Bounded(r) => Instance {
             lle: r.lle,
             class: r.class,
@@ -214,16 +282,17 @@ fn instance_of(run: Lyapunov, lo: State, hi: State) -> Instance {
         Lyapunov::Stopped { stop, .. } => Instance {
             lle: f64::NAN,
             class: Class::from(stop),
-            lo: State::zeros(),
-            hi: State::zeros(),
+            lo: vec![0.0; lo.len()],
+            hi: vec![0.0; hi.len()],
         },
     }
 }
 
-/// Merges the instances of one cell (`w0` in 1/s converts the exponent): the largest
+/// Merges the instances of one cell (`time_scale`, model time units per second, converts
+/// the exponent): the largest
 /// exponent over the bounded ones, its class, the number of distinct bounded attractors
 /// ([`same_attractor`]) and the number of escaped instances.
-pub fn merge(instances: &[Instance], w0: f64, attractor_tol: f64) -> CellResult {
+pub fn merge(instances: &[Instance], time_scale: f64, attractor_tol: f64) -> CellResult {
     let stopped = |i: &Instance| matches!(i.class, Class::Diverged | Class::Contact);
     let bounded: Vec<&Instance> = instances.iter().filter(|i| !stopped(i)).collect();
     let mut distinct: Vec<&Instance> = vec![];
@@ -240,7 +309,7 @@ pub fn merge(instances: &[Instance], w0: f64, attractor_tol: f64) -> CellResult 
     };
     CellResult {
         lle,
-        lle_per_s: lle * w0,
+        lle_per_s: lle * time_scale,
         class,
         attractors: distinct.len(),
         escaped: instances.len() - bounded.len(),
@@ -257,15 +326,16 @@ pub fn same_attractor(a: &Instance, b: &Instance, tol: f64) -> bool {
     let periodic = |c: Class| matches!(c, Class::Period(_));
     match (periodic(a.class), periodic(b.class)) {
         (true, true) => {
-            let size =
-                a.lo.amax()
-                    .max(a.hi.amax())
-                    .max(b.lo.amax())
-                    .max(b.hi.amax());
+            let amax = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let size = amax(&a.lo)
+                .max(amax(&a.hi))
+                .max(amax(&b.lo))
+                .max(amax(&b.hi));
             let eps = tol * size.max(f64::MIN_POSITIVE);
-            a.class == b.class && (a.lo - b.lo).amax() <= eps && (a.hi - b.hi).amax() <= eps
+            let near = |x: &[f64], y: &[f64]| x.iter().zip(y).all(|(p, q)| (p - q).abs() <= eps);
+            a.class == b.class && near(&a.lo, &b.lo) && near(&a.hi, &b.hi)
         }
-        (false, false) => (0..4).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k]),
+        (false, false) => (0..a.lo.len()).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k]),
         _ => false,
     }
 }
@@ -278,8 +348,8 @@ mod tests {
         Instance {
             lle,
             class,
-            lo: State::repeat(lo),
-            hi: State::repeat(hi),
+            lo: vec![lo; 4],
+            hi: vec![hi; 4],
         }
     }
 
@@ -294,11 +364,11 @@ mod tests {
         let chaos2 = inst(0.05, Class::QuasiPeriodic, 30.0, 50.0);
         let far = inst(0.01, Class::Chaotic, 60.0, 70.0);
         let gone = inst(f64::NAN, Class::Diverged, 0.0, 0.0);
-        let r = merge(&[p2a, p2b, gone, p1], 2.0, 1e-3);
+        let r = merge(&[p2a.clone(), p2b, gone.clone(), p1], 2.0, 1e-3);
         assert_eq!((r.attractors, r.escaped), (2, 1));
         assert_eq!(r.class, Class::Period(1));
         assert_eq!(r.lle_per_s, -0.04);
-        assert_eq!(merge(&[p2a, p2c], 1.0, 1e-3).attractors, 2);
+        assert_eq!(merge(&[p2a.clone(), p2c], 1.0, 1e-3).attractors, 2);
         let r = merge(&[chaos1, chaos2, far, p2a], 1.0, 1e-3);
         assert_eq!((r.attractors, r.class, r.lle), (3, Class::Chaotic, 0.06));
         let r = merge(&[gone, inst(f64::NAN, Class::Contact, 0.0, 0.0)], 1.0, 1e-3);
