@@ -242,7 +242,7 @@ fn data_file(
         .data
         .clone()
         .unwrap_or_else(|| Dataset::from_table(&rendered.table));
-    let mut attrs = scene_attrs(resolved);
+    let mut attrs = scene_attrs(resolved, &scene.model);
     attrs.insert("title".into(), scene.title.clone().into());
     attrs.insert(
         "source".into(),

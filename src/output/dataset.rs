@@ -198,17 +198,20 @@ fn column_names(table: &Table) -> Vec<String> {
 }
 
 /// The resolved scene (TOML) as flat attributes: every leaf under its dotted path
-/// (`params.kp`, `plot.x.range`, `provenance.backend_used`), arrays as lists; parameters get
-/// their unit under `<path>.units`. The whole text is kept under `scene`.
-pub fn scene_attrs(resolved: &str) -> Map<String, Value> {
+/// (`params.kp`, `plot.x.range`, `provenance.backend_used`), arrays as lists; the parameters
+/// of `model` get their unit under `<path>.units`. The whole text is kept under `scene`.
+pub fn scene_attrs(resolved: &str, model: &crate::model::Model) -> Map<String, Value> {
     let mut attrs = Map::new();
     if let Ok(table) = resolved.parse::<toml::Table>() {
         for (k, v) in &table {
             flatten(k, v, &mut attrs);
         }
     }
-    for p in crate::model::PARAMS {
-        attrs.insert(format!("params.{}.units", p.name), p.unit.into());
+    for p in model.params() {
+        attrs.insert(
+            format!("params.{}.units", p.name.name),
+            p.unit.as_str().into(),
+        );
     }
     attrs.insert("scene".into(), resolved.into());
     attrs
@@ -282,8 +285,8 @@ mod tests {
     /// Oracle: the dotted paths of a small TOML text written by hand.
     #[test]
     fn scene_attributes_are_flat_dotted_paths() {
-        let a =
-            scene_attrs("title = 't'\n[params]\nkp = 7600.0\n[plot]\nx = { range = [1.0, 2.0] }\n");
+        let text = "title = 't'\n[params]\nkp = 7600.0\n[plot]\nx = { range = [1.0, 2.0] }\n";
+        let a = scene_attrs(text, crate::model::Variant::Linearized.model());
         assert_eq!(a["title"], "t");
         assert_eq!(a["params.kp"], 7600.0);
         assert_eq!(a["params.kp.units"], "A/m");

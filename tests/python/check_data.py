@@ -27,8 +27,20 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import xarray as xr  # noqa: E402
 
-# MODEL.md §6: units of the parameters the scenes sweep (dimensionless is "1", as in CF).
+# MODEL.md §6: units of the parameters the maglev scenes sweep (dimensionless is "1", as in
+# CF); the scenes of other bundled models take them from their model file (models/NAME.toml).
 UNITS = {"kp": "A/m", "kd": "A s/m", "ka": "A s^2/m", "F0": "N", "Omega": "1"}
+MAGLEV = ("linearized", "full")
+MODELS = Path(__file__).resolve().parents[2] / "models"
+
+
+def unit(scene, p):
+    """The unit of parameter p of the scene's model, as the data file writes it."""
+    model = scene.get("model", "linearized")
+    if model in MAGLEV:
+        return UNITS[p]
+    u = tomllib.loads((MODELS / f"{model}.toml").read_text())["parameters"][p]["unit"]
+    return "1" if u == "-" else u
 
 
 def scene_with_overrides(entry):
@@ -76,7 +88,8 @@ def check_common(ds, scene, stem):
     check(ds.attrs["plot.kind"] == scene["plot"]["kind"], f"{stem}: plot.kind attribute")
     for name, value in scene.get("params", {}).items():
         check(np.isclose(ds.attrs[f"params.{name}"], value, rtol=1e-12), f"{stem}: params.{name}")
-    check(ds.attrs["params.kp.units"] == "A/m", f"{stem}: params.kp.units")
+    if scene.get("model", "linearized") in MAGLEV:
+        check(ds.attrs["params.kp.units"] == "A/m", f"{stem}: params.kp.units")
     check(ds.attrs["scene"].lstrip().startswith("#"), f"{stem}: resolved scene text")
     for name, var in ds.variables.items():
         check("units" in var.attrs and "long_name" in var.attrs, f"{stem}: units and long_name of {name}")
@@ -87,7 +100,7 @@ def check_bifurcation(ds, scene, out, stem):
     p = x["param"]
     check(ds[p].dims == (p,), f"{stem}: {p} is a dimension coordinate")
     check(np.allclose(ds[p].values, axis_values(x), rtol=1e-12, atol=0), f"{stem}: {p} values are the scene's axis")
-    check(ds[p].attrs["units"] == UNITS[p], f"{stem}: {p} units")
+    check(ds[p].attrs["units"] == unit(scene, p), f"{stem}: {p} units")
     obs = scene["plot"].get("observable", "u")
     bins = scene["plot"]["bins"]
     check(ds["count"].dims == (obs, p), f"{stem}: count over ({obs}, {p})")
@@ -109,7 +122,7 @@ def check_chaos_map(ds, scene, out, stem):
     for axis, p in (("x", px), ("y", py)):
         check(ds[p].dims == (p,), f"{stem}: {p} is a dimension coordinate")
         check(np.allclose(ds[p].values, axis_values(scene["plot"][axis]), rtol=1e-12, atol=1e-15), f"{stem}: {p} values")
-        check(ds[p].attrs["units"] == UNITS[p], f"{stem}: {p} units")
+        check(ds[p].attrs["units"] == unit(scene, p), f"{stem}: {p} units")
     check(ds["lle"].dims == (py, px), f"{stem}: lle over ({py}, {px})")
     check(ds["lle"].attrs["units"] == "1/s", f"{stem}: lle in 1/s")
     npy = np.load(out / f"{stem}.lle.npy")
