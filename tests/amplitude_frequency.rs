@@ -1,7 +1,6 @@
 //! The amplitude-frequency scenes (paper figures 5-10) build, at reduced settings, into two
 //! panels with the harmonic-balance curves, folds, stability styles and sweep overlay.
 
-use maglev_bif::model::Derived;
 use maglev_bif::plots::{build, Plot, RunContext};
 use maglev_bif::render::{Layer, Stroke};
 use maglev_bif::scene::Scene;
@@ -94,10 +93,10 @@ fn amplitude_frequency_scenes_build() {
     };
     let (curve, om, rad) = (col("curve"), col("Omega_normalised"), col("omega"));
     for i in 0..curve.len() {
-        let mut p = scene.params.clone();
+        let p = &scene.params;
         let k1 = [1.5e6, 2.0e6, 2.5e6][curve[i] as usize];
-        p.set("k1", k1, "k1").unwrap();
-        assert!((rad[i] - om[i] * Derived::new(&p).w0).abs() < 1e-9 * rad[i]);
+        let w0 = (k1 / p.get("m1").unwrap()).sqrt();
+        assert!((rad[i] - om[i] * w0).abs() < 1e-9 * rad[i]);
     }
 }
 

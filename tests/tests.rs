@@ -15,6 +15,7 @@ mod gpu_lyapunov;
 mod gpu_models;
 mod gpu_parity;
 mod harmonic_balance;
+mod hb_models;
 mod histogram;
 mod hopf;
 mod integrate;

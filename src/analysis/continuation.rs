@@ -1,13 +1,14 @@
-//! Pseudo-arc-length continuation of harmonic-balance solutions in the forcing frequency:
-//! tangent predictor, bordered Newton corrector, adaptive step, fold detection.
+//! Pseudo-arc-length continuation of harmonic-balance solutions of any forced model in its
+//! forcing frequency: tangent predictor, bordered Newton corrector, adaptive step, fold
+//! detection.
 //!
-//! The arc length is the Euclidean length in (coefficients, Omega), both normalised; a fold
+//! The arc length is the Euclidean length in (coefficients, Omega), unscaled; a fold
 //! is where dOmega/ds changes sign, located by cubic Hermite interpolation of Omega(s)
 //! between the two bracketing points.
 
 use crate::analysis::harmonic_balance::{Balance, HbOptions, HbSolution};
 use crate::error::{Error, Result};
-use crate::model::Maglev;
+use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
 
 /// Step control of the continuation.
@@ -28,7 +29,7 @@ pub struct ContinuationOptions {
 impl Default for ContinuationOptions {
     fn default() -> Self {
         ContinuationOptions {
-            ds: 0.05,
+            ds: 0.1,
             ds_min: 1e-6,
             ds_max: 0.5,
             max_turn: 0.3,
@@ -71,14 +72,14 @@ impl ContinuationOptions {
 pub struct Fold {
     /// The fold lies between points `index` and `index + 1`.
     pub index: usize,
-    /// Interpolated fold frequency (normalised).
+    /// Interpolated fold frequency (model time).
     pub omega: f64,
 }
 
 /// A continued branch of periodic solutions in order of arc length.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Branch {
-    /// Solutions from the start of the Omega range to its end.
+    /// Solutions from the start of the frequency range to its end.
     pub points: Vec<HbSolution>,
     /// Folds in order of arc length.
     pub folds: Vec<Fold>,
@@ -172,8 +173,9 @@ fn fold_omega(y0: &Point, t0: &Point, y1: &Point, t1: &Point) -> f64 {
     p(0.5 * (lo + hi))
 }
 
-/// Continues the periodic response of `m` from `omega_range.0` to `omega_range.1`
-/// (normalised, increasing) through folds. Each point carries amplitudes and Floquet
+/// Continues the periodic response of `model` at parameter point `values` from
+/// `omega_range.0` to `omega_range.1` (forcing frequencies in model time, increasing)
+/// through folds; the frequency replaces the forcing-frequency parameter of `values`. Each point carries amplitudes and Floquet
 /// stability ([`HbSolution`]); the first and last points lie exactly on the range ends.
 ///
 /// # Errors
@@ -181,7 +183,8 @@ fn fold_omega(y0: &Point, t0: &Point, y1: &Point, t1: &Point) -> f64 {
 /// up, and when the branch folds back and leaves through `omega_range.0` (it would never
 /// reach the end of the range; the message names the range and the folds passed).
 pub fn continue_branch(
-    m: &Maglev,
+    model: &Model,
+    values: &[f64],
     omega_range: (f64, f64),
     hb: &HbOptions,
     co: &ContinuationOptions,
@@ -194,14 +197,20 @@ pub fn continue_branch(
             format!("({lo}, {hi}) must satisfy 0 < start < end"),
         ));
     }
-    let bal = Balance::new(m, hb)?;
+    let bal = Balance::new(model, values, hb)?;
+    bal.check_omega(lo)?;
+    bal.check_omega(hi)?;
     let n = bal.size();
     let fail = |omega: f64, hint: String| Error::NoConvergence {
-        what: format!("arc-length continuation (H = {})", hb.harmonics),
+        what: format!(
+            "arc-length continuation (model {}, H = {})",
+            model.name(),
+            hb.harmonics
+        ),
         omega,
         hint,
     };
-    let a0 = bal.newton(DVector::zeros(n), lo)?;
+    let a0 = bal.newton(bal.start(), lo)?;
     let mut y = join(&a0, lo);
     let mut e_om = DVector::zeros(n + 1);
     e_om[n] = 1.0;

@@ -1,40 +1,57 @@
-//! Floquet analysis of a forced orbit: monodromy matrix from the variational equations.
+//! Floquet analysis of a forced orbit of any model: the monodromy matrix from the
+//! variational equations.
 //!
-//! The state and the fundamental matrix Phi (Phi' = J(s(tau)) Phi, Phi(0) = I) are advanced
-//! together by [`rk4_step_tangent`] (the state part is [`crate::integrate::rk4_step_table`]),
-//! with the forcing cosines of [`cos_table`]. Differentiating the RK4 stages gives exactly
-//! these stages, so Phi is the exact Jacobian of the discrete one-period map (the map
-//! `advance_period` iterates).
+//! The state and the fundamental matrix Phi (Phi' = J(t, x(t)) Phi, Phi(0) = I, J the
+//! model's exact Jacobian) advance together by the RK4 tangent step of
+//! [`crate::analysis::model_spectrum`], which takes J at the same stage states as the
+//! right-hand side: Phi is the exact Jacobian of the discrete one-period map of
+//! [`crate::integrate::rk4_step_flow`] with the same step.
 
-use crate::analysis::lyapunov::rk4_step_tangent;
-use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::analysis::model_spectrum::{step, Work};
 use crate::error::{Error, Result};
-use crate::model::{Maglev, State, DIVERGENCE_BOUND};
-use nalgebra::{Complex, Matrix4};
+use crate::model::Evaluator;
+use nalgebra::{Complex, DMatrix};
 
 /// Smallest number of RK4 steps per period accepted for a monodromy matrix.
 pub const MIN_STEPS: u32 = 8;
 
-/// The orbit's state after one period of RK4 steps of size `h` from `s0` at tau = 0 and the
-/// fundamental matrix along it: the tangent of the 4 unit vectors ([`rk4_step_tangent`]).
-/// `table` holds the forcing cosines of one period ([`cos_table`]).
-fn flow(m: &Maglev, s0: &State, table: &[f64], h: f64) -> (State, Matrix4<f64>) {
-    let mut s = *s0;
-    let mut phi = Matrix4::identity();
-    for k in 0..table.len() / 2 {
-        (s, phi) = rk4_step_tangent::<4>(m, &s, &phi, h, step_cosines(table, k));
+/// The forcing period 2 pi / w of `ev`, or an error for an unforced model.
+pub fn forcing_period(ev: &Evaluator) -> Result<f64> {
+    let w = ev.frequency();
+    if !(ev.model().is_forced() && w.is_finite() && w > 0.0) {
+        return Err(Error::invalid(
+            "model",
+            format!(
+                "model {} has no periodic forcing (frequency {w}); a Floquet analysis over \
+                 the forcing period needs one",
+                ev.model().name()
+            ),
+        ));
     }
-    (s, phi)
+    Ok(2.0 * std::f64::consts::PI / w)
 }
 
-/// State after one forcing period from `s0` (at tau = 0, forcing phase 0) and the monodromy
-/// matrix d(end state)/d(s0), both with `steps_per_period` RK4 steps. Fails if the step count
-/// is below [`MIN_STEPS`] or the orbit diverges within the period.
+/// State after one forcing period from `x0` (at t = 0, forcing phase 0) and the monodromy
+/// matrix d(end state)/d(x0), both with `steps_per_period` RK4 steps. Fails if the model is
+/// unforced, the step count is below [`MIN_STEPS`], `x0` has the wrong length, or the orbit
+/// meets a stop condition (divergence, an event) within the period.
 pub fn flow_with_monodromy(
-    m: &Maglev,
-    s0: &State,
+    ev: &mut Evaluator,
+    x0: &[f64],
     steps_per_period: u32,
-) -> Result<(State, Matrix4<f64>)> {
+) -> Result<(Vec<f64>, DMatrix<f64>)> {
+    let model = ev.model();
+    let n = model.n_states();
+    if x0.len() != n {
+        return Err(Error::invalid(
+            "x0",
+            format!(
+                "model {} has {n} states, got {} values",
+                model.name(),
+                x0.len()
+            ),
+        ));
+    }
     if steps_per_period < MIN_STEPS {
         return Err(Error::OutOfRange {
             field: "steps_per_period".into(),
@@ -42,44 +59,50 @@ pub fn flow_with_monodromy(
             allowed: format!(">= {MIN_STEPS}"),
         });
     }
-    let table = cos_table(steps_per_period);
-    let h = m.c.period() / steps_per_period as f64;
-    let (end, phi) = flow(m, s0, &table, h);
-    if m.stop(&end, 0.0).is_some() || phi.iter().any(|x| !x.is_finite()) {
-        return Err(Error::invalid(
-            "s0",
-            format!(
-                "the orbit from (u, u', v, v') = ({:.6}, {:.6}, {:.6}, {:.6}) diverges within \
-                 one forcing period (Omega = {}); allowed: a state whose orbit stays finite and \
-                 within |u|, |v| <= {DIVERGENCE_BOUND} for one period",
-                s0[0], s0[1], s0[2], s0[3], m.c.omega
-            ),
-        ));
+    let h = forcing_period(ev)? / steps_per_period as f64;
+    let mut x = x0.to_vec();
+    let mut phi = DMatrix::identity(n, n);
+    let mut work = Work::new(n);
+    for k in 0..steps_per_period {
+        step(ev, k as f64 * h, &mut x, &mut phi, h, &mut work);
+        let stop = ev.stop((k + 1) as f64 * h, &x);
+        if stop.is_some() || phi.iter().any(|v| !v.is_finite()) {
+            let says = match stop {
+                Some(code) if code >= 2 => model.events()[code as usize - 2].says.clone(),
+                _ => "diverges".into(),
+            };
+            let start: Vec<String> = x0.iter().map(|v| format!("{v:.6}")).collect();
+            return Err(Error::invalid(
+                "x0",
+                format!(
+                    "the orbit of model {} from ({}) {says} within one forcing period \
+                     (frequency {}); allowed: a state whose orbit stays finite and within the \
+                     model's bounds for one period",
+                    model.name(),
+                    start.join(", "),
+                    ev.frequency()
+                ),
+            ));
+        }
     }
-    Ok((end, phi))
-}
-
-/// Monodromy matrix of the orbit from `s0` over one forcing period (see
-/// [`flow_with_monodromy`]).
-pub fn monodromy(m: &Maglev, s0: &State, steps_per_period: u32) -> Result<Matrix4<f64>> {
-    flow_with_monodromy(m, s0, steps_per_period).map(|(_, phi)| phi)
+    Ok((x, phi))
 }
 
 /// Eigenvalues of a monodromy matrix, largest modulus first.
-pub fn multipliers(phi: &Matrix4<f64>) -> Vec<Complex<f64>> {
+pub fn multipliers(phi: &DMatrix<f64>) -> Vec<Complex<f64>> {
     let mut ev: Vec<Complex<f64>> = phi.complex_eigenvalues().iter().copied().collect();
     ev.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
     ev
 }
 
-/// Floquet multipliers of the orbit from `s0` (a point of a periodic orbit at forcing phase
+/// Floquet multipliers of the orbit from `x0` (a point of a periodic orbit at forcing phase
 /// 0), largest modulus first.
 pub fn floquet_multipliers(
-    m: &Maglev,
-    s0: &State,
+    ev: &mut Evaluator,
+    x0: &[f64],
     steps_per_period: u32,
 ) -> Result<Vec<Complex<f64>>> {
-    monodromy(m, s0, steps_per_period).map(|phi| multipliers(&phi))
+    flow_with_monodromy(ev, x0, steps_per_period).map(|(_, phi)| multipliers(&phi))
 }
 
 /// Largest multiplier modulus (0 for an empty list).
@@ -95,58 +118,56 @@ pub fn is_stable(mult: &[Complex<f64>], tol: f64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::orbit::advance_period;
-    use crate::model::{Excitation, Params, Variant};
+    use crate::integrate::integrate_rk4_flow;
+    use crate::model::{Params, Variant};
 
-    fn model(k3: f64) -> Maglev {
+    fn values(k3: f64) -> Vec<f64> {
         let mut p = Params::default();
         p.set("F0", 2e6, "F0").unwrap();
         p.set("k3", k3, "k3").unwrap();
-        Maglev::new(Variant::Linearized, &p)
+        p.values_for(Variant::Linearized.model())
     }
 
-    /// Oracle: central finite differences of the one-period map `advance_period`.
+    /// The state one period of `steps` RK4 steps after `x0`.
+    fn period_map(ev: &mut Evaluator, x0: &[f64], steps: u32) -> Vec<f64> {
+        let h = forcing_period(ev).unwrap() / steps as f64;
+        let mut x = x0.to_vec();
+        integrate_rk4_flow(ev, 0.0, &mut x, h, steps as usize, |_, _| {});
+        x
+    }
+
+    /// Oracle: central finite differences of the one-period RK4 map (`integrate_rk4_flow`).
     #[test]
     fn monodromy_is_the_jacobian_of_the_period_map() {
-        let m = model(2.5e8);
-        let s0 = State::new(6.2, 1.9, -6.4, -1.1);
-        let (end, phi) = flow_with_monodromy(&m, &s0, 400).unwrap();
-        let table = cos_table(400);
-        assert_eq!(end, advance_period(&m, &s0, &table).unwrap());
+        let model = Variant::Linearized.model();
+        let mut ev = model.evaluator(&values(2.5e8));
+        let x0 = [6.2, 1.9, -6.4, -1.1];
+        let (end, phi) = flow_with_monodromy(&mut ev, &x0, 400).unwrap();
+        let map = period_map(&mut ev, &x0, 400);
+        for (a, b) in end.iter().zip(&map) {
+            assert!(
+                (a - b).abs() < 1e-12 * (1.0 + b.abs()),
+                "{end:?} vs {map:?}"
+            );
+        }
         for k in 0..4 {
             let d = 1e-5;
-            let (mut sp, mut sm) = (s0, s0);
-            sp[k] += d;
-            sm[k] -= d;
-            let fd = (advance_period(&m, &sp, &table).unwrap()
-                - advance_period(&m, &sm, &table).unwrap())
-                / (2.0 * d);
-            let err = (fd - phi.column(k)).amax();
+            let (mut xp, mut xm) = (x0, x0);
+            xp[k] += d;
+            xm[k] -= d;
+            let (fp, fm) = (period_map(&mut ev, &xp, 400), period_map(&mut ev, &xm, 400));
+            let err = (0..4)
+                .map(|i| ((fp[i] - fm[i]) / (2.0 * d) - phi[(i, k)]).abs())
+                .fold(0.0, f64::max);
             assert!(err < 1e-6 * phi.amax(), "column {k}: error {err}");
         }
-    }
-
-    /// Oracle: for the linear model (k3 = 0) the monodromy is exp(A T), so the multipliers
-    /// are exp(lambda T) with lambda the eigenvalues of the constant Jacobian A.
-    #[test]
-    fn linear_multipliers_are_exponentials_of_the_eigenvalues() {
-        let m = model(0.0);
-        let a = m.jacobian(&State::zeros(), &Excitation::default());
-        let t = m.c.period();
-        let mut want: Vec<Complex<f64>> = a
-            .complex_eigenvalues()
-            .iter()
-            .map(|l| (*l * t).exp())
-            .collect();
-        want.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
-        let got = floquet_multipliers(&m, &State::new(1.0, 0.0, 2.0, 0.0), 800).unwrap();
-        for (g, w) in got.iter().zip(&want) {
-            assert!((g.norm() - w.norm()).abs() < 1e-9, "{g} vs {w}");
-        }
-        assert!(is_stable(&got, 1e-9));
         assert!(matches!(
-            monodromy(&m, &State::zeros(), 2),
+            flow_with_monodromy(&mut ev, &x0, 2),
             Err(Error::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            flow_with_monodromy(&mut ev, &x0[..3], 400),
+            Err(Error::Invalid { .. })
         ));
     }
 }

@@ -1,10 +1,12 @@
-//! Brute-force frequency sweep on the CPU: steady amplitudes by time integration, Omega
-//! stepped up and then down with the final state carried to the next frequency, so that
-//! the jumps at folds of the amplitude-frequency curve appear (overlay for harmonic balance).
+//! Brute-force frequency sweep on the CPU for any forced model: steady amplitudes of every
+//! state by RK4 time integration, the forcing frequency stepped up and then down with the
+//! final state carried to the next frequency, so that the jumps at folds of the
+//! amplitude-frequency curve appear (overlay for harmonic balance).
 
-use crate::analysis::orbit::{cos_table, step_periods};
+use crate::analysis::floquet::forcing_period;
 use crate::error::{Error, Result};
-use crate::model::{check_range, param_index, Derived, Maglev, Params, State, Stop, Variant};
+use crate::integrate::{integrate_rk4_flow, Outcome};
+use crate::model::{check_range, Evaluator, Model, STATUS_DIVERGED};
 
 /// Integration settings of the sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,36 +40,41 @@ impl SweepOptions {
 }
 
 /// Steady amplitudes at one frequency.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SweepPoint {
-    /// Normalised forcing frequency.
+    /// Forcing frequency (model time).
     pub omega: f64,
-    /// (max - min)/2 of u over the measured periods.
-    pub amplitude_u: f64,
-    /// (max - min)/2 of v over the measured periods.
-    pub amplitude_v: f64,
+    /// (max - min)/2 of every state over the measured periods.
+    pub amplitudes: Vec<f64>,
 }
 
 /// Both directions of a sweep, each in the order integrated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UpDown {
-    /// Increasing Omega, from rest at the first frequency.
+    /// Increasing frequency, from the model's equilibrium guess at the first frequency.
     pub up: Vec<SweepPoint>,
-    /// Decreasing Omega, from the last state of the up sweep.
+    /// Decreasing frequency, from the last state of the up sweep.
     pub down: Vec<SweepPoint>,
 }
 
-/// Sweeps the model of `params` (its `Omega` replaced) over `omegas` (normalised, strictly
-/// increasing) up and then down. Only the sinusoidal force drives it (like the sweep
-/// kernel). Amplitudes are read on the step grid: they under-read by about
-/// (pi / steps_per_period)^2 / 2 relative.
+/// Sweeps `model` at parameter point `values` (its forcing-frequency parameter replaced)
+/// over `omegas` (strictly increasing) up and then down. Amplitudes are read on the step
+/// grid: they under-read by about (pi / steps_per_period)^2 / 2 relative.
+///
+/// # Errors
+/// [`Error::OutOfRange`] / [`Error::Invalid`] for bad options, frequencies or a model
+/// without a forcing-frequency parameter; [`Error::Trajectory`] when an integration meets
+/// a stop condition (naming the direction and frequency).
 pub fn sweep_up_down(
-    variant: Variant,
-    params: &Params,
+    model: &Model,
+    values: &[f64],
     omegas: &[f64],
     opts: &SweepOptions,
 ) -> Result<UpDown> {
     opts.validate()?;
+    let freq = crate::analysis::harmonic_balance::frequency_parameter(model)?;
+    model.check(values)?;
+    let fname = model.params()[freq].name.name.clone();
     if omegas.is_empty() {
         return Err(Error::OutOfRange {
             field: "plot.sweep.points (frequencies)".into(),
@@ -79,87 +86,98 @@ pub fn sweep_up_down(
         let prev = if i == 0 { 0.0 } else { omegas[i - 1] };
         if !(om.is_finite() && om > prev) {
             return Err(Error::OutOfRange {
-                field: format!("plot.sweep frequency [{i}] (Omega)"),
+                field: format!("plot.sweep frequency [{i}] ({fname})"),
                 value: om.to_string(),
                 allowed: format!("finite and > {prev} (positive, strictly increasing)"),
             });
         }
     }
-    let io = param_index("Omega")?;
-    let w0 = Derived::new(params).w0;
-    let table = cos_table(opts.steps_per_period);
-    let mut s = State::zeros();
-    let run = |omega: f64, dir: &str, s: &mut State| -> Result<SweepPoint> {
-        let m = Maglev::new(variant, &params.with(io, omega));
-        steady_amplitudes(&m, s, &table, opts).map_err(|(stop, tau)| Error::Trajectory {
-            what: format!("of the sweep {dir} at Omega = {omega} {stop}"),
-            t: tau / w0,
-            hint: "t counts from the start of that frequency (its state carried from the \
-                   previous one); sweep a smaller forcing or a stable gain set"
-                .into(),
+    let at = |omega: f64| {
+        let mut v = values.to_vec();
+        v[freq] = omega;
+        model.check(&v).map(|_| model.evaluator(&v))
+    };
+    let mut x = at(omegas[0])?.equilibrium_guess();
+    let mut run = |omega: f64, dir: &str| -> Result<SweepPoint> {
+        let mut ev = at(omega)?;
+        let h = forcing_period(&ev)? / opts.steps_per_period as f64;
+        steady_amplitudes(&mut ev, &mut x, h, opts).map_err(|(code, t)| {
+            let says = match code {
+                STATUS_DIVERGED => "diverged".to_string(),
+                k => model.events()[k as usize - 2].says.clone(),
+            };
+            Error::Trajectory {
+                what: format!("of the sweep {dir} at {fname} = {omega} {says}"),
+                t: t / ev.time_scale(),
+                hint: "t counts from the start of that frequency (its state carried from the \
+                       previous one); sweep a smaller forcing or a stable parameter set"
+                    .into(),
+            }
         })
     };
     let up = omegas
         .iter()
-        .map(|&om| run(om, "up", &mut s))
+        .map(|&om| run(om, "up"))
         .collect::<Result<Vec<_>>>()?;
     let down = omegas
         .iter()
         .rev()
-        .map(|&om| run(om, "down", &mut s))
+        .map(|&om| run(om, "down"))
         .collect::<Result<Vec<_>>>()?;
     Ok(UpDown { up, down })
 }
 
-/// Integrates transient and measured periods from `s` (updated to the final state) and
-/// returns the amplitudes, or the stop and its normalised time (from this frequency's start).
+/// Integrates transient and measured periods of RK4 steps `h` from `x` (updated to the
+/// final state) and returns the amplitudes, or the stop code and its model time (from
+/// this frequency's start).
 fn steady_amplitudes(
-    m: &Maglev,
-    s: &mut State,
-    table: &[f64],
+    ev: &mut Evaluator,
+    x: &mut [f64],
+    h: f64,
     opts: &SweepOptions,
-) -> Result<SweepPoint, (Stop, f64)> {
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    let periods = opts.transient_periods + opts.measure_periods;
-    let p = std::cell::Cell::new(0);
-    step_periods(
-        m,
-        s,
-        table,
-        periods,
-        |x| {
-            if p.get() >= opts.transient_periods {
-                for (d, i) in [0, 2].into_iter().enumerate() {
-                    lo[d] = lo[d].min(x[i]);
-                    hi[d] = hi[d].max(x[i]);
-                }
+) -> Result<SweepPoint, (u32, f64)> {
+    let n = x.len();
+    let spp = opts.steps_per_period as usize;
+    let (mut lo, mut hi) = (vec![f64::INFINITY; n], vec![f64::NEG_INFINITY; n]);
+    let skip = opts.transient_periods as usize * spp;
+    let steps = skip + opts.measure_periods as usize * spp;
+    let mut k = 0;
+    let outcome = integrate_rk4_flow(ev, 0.0, x, h, steps, |_, x| {
+        if k >= skip {
+            for i in 0..n {
+                lo[i] = lo[i].min(x[i]);
+                hi[i] = hi[i].max(x[i]);
             }
-        },
-        |_| p.set(p.get() + 1),
-    )?;
+        }
+        k += 1;
+    });
+    if let Outcome::Stopped { stop, t } = outcome {
+        return Err((stop, t));
+    }
     Ok(SweepPoint {
-        omega: m.c.omega,
-        amplitude_u: 0.5 * (hi[0] - lo[0]),
-        amplitude_v: 0.5 * (hi[1] - lo[1]),
+        omega: ev.frequency(),
+        amplitudes: lo.iter().zip(&hi).map(|(l, h)| 0.5 * (h - l)).collect(),
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::{Params, Variant};
 
     /// Bad input names the scene field and the value; a diverging run (kd = -50, far below
     /// kd_crit: the equilibrium is unstable, MODEL.md §5) names the direction and frequency.
     #[test]
     fn errors_name_the_field_and_the_frequency() {
+        let model = Variant::Linearized.model();
         let mut p = Params::default();
         let opts = SweepOptions::default();
-        let lin = Variant::Linearized;
         let bad = SweepOptions {
             steps_per_period: 4,
             ..opts
         };
-        match sweep_up_down(lin, &p, &[1.0], &bad) {
+        let values = p.values_for(model);
+        match sweep_up_down(model, &values, &[1.0], &bad) {
             Err(Error::OutOfRange { field, value, .. }) => {
                 assert_eq!(
                     (field.as_str(), value.as_str()),
@@ -168,7 +186,7 @@ mod tests {
             }
             other => panic!("expected OutOfRange, got {other:?}"),
         }
-        match sweep_up_down(lin, &p, &[1.0, 0.5], &opts) {
+        match sweep_up_down(model, &values, &[1.0, 0.5], &opts) {
             Err(Error::OutOfRange { field, value, .. }) => {
                 assert_eq!(
                     (field.as_str(), value.as_str()),
@@ -178,7 +196,7 @@ mod tests {
             other => panic!("expected OutOfRange, got {other:?}"),
         }
         p.set("kd", -50.0, "kd").unwrap();
-        match sweep_up_down(lin, &p, &[1.0], &opts) {
+        match sweep_up_down(model, &p.values_for(model), &[1.0], &opts) {
             Err(e @ Error::Trajectory { .. }) => {
                 let msg = e.to_string();
                 assert!(msg.contains("sweep up at Omega = 1 diverged"), "{msg}");

@@ -106,8 +106,16 @@ pub struct ModelSpectrum {
 
 /// One RK4 step of the state `x` and the tangent matrix `y` (n x n) at time `t`, through
 /// `ev`'s right-hand side and exact Jacobian: stage s at t + c_s h from x + c_s h k_(s-1)
-/// (c = 0, 1/2, 1/2, 1), weights 1, 2, 2, 1 over 6.
-fn step(ev: &mut Evaluator, t: f64, x: &mut [f64], y: &mut DMatrix<f64>, h: f64, w: &mut Work) {
+/// (c = 0, 1/2, 1/2, 1), weights 1, 2, 2, 1 over 6. Also the monodromy step of
+/// [`crate::analysis::floquet`].
+pub(crate) fn step(
+    ev: &mut Evaluator,
+    t: f64,
+    x: &mut [f64],
+    y: &mut DMatrix<f64>,
+    h: f64,
+    w: &mut Work,
+) {
     let n = x.len();
     w.xs.copy_from_slice(x);
     w.ys.copy_from(y);
@@ -143,7 +151,7 @@ fn step(ev: &mut Evaluator, t: f64, x: &mut [f64], y: &mut DMatrix<f64>, h: f64,
 }
 
 /// Stage buffers of [`step`] (allocated once per run).
-struct Work {
+pub(crate) struct Work {
     xs: Vec<f64>,
     k: Vec<f64>,
     sum_x: Vec<f64>,
@@ -152,6 +160,22 @@ struct Work {
     ys: DMatrix<f64>,
     l: DMatrix<f64>,
     sum_y: DMatrix<f64>,
+}
+
+impl Work {
+    /// Buffers for a model of `n` states.
+    pub(crate) fn new(n: usize) -> Work {
+        Work {
+            xs: vec![0.0; n],
+            k: vec![0.0; n],
+            sum_x: vec![0.0; n],
+            jac: vec![0.0; n * n],
+            jm: DMatrix::zeros(n, n),
+            ys: DMatrix::zeros(n, n),
+            l: DMatrix::zeros(n, n),
+            sum_y: DMatrix::zeros(n, n),
+        }
+    }
 }
 
 /// Modified Gram-Schmidt on the columns of `y` in place; log |R_jj| into `logs`.
@@ -199,16 +223,7 @@ pub fn model_spectrum(
     let (h, transient, kept, renorm) = avg.steps(&ev)?;
     let mut x = x0.to_vec();
     let mut y = DMatrix::<f64>::identity(n, n);
-    let mut w = Work {
-        xs: vec![0.0; n],
-        k: vec![0.0; n],
-        sum_x: vec![0.0; n],
-        jac: vec![0.0; n * n],
-        jm: DMatrix::zeros(n, n),
-        ys: DMatrix::zeros(n, n),
-        l: DMatrix::zeros(n, n),
-        sum_y: DMatrix::zeros(n, n),
-    };
+    let mut w = Work::new(n);
     let (mut sums, mut logs) = (vec![0.0; n], vec![0.0; n]);
     let total = transient + kept;
     for k in 0..total {

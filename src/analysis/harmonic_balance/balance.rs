@@ -1,42 +1,68 @@
-//! The discretised balance R(A, Omega) = L(Omega) A + N(A) - F of one model (AFT for the
-//! cubic spring), its Jacobians, Newton at fixed Omega and the finishing of a solution.
+//! The discretised balance R(A, w) = w D A - P f(B A, theta) of one model at one parameter
+//! point (AFT: B samples the series, P projects samples on the basis), its Jacobians,
+//! Newton at fixed w and the finishing of a solution (amplitudes, Floquet stability).
 
 use super::{HbOptions, HbSolution, MAX_FLOQUET_STEPS};
 use crate::analysis::floquet;
 use crate::analysis::trig::half_range;
 use crate::error::{Error, Result};
-use crate::model::{Maglev, Variant};
+use crate::model::{Evaluator, Model};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::PI;
 
-/// The discretised balance of one model: residual R(A, Omega) and its derivatives.
+/// The discretised balance of one model: residual R(A, w) and its derivatives.
 #[derive(Debug, Clone)]
-pub(crate) struct Balance {
-    m: Maglev,
+pub(crate) struct Balance<'m> {
+    model: &'m Model,
+    /// The parameter point; the forcing frequency (entry `freq`) is replaced per solve.
+    values: Vec<f64>,
+    /// Index of the parameter that is the forcing frequency.
+    freq: usize,
     opts: HbOptions,
-    /// Basis functions per coefficient (2H + 1).
+    /// Number of states n.
+    n: usize,
+    /// Basis functions per state (2H + 1).
     nb: usize,
     /// Basis sampled at the AFT points, time_samples x nb.
     basis: DMatrix<f64>,
     /// DFT projection onto the basis coefficients, nb x time_samples.
     proj: DMatrix<f64>,
+    /// Residual scale of the convergence test, 1 + max |f(0, theta_j)|.
+    scale: f64,
 }
 
-impl Balance {
-    /// Checks the model and options and precomputes the AFT matrices.
-    pub(crate) fn new(m: &Maglev, opts: &HbOptions) -> Result<Balance> {
+/// The index of the parameter that `model`'s forcing frequency is, or an error saying why
+/// the model cannot be balanced.
+pub(crate) fn frequency_parameter(model: &Model) -> Result<usize> {
+    let Some(forcing) = &model.definition().forcing else {
+        return Err(Error::invalid(
+            "model",
+            format!(
+                "model {} has no periodic forcing; harmonic balance needs one (a [forcing] \
+                 table whose frequency is a parameter)",
+                model.name()
+            ),
+        ));
+    };
+    let text = forcing.frequency.text.trim();
+    model.param_index(text).map_err(|_| {
+        Error::invalid(
+            "model",
+            format!(
+                "model {}: the forcing frequency '{text}' is not a parameter; harmonic balance \
+                 continues in the forcing frequency, so [forcing] frequency must name one",
+                model.name()
+            ),
+        )
+    })
+}
+
+impl<'m> Balance<'m> {
+    /// Checks the model, values and options and precomputes the AFT matrices.
+    pub(crate) fn new(model: &'m Model, values: &[f64], opts: &HbOptions) -> Result<Balance<'m>> {
         opts.validate()?;
-        if m.variant != Variant::Linearized {
-            return Err(Error::invalid(
-                "variant",
-                format!(
-                    "\"{}\" is not supported: harmonic balance is implemented for the \
-                     linearized model only (its only nonlinearity is the cubic spring); allowed: \
-                     \"linearized\"",
-                    m.variant.name()
-                ),
-            ));
-        }
+        let freq = frequency_parameter(model)?;
+        model.check(values)?;
         let (h, ns) = (opts.harmonics, opts.time_samples);
         let nb = 2 * h + 1;
         let mut basis = DMatrix::zeros(ns, nb);
@@ -53,23 +79,33 @@ impl Balance {
                 proj[(h + k, j)] = 2.0 * s / ns as f64;
             }
         }
-        Ok(Balance {
-            m: *m,
+        let mut bal = Balance {
+            model,
+            values: values.to_vec(),
+            freq,
             opts: *opts,
+            n: model.n_states(),
             nb,
             basis,
             proj,
-        })
+            scale: 1.0,
+        };
+        let zero = DVector::zeros(bal.size());
+        let f0 = bal.samples(&zero, values[freq], bal.n, |ev, t, x, trig, out| {
+            ev.deriv_table(t, x, trig, out)
+        });
+        bal.scale = 1.0 + f0.amax();
+        Ok(bal)
     }
 
-    /// Number of unknown coefficients 2 (2H + 1).
+    /// Number of unknown coefficients n (2H + 1).
     pub(crate) fn size(&self) -> usize {
-        2 * self.nb
+        self.n * self.nb
     }
 
-    /// Residual scale 1 + f of the convergence test.
+    /// Residual bound of the convergence test.
     pub(crate) fn tolerance(&self) -> f64 {
-        self.opts.tol * (1.0 + self.m.c.f.abs())
+        self.opts.tol * self.scale
     }
 
     /// Newton iterations allowed per solve.
@@ -77,89 +113,138 @@ impl Balance {
         self.opts.max_iter
     }
 
-    /// (M, C, K) of MODEL.md §3.1 as 2 x 2 arrays.
-    fn mck(&self) -> [[[f64; 2]; 2]; 3] {
-        let c = &self.m.c;
-        [
-            [[c.gam, 0.0], [c.mu, c.mu]],
-            [[c.dl, -c.ze], [0.0, c.ze]],
-            [[c.kap, -1.0], [0.0, 1.0]],
-        ]
+    /// Checks a forcing frequency against the parameter's range; errors name the parameter.
+    pub(crate) fn check_omega(&self, omega: f64) -> Result<()> {
+        let p = &self.model.params()[self.freq];
+        let mut v = self.values.clone();
+        v[self.freq] = omega;
+        if !(omega.is_finite() && omega > 0.0) {
+            return Err(Error::OutOfRange {
+                field: format!("params.{}", p.name.name),
+                value: omega.to_string(),
+                allowed: format!("> 0 and in [{}, {}]", p.min, p.max),
+            });
+        }
+        self.model.check(&v)
     }
 
-    /// The linear operator of the balance at `omega` and its derivative in omega.
-    fn linear(&self, omega: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-        let [mm, cc, kk] = self.mck();
-        let (nb, h) = (self.nb, self.opts.harmonics);
-        let n = self.size();
-        let (mut l, mut dl) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-        for e in 0..2 {
-            for d in 0..2 {
-                let (r, c) = (e * nb, d * nb);
-                l[(r, c)] = kk[e][d];
-                for k in 1..=h {
-                    let kf = k as f64;
-                    let diag = kk[e][d] - omega * omega * kf * kf * mm[e][d];
-                    let cross = omega * kf * cc[e][d];
-                    let (ck, sk) = (k, h + k);
-                    l[(r + ck, c + ck)] = diag;
-                    l[(r + sk, c + sk)] = diag;
-                    l[(r + ck, c + sk)] = cross;
-                    l[(r + sk, c + ck)] = -cross;
-                    let ddiag = -2.0 * omega * kf * kf * mm[e][d];
-                    dl[(r + ck, c + ck)] = ddiag;
-                    dl[(r + sk, c + sk)] = ddiag;
-                    dl[(r + ck, c + sk)] = kf * cc[e][d];
-                    dl[(r + sk, c + ck)] = -kf * cc[e][d];
-                }
+    /// The coefficients of the constant state at the model's equilibrium guess (the start
+    /// of a solve without a guess).
+    pub(crate) fn start(&self) -> DVector<f64> {
+        let mut a = DVector::zeros(self.size());
+        let x = self.evaluator(self.values[self.freq]).equilibrium_guess();
+        for (i, xi) in x.into_iter().enumerate() {
+            a[i * self.nb] = xi;
+        }
+        a
+    }
+
+    /// The model at forcing frequency `omega`.
+    fn evaluator(&self, omega: f64) -> Evaluator<'m> {
+        let mut v = self.values.clone();
+        v[self.freq] = omega;
+        self.model.evaluator(&v)
+    }
+
+    /// The coefficients `a` as an nb x n matrix (column i = state i).
+    fn columns(&self, a: &DVector<f64>) -> DMatrix<f64> {
+        DMatrix::from_column_slice(self.nb, self.n, a.as_slice())
+    }
+
+    /// `eval(ev, t_j, x_j, trig_j, out_j)` at every AFT phase theta_j (t_j = theta_j / w),
+    /// rows of a time_samples x m matrix (m = the output length, n or n^2).
+    fn samples(
+        &self,
+        a: &DVector<f64>,
+        omega: f64,
+        m: usize,
+        eval: impl Fn(&mut Evaluator, f64, &[f64], [f64; 2], &mut [f64]),
+    ) -> DMatrix<f64> {
+        let ns = self.opts.time_samples;
+        let xs = &self.basis * self.columns(a);
+        let mut ev = self.evaluator(omega);
+        let (mut x, mut out) = (vec![0.0; self.n], vec![0.0; m]);
+        let mut res = DMatrix::zeros(ns, m);
+        for j in 0..ns {
+            let th = 2.0 * PI * j as f64 / ns as f64;
+            x.iter_mut().enumerate().for_each(|(i, v)| *v = xs[(j, i)]);
+            eval(&mut ev, th / omega, &x, [th.cos(), th.sin()], &mut out);
+            res.row_mut(j).copy_from_slice(&out);
+        }
+        res
+    }
+
+    /// d/dtheta of the series `a` (coefficient k of cos from k b_k, of sin from -k a_k).
+    fn derivative(&self, a: &DVector<f64>) -> DVector<f64> {
+        let h = self.opts.harmonics;
+        let mut d = DVector::zeros(a.len());
+        for i in 0..self.n {
+            let o = i * self.nb;
+            for k in 1..=h {
+                d[o + k] = k as f64 * a[o + h + k];
+                d[o + h + k] = -(k as f64) * a[o + k];
             }
         }
-        (l, dl)
+        d
     }
 
-    /// v at the AFT points.
-    fn v_samples(&self, a: &DVector<f64>) -> DVector<f64> {
-        &self.basis * a.rows(self.nb, self.nb)
+    /// P f(B A, theta) at `omega`, flattened like the coefficients.
+    fn projected_rhs(&self, a: &DVector<f64>, omega: f64) -> DVector<f64> {
+        let f = self.samples(a, omega, self.n, |ev, t, x, trig, out| {
+            ev.deriv_table(t, x, trig, out)
+        });
+        let pf = &self.proj * f;
+        DVector::from_column_slice(pf.as_slice())
     }
 
-    /// Residual R = L(omega) A + N(A) - F.
+    /// Residual R = w D A - P f(B A, theta).
     pub(crate) fn residual(&self, a: &DVector<f64>, omega: f64) -> DVector<f64> {
-        let al = self.m.c.al;
-        let nl = &self.proj * self.v_samples(a).map(|v| al * v * v * v);
-        let mut r = self.linear(omega).0 * a;
-        let nb = self.nb;
-        for b in 0..nb {
-            r[b] -= nl[b];
-            r[nb + b] += nl[b];
-        }
-        r[1] -= self.m.c.f;
-        r
+        self.derivative(a) * omega - self.projected_rhs(a, omega)
     }
 
-    /// dR/dA and dR/domega at (A, omega).
+    /// dR/dA and dR/dw at (A, w). dR/dA: block (i, l) is w D delta_il - P diag(J_il) B
+    /// with the exact Jacobian J at the AFT points; dR/dw = D A minus the central
+    /// difference of P f in w (exactly 0 when f depends on w through theta only).
     pub(crate) fn jacobian(&self, a: &DVector<f64>, omega: f64) -> (DMatrix<f64>, DVector<f64>) {
-        let (l, dl) = self.linear(omega);
-        let v = self.v_samples(a);
+        let (n, nb, h) = (self.n, self.nb, self.opts.harmonics);
+        let jac = self.samples(a, omega, n * n, |ev, t, x, trig, out| {
+            ev.jacobian_table(t, x, trig, out)
+        });
+        let mut j = DMatrix::zeros(self.size(), self.size());
         let mut w = self.basis.clone();
-        for (j, vj) in v.iter().enumerate() {
-            w.row_mut(j).scale_mut(3.0 * self.m.c.al * vj * vj);
-        }
-        let kn = &self.proj * w;
-        let nb = self.nb;
-        let mut j = l;
-        for r in 0..nb {
-            for c in 0..nb {
-                j[(r, nb + c)] -= kn[(r, c)];
-                j[(nb + r, nb + c)] += kn[(r, c)];
+        for i in 0..n {
+            for l in 0..n {
+                let col = jac.column(i * n + l);
+                if col.iter().all(|&v| v == 0.0) {
+                    continue;
+                }
+                w.copy_from(&self.basis);
+                for (r, &v) in col.iter().enumerate() {
+                    w.row_mut(r).scale_mut(v);
+                }
+                let block = &self.proj * &w;
+                j.view_mut((i * nb, l * nb), (nb, nb))
+                    .zip_apply(&block, |o, b| *o -= b);
+            }
+            for k in 1..=h {
+                let (o, kf) = (i * nb, k as f64 * omega);
+                j[(o + k, o + h + k)] += kf;
+                j[(o + h + k, o + k)] -= kf;
             }
         }
-        (j, dl * a)
+        let d = 1e-6 * omega;
+        let df = (self.projected_rhs(a, omega + d) - self.projected_rhs(a, omega - d)) / (2.0 * d);
+        (j, self.derivative(a) - df)
     }
 
     /// Newton at fixed omega from `a`; returns the coefficients or a convergence error.
     pub(crate) fn newton(&self, mut a: DVector<f64>, omega: f64) -> Result<DVector<f64>> {
         let fail = |hint: &str| Error::NoConvergence {
-            what: format!("harmonic balance Newton (H = {})", self.opts.harmonics),
+            what: format!(
+                "harmonic balance Newton (model {}, H = {})",
+                self.model.name(),
+                self.opts.harmonics
+            ),
             omega,
             hint: hint.to_string(),
         };
@@ -209,33 +294,34 @@ impl Balance {
     pub(crate) fn finish(&self, a: DVector<f64>, omega: f64) -> Result<HbSolution> {
         let nb = self.nb;
         let grid = self.opts.amplitude_grid;
-        let amplitude_u = half_range(&a.as_slice()[..nb], grid);
-        let amplitude_v = half_range(&a.as_slice()[nb..], grid);
-        let mut m = self.m;
-        m.c.omega = omega;
+        let amplitudes = (0..self.n)
+            .map(|i| half_range(&a.as_slice()[i * nb..(i + 1) * nb], grid))
+            .collect();
         let steps = self.floquet_steps(omega)?;
         let mut sol = HbSolution {
             omega,
             coeffs: a,
-            amplitude_u,
-            amplitude_v,
+            amplitudes,
             multipliers: vec![],
             multiplier_max: 0.0,
             stable: false,
         };
-        let s0 = sol.initial_state();
-        sol.multipliers =
-            floquet::floquet_multipliers(&m, &s0, steps).map_err(|e| Error::NoConvergence {
+        let x0 = sol.initial_state();
+        let mut ev = self.evaluator(omega);
+        sol.multipliers = floquet::floquet_multipliers(&mut ev, &x0, steps).map_err(|e| {
+            Error::NoConvergence {
                 what: format!(
-                    "the Floquet check of the harmonic-balance solution (H = {})",
+                    "the Floquet check of the harmonic-balance solution (model {}, H = {})",
+                    self.model.name(),
                     self.opts.harmonics
                 ),
                 omega,
                 hint: format!(
-                    "{e}; the truncated balance is far from a true orbit here: raise the number \
-                     of harmonics"
+                    "{e}; the truncated balance is far from a true orbit here: raise the \
+                     number of harmonics"
                 ),
-            })?;
+            }
+        })?;
         sol.multiplier_max = floquet::max_modulus(&sol.multipliers);
         sol.stable = floquet::is_stable(&sol.multipliers, self.opts.stability_tol);
         Ok(sol)
@@ -245,12 +331,18 @@ impl Balance {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::{Params, Variant};
+
+    fn maglev() -> (&'static Model, Vec<f64>) {
+        let model = Variant::Linearized.model();
+        (model, Params::default().values_for(model))
+    }
 
     /// Oracle: the closed-form count ceil(2 pi / (Omega h)) within [floquet_steps, MAX].
     #[test]
     fn floquet_step_count_is_bounded() {
-        let m = Maglev::new(Variant::Linearized, &crate::model::Params::default());
-        let bal = Balance::new(&m, &HbOptions::default()).unwrap();
+        let (model, values) = maglev();
+        let bal = Balance::new(model, &values, &HbOptions::default()).unwrap();
         assert_eq!(bal.floquet_steps(1.0).unwrap(), 629);
         assert_eq!(bal.floquet_steps(100.0).unwrap(), 400);
         assert_eq!(bal.floquet_steps(0.0315).unwrap(), 19_947);
@@ -260,37 +352,55 @@ mod tests {
         }
     }
 
-    /// Oracle: central finite differences of the residual.
+    /// Oracle: central finite differences of the residual, for the maglev model and for the
+    /// Duffing oscillator (whose forcing frequency enters only through theta).
     #[test]
     fn jacobian_matches_finite_differences() {
-        let p = crate::model::Params::default();
-        let m = Maglev::new(Variant::Linearized, &p);
         let opts = HbOptions {
             harmonics: 3,
             time_samples: 16,
             ..HbOptions::default()
         };
-        let bal = Balance::new(&m, &opts).unwrap();
-        let a = DVector::from_fn(bal.size(), |i, _| 0.3 + (i as f64 * 1.7).sin() * 4.0);
-        let om = 1.3;
-        let (j, dom) = bal.jacobian(&a, om);
-        let d = 1e-6;
-        for c in 0..bal.size() {
-            let (mut ap, mut am) = (a.clone(), a.clone());
-            ap[c] += d;
-            am[c] -= d;
-            let fd = (bal.residual(&ap, om) - bal.residual(&am, om)) / (2.0 * d);
-            assert!((fd - j.column(c)).amax() < 1e-6 * j.amax(), "column {c}");
-        }
-        let fd = (bal.residual(&a, om + d) - bal.residual(&a, om - d)) / (2.0 * d);
-        assert!((fd - &dom).amax() < 1e-6 * dom.amax());
-        assert!(Balance::new(
-            &m,
-            &HbOptions {
+        let duffing = crate::model::bundled("duffing").unwrap();
+        let (model, values) = maglev();
+        for (model, values) in [(model, values), (&duffing, duffing.defaults())] {
+            let bal = Balance::new(model, &values, &opts).unwrap();
+            let a = DVector::from_fn(bal.size(), |i, _| 0.3 + (i as f64 * 1.7).sin() * 4.0);
+            let om = 1.3;
+            let (j, dom) = bal.jacobian(&a, om);
+            let d = 1e-6;
+            for c in 0..bal.size() {
+                let (mut ap, mut am) = (a.clone(), a.clone());
+                ap[c] += d;
+                am[c] -= d;
+                let fd = (bal.residual(&ap, om) - bal.residual(&am, om)) / (2.0 * d);
+                assert!((fd - j.column(c)).amax() < 1e-6 * j.amax(), "column {c}");
+            }
+            let fd = (bal.residual(&a, om + d) - bal.residual(&a, om - d)) / (2.0 * d);
+            assert!((fd - &dom).amax() < 1e-6 * dom.amax());
+            let few = HbOptions {
                 time_samples: 12,
                 ..opts
+            };
+            assert!(Balance::new(model, &values, &few).is_err());
+        }
+    }
+
+    /// An autonomous model is refused with a message naming it and saying why.
+    #[test]
+    fn unforced_model_is_refused() {
+        let lorenz = crate::model::bundled("lorenz").unwrap();
+        match Balance::new(&lorenz, &lorenz.defaults(), &HbOptions::default()) {
+            Err(Error::Invalid { field, message }) => {
+                assert_eq!(field, "model");
+                assert!(
+                    message.contains(
+                        "model lorenz has no periodic forcing; harmonic balance needs one"
+                    ),
+                    "{message}"
+                );
             }
-        )
-        .is_err());
+            other => panic!("expected Invalid, got {other:?}"),
+        }
     }
 }

@@ -1,28 +1,34 @@
-//! Incremental harmonic balance (Lau-Cheung, MODEL.md §4) for the periodic response of the
-//! linearised model (3) to the sinusoidal force f cos(Omega tau).
+//! Harmonic balance (Galerkin in the Fourier basis, Newton on the coefficients: the
+//! incremental harmonic balance of Lau and Cheung, MODEL.md §4) for the periodic response of
+//! any model with a periodic forcing, x' = f(t, x) with the forcing phase theta = w t.
 //!
-//! With theta = Omega tau, u and v are truncated Fourier series with H harmonics and the DC
-//! term, coefficients ordered `[a0, a1..aH, b1..bH]` (u first, then v) like MODEL.md's
-//! Cs = [1, cos th, ..., cos H th, sin th, ..., sin H th]. The Galerkin equations of §4.4 are
-//! imposed as balances of Fourier coefficients (the same equations with rows divided by pi,
-//! or 2 pi for DC). The linear part is exact in the frequency domain; the cubic spring and
-//! its Jacobian are evaluated by alternating frequency/time (AFT) on `time_samples` points,
-//! exact for more than 4H samples. Only the sinusoid drives the balance: shock and bump
-//! inputs are ignored, as in the sweep kernel `rk4_step_table`.
+//! Every state is a truncated Fourier series in theta with H harmonics and the DC term,
+//! coefficients `[a0, a1..aH, b1..bH]` (state after state, in the model's order) like
+//! MODEL.md's Cs = [1, cos th, ..., cos H th, sin th, ..., sin H th]. The balance of the
+//! first-order system, w dX/dtheta - f(X(theta), theta) = 0 projected on that basis, is
+//! evaluated by alternating frequency/time (AFT): the series are sampled at `time_samples`
+//! phases, the model's right-hand side is evaluated there with its forcing (cos, sin) given,
+//! and a DFT projects back; the Newton Jacobian is assembled the same way from the model's
+//! exact symbolic Jacobian. The projection of a polynomial nonlinearity of degree d is exact
+//! for more than (d + 1) H samples (more than 4H for the cubic spring of the maglev model;
+//! other nonlinearities are approximated). For a model whose equations are linear in the
+//! velocities (maglev, Duffing) this is the same balance as the second-order formulation of
+//! MODEL.md §4.4. Time-dependent inputs other than the forcing (the maglev shock and track
+//! bump) must be off: the balance assumes a 2 pi / w periodic right-hand side.
 
 mod balance;
 
-pub(crate) use balance::Balance;
+pub(crate) use balance::{frequency_parameter, Balance};
 
-use crate::analysis::floquet;
 use crate::analysis::trig::trig_eval;
 use crate::error::{Error, Result};
-use crate::model::{Maglev, State};
+use crate::model::Model;
 use nalgebra::{Complex, DVector};
 
 /// Most RK4 steps per period for one monodromy matrix. With the default step 0.01 this
-/// admits Omega >= 2 pi / 200 ~ 0.031 (the Jacobian's fastest eigenvalues have |lambda| ~ 5
-/// for the paper's parameter sets, so h = 0.01 resolves them with |lambda h| ~ 0.05).
+/// admits w >= 2 pi / 200 ~ 0.031 (for maglev the Jacobian's fastest eigenvalues have
+/// |lambda| ~ 5 for the paper's parameter sets, so h = 0.01 resolves them with |lambda h| ~
+/// 0.05).
 pub const MAX_FLOQUET_STEPS: u32 = 20_000;
 
 /// Settings of the balance and of the stability check of each solution.
@@ -34,13 +40,14 @@ pub struct HbOptions {
     pub time_samples: usize,
     /// Theta points on which the amplitude (max - min)/2 is read before polishing.
     pub amplitude_grid: usize,
-    /// Newton stops when max |residual| <= tol (1 + f).
+    /// Newton stops when max |residual| <= tol (1 + max |f(0, theta)|), f the model's
+    /// right-hand side at the origin (the size of the forcing).
     pub tol: f64,
     /// Newton iterations allowed per solve.
     pub max_iter: usize,
     /// Smallest number of RK4 steps per period for the monodromy matrix.
     pub floquet_steps: u32,
-    /// Largest RK4 step (normalised time) for the monodromy matrix. The step count
+    /// Largest RK4 step (model time) for the monodromy matrix. The step count
     /// max(floquet_steps, T / floquet_max_step) grows as 1/Omega; beyond
     /// [`MAX_FLOQUET_STEPS`] the solution is refused (an error naming the smallest Omega).
     pub floquet_max_step: f64,
@@ -97,8 +104,8 @@ impl HbOptions {
                 "1..=200".into(),
             ));
         }
-        if self.floquet_steps < floquet::MIN_STEPS {
-            let allowed = format!(">= {}", floquet::MIN_STEPS);
+        if self.floquet_steps < crate::analysis::floquet::MIN_STEPS {
+            let allowed = format!(">= {}", crate::analysis::floquet::MIN_STEPS);
             return Err(range(
                 "floquet_steps",
                 self.floquet_steps.to_string(),
@@ -120,14 +127,13 @@ impl HbOptions {
 /// One periodic solution of the balance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HbSolution {
-    /// Normalised forcing frequency.
+    /// Forcing frequency w (model time).
     pub omega: f64,
-    /// Fourier coefficients, u then v, each `[a0, a1..aH, b1..bH]`.
+    /// Fourier coefficients, state after state, each `[a0, a1..aH, b1..bH]`.
     pub coeffs: DVector<f64>,
-    /// (max - min)/2 of u(theta) (frame), read on the fine grid and polished by Newton.
-    pub amplitude_u: f64,
-    /// (max - min)/2 of v(theta) (relative spring displacement).
-    pub amplitude_v: f64,
+    /// (max - min)/2 of every state over a period, read on the fine grid and polished by
+    /// Newton.
+    pub amplitudes: Vec<f64>,
     /// Floquet multipliers from the reconstructed state at theta = 0, largest first.
     pub multipliers: Vec<Complex<f64>>,
     /// Largest multiplier modulus.
@@ -137,38 +143,43 @@ pub struct HbSolution {
 }
 
 impl HbSolution {
-    /// Coefficients of u (`dof` 0) or v (`dof` 1).
-    pub fn dof_coeffs(&self, dof: usize) -> &[f64] {
-        let nb = self.coeffs.len() / 2;
-        &self.coeffs.as_slice()[dof * nb..(dof + 1) * nb]
+    /// Number of states.
+    fn n_states(&self) -> usize {
+        self.amplitudes.len()
     }
 
-    /// The state (u, u', v, v') at theta = 0 (tau = 0, forcing phase 0).
-    pub fn initial_state(&self) -> State {
-        let (u, v) = (self.dof_coeffs(0), self.dof_coeffs(1));
-        let (u0, du) = trig_eval(u, 0.0);
-        let (v0, dv) = trig_eval(v, 0.0);
-        State::new(u0.0, self.omega * du, v0.0, self.omega * dv)
+    /// Coefficients of state `i`.
+    pub fn state_coeffs(&self, i: usize) -> &[f64] {
+        let nb = self.coeffs.len() / self.n_states();
+        &self.coeffs.as_slice()[i * nb..(i + 1) * nb]
+    }
+
+    /// The state at theta = 0 (t = 0, forcing phase 0).
+    pub fn initial_state(&self) -> Vec<f64> {
+        (0..self.n_states())
+            .map(|i| trig_eval(self.state_coeffs(i), 0.0).0 .0)
+            .collect()
     }
 }
 
-/// The periodic solution at normalised frequency `omega` by Newton from `guess` (the
-/// coefficients of a nearby solution, e.g. [`HbSolution::coeffs`]; `None` starts from zero,
-/// whose first step is the linear response). `m.c.omega` is ignored.
+/// The periodic solution of `model` at parameter point `values` with the forcing frequency
+/// replaced by `omega`, by Newton from `guess` (the coefficients of a nearby solution, e.g.
+/// [`HbSolution::coeffs`]; `None` starts from the model's equilibrium guess as the DC term,
+/// whose first step is the response linearised there).
+///
+/// # Errors
+/// [`Error::Invalid`] for a model without periodic forcing (or whose forcing frequency is
+/// not a parameter) and for a guess of the wrong length; [`Error::OutOfRange`] for bad
+/// options, parameter values or `omega`; [`Error::NoConvergence`] when Newton fails.
 pub fn solve_at(
-    m: &Maglev,
+    model: &Model,
+    values: &[f64],
     omega: f64,
     guess: Option<&DVector<f64>>,
     opts: &HbOptions,
 ) -> Result<HbSolution> {
-    if !(omega.is_finite() && omega > 0.0) {
-        return Err(Error::OutOfRange {
-            field: "omega".into(),
-            value: omega.to_string(),
-            allowed: "> 0".into(),
-        });
-    }
-    let bal = Balance::new(m, opts)?;
+    let bal = Balance::new(model, values, opts)?;
+    bal.check_omega(omega)?;
     let a = match guess {
         Some(g) if g.len() != bal.size() => {
             return Err(Error::invalid(
@@ -182,7 +193,7 @@ pub fn solve_at(
             ))
         }
         Some(g) => g.clone(),
-        None => DVector::zeros(bal.size()),
+        None => bal.start(),
     };
     let a = bal.newton(a, omega)?;
     bal.finish(a, omega)

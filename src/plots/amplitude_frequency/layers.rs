@@ -33,9 +33,9 @@ fn split_by_stability(xs: &[f64], ys: &[f64], stable: &[bool]) -> [(Vec<f64>, Ve
     out.map(|(x, y, _)| (x, y))
 }
 
-/// The layers of one panel (`dof` 0 = frame u, 1 = body v).
-pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
-    let amp = |s: &HbSolution| [s.amplitude_u, s.amplitude_v][dof];
+/// The layers of the panel of the amplitude of state `state`.
+pub(super) fn layers(curves: &[Curve], state: usize) -> Vec<Layer> {
+    let amp = |s: &HbSolution| s.amplitudes[state];
     let mut out = vec![];
     let mut folds = vec![];
     let mut any_unstable = false;
@@ -84,10 +84,7 @@ pub(super) fn layers(curves: &[Curve], dof: usize) -> Vec<Layer> {
             ] {
                 let label = (ci == 0).then(|| format!("RK4 sweep {dir}"));
                 let xs = pts.iter().map(|p| p.omega * c.factor).collect();
-                let ys = pts
-                    .iter()
-                    .map(|p| [p.amplitude_u, p.amplitude_v][dof])
-                    .collect();
+                let ys = pts.iter().map(|p| p.amplitudes[state]).collect();
                 let mut s = Series::new(label, xs, ys);
                 s.color = Some(col);
                 s.size = size;

@@ -17,7 +17,7 @@ use super::Rendered;
 use crate::analysis::continuation::{continue_branch, Branch, ContinuationOptions};
 use crate::analysis::frequency_sweep::{sweep_up_down, SweepOptions, UpDown};
 use crate::error::{Error, Result};
-use crate::model::{Derived, Maglev, Params, Variant};
+use crate::model::{Model, Params, Variant};
 use crate::render::{Axis, Figure, Panel};
 use crate::scene::Scene;
 
@@ -41,7 +41,8 @@ fn compute(
     label: Option<String>,
     legend: Option<String>,
 ) -> Result<Curve> {
-    let m = Maglev::new(Variant::Linearized, p);
+    let model = Variant::Linearized.model();
+    let values = p.values_for(model);
     let co = ContinuationOptions {
         ds: ContinuationOptions::default().ds.min(spec.ds_max),
         ds_max: spec.ds_max,
@@ -50,7 +51,8 @@ fn compute(
     };
     let [lo, hi] = spec.omega_range;
     let named = |e| in_curve(e, ci, label.as_deref());
-    let branch = continue_branch(&m, (lo, hi), &spec.hb_options(), &co).map_err(named)?;
+    let branch =
+        continue_branch(model, &values, (lo, hi), &spec.hb_options(), &co).map_err(named)?;
     let sweep = match &spec.sweep {
         None => None,
         Some(s) => {
@@ -64,14 +66,16 @@ fn compute(
                 transient_periods: s.transient_periods,
                 measure_periods: s.measure_periods,
             };
-            let sw = sweep_up_down(Variant::Linearized, p, &omegas, &opts).map_err(named)?;
+            let sw = sweep_up_down(model, &values, &omegas, &opts).map_err(named)?;
             Some(sw)
         }
     };
     Ok(Curve {
         label,
         legend,
-        factor: spec.frequency_unit.factor(Derived::new(p).w0),
+        factor: spec
+            .frequency_unit
+            .factor(model.evaluator(&values).time_scale()),
         branch,
         sweep,
     })
@@ -97,6 +101,23 @@ fn in_curve(e: Error, ci: usize, label: Option<&str>) -> Error {
     }
 }
 
+/// The state indices of the body (v) and frame (u) amplitudes of a maglev model.
+fn body_frame(model: &Model) -> Result<[usize; 2]> {
+    let index = |name: &str| {
+        model
+            .states()
+            .iter()
+            .position(|s| s.name.name == name)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "model",
+                    format!("model {} has no state '{name}'", model.name()),
+                )
+            })
+    };
+    Ok([index("v")?, index("u")?])
+}
+
 /// Continues every curve (and sweeps, if asked) and builds the figure and tables.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let curves = family(spec.vary.as_ref(), &scene.params)?
@@ -112,26 +133,31 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         })
         .collect::<Result<Vec<_>>>()?;
     let unit = spec.frequency_unit;
-    let panel = |title: &str, dof: usize, ylabel: &str| Panel {
+    let states = body_frame(Variant::Linearized.model())?;
+    let panel = |title: &str, state: usize, ylabel: &str| Panel {
         title: Some(title.into()),
         x: Axis::auto(unit.label()),
         y: Axis::auto(ylabel),
-        layers: layers::layers(&curves, dof),
+        layers: layers::layers(&curves, state),
         legend: true,
     };
     let figure = Figure {
         title: scene.title.clone(),
         panels: vec![
-            panel("(a) body", 1, "body amplitude $|v| = |y|/c_0$ [-]"),
-            panel("(b) frame", 0, "frame amplitude $|u| = |x|/c_0$ [-]"),
+            panel("(a) body", states[0], "body amplitude $|v| = |y|/c_0$ [-]"),
+            panel(
+                "(b) frame",
+                states[1],
+                "frame amplitude $|u| = |x|/c_0$ [-]",
+            ),
         ],
         columns: 2,
     };
-    let (curve_table, summary) = table::curve_table(&curves, spec);
+    let (curve_table, summary) = table::curve_table(&curves, spec, states);
     let mut out = Rendered::new(figure, curve_table);
     if spec.sweep.is_some() {
         out.tables
-            .push((".sweep.csv".into(), table::sweep_table(&curves)));
+            .push((".sweep.csv".into(), table::sweep_table(&curves, states)));
     }
     out.summary = summary;
     out.provenance.push((

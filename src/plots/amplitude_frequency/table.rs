@@ -5,8 +5,13 @@ use super::{Curve, FrequencyUnit, Spec};
 use crate::output::Table;
 
 /// The curve table (curve, Omega, the axis frequency unless normalised, amplitudes,
-/// stability, largest multiplier) and one summary line per curve (points, folds).
-pub(super) fn curve_table(curves: &[Curve], spec: &Spec) -> (Table, Vec<String>) {
+/// stability, largest multiplier) and one summary line per curve (points, folds); `states`
+/// are the indices of the body and frame states.
+pub(super) fn curve_table(
+    curves: &[Curve],
+    spec: &Spec,
+    states: [usize; 2],
+) -> (Table, Vec<String>) {
     let mut cols: [Vec<f64>; 7] = Default::default();
     let mut summary = vec![];
     for (ci, c) in curves.iter().enumerate() {
@@ -15,8 +20,8 @@ pub(super) fn curve_table(curves: &[Curve], spec: &Spec) -> (Table, Vec<String>)
                 ci as f64,
                 s.omega,
                 s.omega * c.factor,
-                s.amplitude_v,
-                s.amplitude_u,
+                s.amplitudes[states[0]],
+                s.amplitudes[states[1]],
                 f64::from(u8::from(s.stable)),
                 s.multiplier_max,
             ];
@@ -61,14 +66,16 @@ pub(super) fn curve_table(curves: &[Curve], spec: &Spec) -> (Table, Vec<String>)
     (table, summary)
 }
 
-/// The sweep table (curve, direction, Omega, amplitudes) of the curves that have sweeps.
-pub(super) fn sweep_table(curves: &[Curve]) -> Table {
+/// The sweep table (curve, direction, Omega, body and frame amplitudes) of the curves that
+/// have sweeps.
+pub(super) fn sweep_table(curves: &[Curve], states: [usize; 2]) -> Table {
     let mut cols: [Vec<f64>; 5] = Default::default();
     for (ci, c) in curves.iter().enumerate() {
         let Some(sw) = &c.sweep else { continue };
         for (dir, pts) in [(0.0, &sw.up), (1.0, &sw.down)] {
             for p in pts {
-                let row = [ci as f64, dir, p.omega, p.amplitude_v, p.amplitude_u];
+                let [v, u] = states.map(|i| p.amplitudes[i]);
+                let row = [ci as f64, dir, p.omega, v, u];
                 cols.iter_mut().zip(row).for_each(|(col, v)| col.push(v));
             }
         }
