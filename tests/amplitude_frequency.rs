@@ -1,8 +1,9 @@
 //! The amplitude-frequency scenes (paper figures 5-10) build, at reduced settings, into two
 //! panels with the harmonic-balance curves, folds, stability styles and sweep overlay.
 
-use maglev_bif::plots::{build, Plot, RunContext};
+use maglev_bif::plots::{build, RunContext};
 use maglev_bif::render::{Layer, Stroke};
+use maglev_bif::scene::Plot;
 use maglev_bif::scene::Scene;
 use maglev_bif::Error;
 use std::path::Path;
