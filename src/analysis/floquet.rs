@@ -3,11 +3,12 @@
 //!
 //! The state and the fundamental matrix Phi (Phi' = J(t, x(t)) Phi, Phi(0) = I, J the
 //! model's exact Jacobian) advance together by the RK4 tangent step of
-//! [`crate::analysis::model_spectrum`], which takes J at the same stage states as the
-//! right-hand side: Phi is the exact Jacobian of the discrete one-period map of
-//! [`crate::integrate::rk4_step_flow`] with the same step.
+//! [`crate::analysis::tangent`], which takes J at the same stage states as the right-hand
+//! side, with the forcing from the period's table: Phi is the exact Jacobian of the
+//! discrete one-period RK4 map.
 
-use crate::analysis::model_spectrum::{step, Work};
+use crate::analysis::orbit::{step_trig, trig_table};
+use crate::analysis::tangent::Tangent;
 use crate::error::{Error, Result};
 use crate::model::Evaluator;
 use nalgebra::{Complex, DMatrix};
@@ -60,13 +61,12 @@ pub fn flow_with_monodromy(
         });
     }
     let h = forcing_period(ev)? / steps_per_period as f64;
-    let mut x = x0.to_vec();
-    let mut phi = DMatrix::identity(n, n);
-    let mut work = Work::new(n);
-    for k in 0..steps_per_period {
-        step(ev, k as f64 * h, &mut x, &mut phi, h, &mut work);
-        let stop = ev.stop((k + 1) as f64 * h, &x);
-        if stop.is_some() || phi.iter().any(|v| !v.is_finite()) {
+    let table = trig_table(steps_per_period, true);
+    let mut orbit = Tangent::new(x0, n);
+    for k in 0..steps_per_period as usize {
+        let stop = orbit.step(ev, k as f64 * h, h, step_trig(&table, k));
+        let lost = (0..n).any(|j| orbit.tangent(j).iter().any(|v| !v.is_finite()));
+        if stop.is_some() || lost {
             let says = match stop {
                 Some(code) if code >= 2 => model.events()[code as usize - 2].says.clone(),
                 _ => "diverges".into(),
@@ -85,7 +85,8 @@ pub fn flow_with_monodromy(
             ));
         }
     }
-    Ok((x, phi))
+    let phi = DMatrix::from_fn(n, n, |i, j| orbit.tangent(j)[i]);
+    Ok((orbit.state().to_vec(), phi))
 }
 
 /// Eigenvalues of a monodromy matrix, largest modulus first.
