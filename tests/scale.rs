@@ -55,10 +55,7 @@ fn a_log_gets_progress_lines_with_percent_rate_and_eta_and_a_summary() {
     let mut args = vec!["render", "--backend", "cpu", "--progress-interval", "0.001"];
     args.extend(["--out", out.to_str().unwrap()]);
     args.extend(SMALL_FIG13);
-    let run = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args(&args)
-        .output()
-        .expect("the binary starts");
+    let run = command().args(&args).output().expect("the binary starts");
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(0), "{stderr}");
     let mut progress = 0;
@@ -96,12 +93,27 @@ fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_maglev-bif")
 }
 
+/// The variables from which `render` takes its shard without a flag.
+const SCHEDULER_ENV: [&str; 4] = [
+    "SLURM_ARRAY_TASK_ID",
+    "SLURM_ARRAY_TASK_MIN",
+    "SLURM_ARRAY_TASK_COUNT",
+    "JOB_COMPLETION_INDEX",
+];
+
+/// The binary as a command, with the scheduler's variables cleared (a test run inside a
+/// batch job must not turn every render into a shard).
+fn command() -> Command {
+    let mut cmd = Command::new(bin());
+    for v in SCHEDULER_ENV {
+        cmd.env_remove(v);
+    }
+    cmd
+}
+
 /// Runs the binary; panics unless it exits 0. Returns stderr.
 fn ok(args: &[&str]) -> String {
-    let run = Command::new(bin())
-        .args(args)
-        .output()
-        .expect("the binary starts");
+    let run = command().args(args).output().expect("the binary starts");
     let stderr = String::from_utf8_lossy(&run.stderr).into_owned();
     assert_eq!(run.status.code(), Some(0), "{args:?}: {stderr}");
     stderr
@@ -194,6 +206,9 @@ fn run_shards(scene: &[String], out: &Path) {
     let has_parallel = Command::new("parallel").arg("--version").output().is_ok();
     if has_parallel {
         let mut cmd = Command::new("parallel");
+        for v in SCHEDULER_ENV {
+            cmd.env_remove(v);
+        }
         cmd.args(["-j2", "--halt", "now,fail=1", bin()]).args(&base);
         cmd.args([
             "--shard", "{}/8", ":::", "0", "1", "2", "3", "4", "5", "6", "7",
@@ -210,7 +225,7 @@ fn run_shards(scene: &[String], out: &Path) {
         let children: Vec<_> = pair
             .iter()
             .map(|i| {
-                Command::new(bin())
+                command()
                     .args(&base)
                     .args(["--shard", &format!("{i}/8")])
                     .stderr(Stdio::piped())
@@ -294,7 +309,7 @@ fn merge_names_missing_corrupt_and_foreign_shards_and_exits_2() {
     let mut args = vec!["render", "-q", "--out", out.to_str().unwrap()];
     args.extend(scene.iter().map(String::as_str));
     ok(&args);
-    let run = Command::new(bin())
+    let run = command()
         .args(["merge", out.to_str().unwrap()])
         .output()
         .unwrap();
@@ -332,7 +347,7 @@ fn a_run_killed_at_half_resumes_from_its_chunks_with_identical_data() {
     let a = args(&whole);
     ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
     let b = args(&killed);
-    let mut child = Command::new(bin())
+    let mut child = command()
         .args(&b)
         .stderr(Stdio::null())
         .stdout(Stdio::null())
@@ -365,4 +380,140 @@ fn a_run_killed_at_half_resumes_from_its_chunks_with_identical_data() {
         !chunks.exists(),
         "the checkpoint is removed once the set is written"
     );
+}
+
+/// The CSV of a run in `dir`: its header cells and rows of numbers (NaN for empty cells).
+fn csv(dir: &Path, stem: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(dir.join(format!("{stem}.csv"))).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap().split(',').map(String::from).collect();
+    let cell = |c: &str| c.parse().unwrap_or(f64::NAN);
+    let rows = lines.map(|l| l.split(',').map(cell).collect()).collect();
+    (head, rows)
+}
+
+/// `render` of `scene` into `out` with `env` set (the scheduler's variables cleared
+/// first); stderr.
+fn render_with(scene: &[String], out: &Path, extra: &[&str], env: &[(&str, &str)]) -> String {
+    let mut cmd = command();
+    cmd.arg("render").args(scene).args(extra);
+    cmd.args(["--out", out.to_str().unwrap()]);
+    cmd.envs(env.iter().copied());
+    let run = cmd.output().expect("the binary starts");
+    let stderr = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert_eq!(run.status.code(), Some(0), "{extra:?}: {stderr}");
+    stderr
+}
+
+/// Oracle: the same map in one piece on the same backend (byte for byte: every cell is
+/// integrated on its own), and the f64 CPU backend, itself cut into 4 chunks, to the
+/// GPU = CPU tolerance of tests/gpu_lyapunov.rs for f64 (every non-chaotic cell has the
+/// CPU's class and period, periodic ones its exponent to 1e-9 relative). The device's
+/// storage-binding limit is lowered to 2 KiB, below the 48 cells' period-ring buffer
+/// (48 x 8 periods x 4 states x 8 bytes = 12 KiB), so the map must run in several tiles.
+#[test]
+fn a_map_over_the_storage_binding_runs_in_tiles_on_the_gpu_and_matches_the_cpu() {
+    // Mostly periodic cells (P1, P2, P3 and longer), a few chaotic ones.
+    let scene = chaos(&[
+        "--precision",
+        "f64",
+        "--set",
+        "plot.transient_periods=200",
+        "--set",
+        "plot.x.range=[7600.0, 12500.0]",
+        "--set",
+        "plot.y.range=[-1.5, -0.5]",
+    ]);
+    let stem = "chaos_kp_kd_lyapunov";
+    let (tiled, whole, cpu) = (
+        temp_dir("tiles-gpu"),
+        temp_dir("whole-gpu"),
+        temp_dir("tiles-cpu"),
+    );
+    let lowered = [("MAGLEV_BIF_TEST_MAX_STORAGE_BINDING", "2048")];
+    let log = render_with(&scene, &tiled, &["--backend", "gpu"], &lowered);
+    let tiles: u32 = log
+        .split("ran in ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no tiles line in:\n{log}"));
+    assert!(tiles >= 3, "{log}");
+    let log = render_with(&scene, &whole, &["--backend", "gpu"], &[]);
+    assert!(!log.contains("tiles"), "{log}");
+    same_files("gpu tiled", &files(&whole), &files(&tiled));
+    let log = render_with(
+        &scene,
+        &cpu,
+        &["--backend", "cpu", "--chunk-steps", "4e5"],
+        &[],
+    );
+    assert!(
+        log.contains("checkpoint: 4 chunks of at most 12 cells"),
+        "{log}"
+    );
+    let ((head, g), (_, c)) = (csv(&tiled, stem), csv(&cpu, stem));
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    let (status, period, lle) = (col("status"), col("period_periods"), col("lle_tau_per_tau"));
+    assert_eq!(g.len(), 48);
+    let mut periodic = 0;
+    for (g, c) in g.iter().zip(&c) {
+        if c[status] == 1.0 {
+            continue; // chaotic: orbits separate point by point
+        }
+        assert_eq!(g[status], c[status], "{g:?} vs {c:?}");
+        assert_eq!(g[period].to_bits(), c[period].to_bits(), "{g:?} vs {c:?}");
+        if c[status] == 0.0 {
+            periodic += 1;
+            let rel = (g[lle] - c[lle]).abs() / c[lle].abs();
+            assert!(rel < 1e-9, "{g:?} vs {c:?}");
+        }
+    }
+    assert!(periodic >= 10, "only {periodic} periodic cells");
+    for d in [tiled, whole, cpu] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Oracle: the same map in one chunk; on the CPU every cell is integrated on its own, so
+/// the map cut into 4 chunks (checkpointed tiles) writes the same files byte for byte.
+#[test]
+fn a_map_in_tiles_equals_the_map_in_one_piece_on_the_cpu() {
+    let scene = chaos(&["--backend", "cpu"]);
+    let (tiled, whole) = (temp_dir("tiles-cpu-bits"), temp_dir("whole-cpu-bits"));
+    let log = render_with(&scene, &tiled, &["--chunk-steps", "1e5"], &[]);
+    assert!(
+        log.contains("checkpoint: 4 chunks of at most 12 cells"),
+        "{log}"
+    );
+    let log = render_with(&scene, &whole, &[], &[]);
+    assert!(!log.contains("checkpoint:"), "{log}");
+    same_files("cpu tiled", &files(&whole), &files(&tiled));
+    for d in [tiled, whole] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Oracle: the part worked out by hand: task 13 of an array of 8 tasks numbered from 10 is
+/// part 3 of 8; `--no-shard` renders the whole scene in the same environment.
+#[test]
+fn a_slurm_array_task_renders_its_shard_without_a_flag_unless_no_shard() {
+    let out = temp_dir("slurm-env");
+    let slurm = [
+        ("SLURM_ARRAY_TASK_ID", "13"),
+        ("SLURM_ARRAY_TASK_MIN", "10"),
+        ("SLURM_ARRAY_TASK_COUNT", "8"),
+    ];
+    let scene = chaos(&["--backend", "cpu"]);
+    let log = render_with(&scene, &out, &["-q"], &slurm);
+    assert!(log.contains("shard 3/8 from SLURM_ARRAY_TASK_ID"), "{log}");
+    let written: Vec<String> = files(&out.join("chaos_kp_kd_lyapunov.shards"))
+        .into_keys()
+        .collect();
+    assert_eq!(written, ["part-0003-of-0008.chunk"]);
+    assert!(!out.join("chaos_kp_kd_lyapunov.png").exists());
+    let log = render_with(&scene, &out, &["-q", "--no-shard"], &slurm);
+    assert!(!log.contains("shard"), "{log}");
+    assert!(out.join("chaos_kp_kd_lyapunov.png").exists());
+    std::fs::remove_dir_all(out).unwrap();
 }

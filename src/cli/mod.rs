@@ -137,9 +137,13 @@ pub struct RenderArgs {
     /// map) into `<out>/<output>.shards/`, for `maglev-bif merge` to join. Without it, a Slurm
     /// array task takes its part from SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN of
     /// SLURM_ARRAY_TASK_COUNT, a Kubernetes indexed job from JOB_COMPLETION_INDEX of
-    /// --shard-count.
+    /// --shard-count (a line on stderr says so; --no-shard renders the whole scene).
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// Render the whole of each scene even inside a Slurm array task or a Kubernetes indexed
+    /// job (ignore SLURM_ARRAY_TASK_ID and JOB_COMPLETION_INDEX).
+    #[arg(long, conflicts_with_all = ["shard", "shard_count"])]
+    pub no_shard: bool,
     /// The number of parts where the scheduler does not say it (Kubernetes), or overriding
     /// SLURM_ARRAY_TASK_COUNT.
     #[arg(long, value_name = "N")]

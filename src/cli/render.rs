@@ -4,6 +4,7 @@
 use super::{MergeArgs, RenderArgs};
 use crate::cancel::checkpoint;
 use crate::error::{Error, Result};
+use crate::output::{Content, Dataset};
 use crate::plots::{build, RunContext};
 use crate::render::{self, Figure, Rasters};
 use crate::scene::{resolved_toml, Format, Scene};
@@ -33,7 +34,17 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     crate::model::check_range("--chunk-steps", args.chunk_steps, 1e3, 1e18)?;
     let part = match &args.shard {
         Some(text) => Some(Part::parse(text)?),
-        None => Part::from_env(|k| std::env::var(k).ok(), args.shard_count)?,
+        None if args.no_shard => None,
+        None => {
+            let found = Part::from_env(|k| std::env::var(k).ok(), args.shard_count)?;
+            if let Some((p, from)) = found {
+                eprintln!(
+                    "shard {}/{} from {from} (--no-shard renders the whole scene)",
+                    p.index, p.count
+                );
+            }
+            found.map(|(p, _)| p)
+        }
     };
     let paths: Vec<Option<&Path>> = if args.scenes.is_empty() {
         vec![None]
@@ -196,32 +207,33 @@ fn write_rendered(
     let software = concat!("maglev-bif ", env!("CARGO_PKG_VERSION"));
     let images = figure_files(scene, &rendered.figure, &resolved, software, ctx)?;
     let stem = &scene.output;
-    let data = data_file(rendered, scene, &resolved)?;
-    let mut files: Vec<(String, Vec<u8>)> = images
-        .into_iter()
-        .map(|(ext, bytes)| (format!("{stem}.{ext}"), bytes))
+    let dataset = data_set(rendered, scene, &resolved);
+    let data = crate::output::zarr_store(&dataset, &rendered.table)?;
+    let mut files: Vec<(String, Content)> = images
+        .iter()
+        .map(|(ext, b)| (format!("{stem}.{ext}"), bytes(b)))
         .collect();
     files.extend([
-        (format!("{stem}.csv"), rendered.table.to_csv().into_bytes()),
-        (format!("{stem}.scene.toml"), resolved.into_bytes()),
+        (format!("{stem}.csv"), csv(&rendered.table)),
+        (format!("{stem}.scene.toml"), bytes(resolved.as_bytes())),
     ]);
     files.extend(
         rendered
             .tables
             .iter()
-            .map(|(suffix, t)| (format!("{stem}{suffix}"), t.to_csv().into_bytes())),
+            .map(|(suffix, t)| (format!("{stem}{suffix}"), csv(t))),
     );
     files.extend(
         data.into_iter()
-            .map(|(path, b)| (format!("{stem}.zarr/{path}"), b)),
+            .map(|(path, c)| (format!("{stem}.zarr/{path}"), c)),
     );
     files.extend(
         rendered
             .extra
             .iter()
-            .map(|(suffix, b)| (format!("{stem}{suffix}"), b.clone())),
+            .map(|(suffix, b)| (format!("{stem}{suffix}"), bytes(b))),
     );
-    let paths = crate::output::write_set(out, stem, &files, &ctx.cancel)?;
+    let paths = crate::output::write_set_streamed(out, stem, &files, &ctx.cancel)?;
     if !quiet {
         for line in &rendered.summary {
             eprintln!("{stem}: {line}");
@@ -230,14 +242,20 @@ fn write_rendered(
     Ok(paths.iter().map(|p| p.display().to_string()).collect())
 }
 
-/// The files of `<stem>.zarr`: the figure's dataset with the title, the tool, every scene
-/// setting and parameter, and the notes of every table as attributes.
-fn data_file(
-    rendered: &crate::plots::Rendered,
-    scene: &Scene,
-    resolved: &str,
-) -> Result<Vec<(String, Vec<u8>)>> {
-    use crate::output::{scene_attrs, zarr_store, Dataset};
+/// A member holding `b`.
+fn bytes(b: &[u8]) -> Content<'_> {
+    Content::Bytes(b.into())
+}
+
+/// A member holding the CSV text of `t`, streamed into the file.
+fn csv(t: &crate::output::Table) -> Content<'_> {
+    Content::Stream(Box::new(move |w| t.write_csv(w)))
+}
+
+/// The dataset of `<stem>.zarr`: the figure's dataset with the title, the tool, every
+/// scene setting and parameter, and the notes of every table as attributes.
+fn data_set(rendered: &crate::plots::Rendered, scene: &Scene, resolved: &str) -> Dataset {
+    use crate::output::scene_attrs;
     let mut ds = rendered
         .data
         .clone()
@@ -258,7 +276,7 @@ fn data_file(
         let key = format!("notes{}", suffix.trim_end_matches(".csv"));
         ds.add_notes(&key, &t.notes);
     }
-    zarr_store(&ds)
+    ds
 }
 
 /// The figure in every format of the scene: (extension, bytes). PNG rasters are averaged to

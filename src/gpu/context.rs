@@ -8,6 +8,20 @@ use std::sync::{Arc, Mutex};
 /// the `--adapter` flag takes precedence.
 pub const ADAPTER_ENV: &str = "MAGLEV_ADAPTER";
 
+/// Test support: a number of bytes in this variable lowers the device's storage-binding
+/// limit to it (the device enforces it), so that tests can run maps larger than one
+/// binding on any adapter.
+pub const TEST_STORAGE_BINDING_ENV: &str = "MAGLEV_BIF_TEST_MAX_STORAGE_BINDING";
+
+/// The lowered storage-binding limit of [`TEST_STORAGE_BINDING_ENV`], if set to a number.
+fn test_storage_binding() -> Option<u64> {
+    std::env::var(TEST_STORAGE_BINDING_ENV)
+        .ok()?
+        .trim()
+        .parse()
+        .ok()
+}
+
 /// What an adapter is and what it can do, for `maglev-bif devices` and provenance.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct AdapterSummary {
@@ -143,7 +157,8 @@ impl fmt::Debug for Context {
 impl Context {
     /// Opens the adapter whose name contains `filter` (case-insensitive), else the one named
     /// by `$MAGLEV_ADAPTER`, else the first of the most preferred ([`preference`]). Requests
-    /// `SHADER_F64` when the adapter has it, and the adapter's own limits.
+    /// `SHADER_F64` when the adapter has it, and the adapter's own limits (the storage binding
+    /// lowered by [`TEST_STORAGE_BINDING_ENV`]).
     ///
     /// # Errors
     /// [`Error::NoAdapter`] when no adapter exists or none matches (the message lists the
@@ -189,7 +204,13 @@ impl Context {
                 })?
             }
         };
-        let summary = AdapterSummary::of(&adapter);
+        let mut summary = AdapterSummary::of(&adapter);
+        let mut limits = adapter.limits();
+        if let Some(bytes) = test_storage_binding() {
+            let lowered = limits.max_storage_buffer_binding_size.min(bytes);
+            limits.max_storage_buffer_binding_size = lowered;
+            summary.max_storage_binding = lowered;
+        }
         let mut features = wgpu::Features::empty();
         if summary.f64 {
             features |= wgpu::Features::SHADER_F64;
@@ -197,7 +218,7 @@ impl Context {
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("maglev-bif"),
             required_features: features,
-            required_limits: adapter.limits(),
+            required_limits: limits,
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("cannot open a device on '{}': {e}", summary.name)))?;

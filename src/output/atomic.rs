@@ -69,6 +69,46 @@ pub fn write_set(
     files: &[(String, Vec<u8>)],
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
+    let contents: Vec<(String, Content)> = files
+        .iter()
+        .map(|(n, b)| (n.clone(), Content::Bytes(b.as_slice().into())))
+        .collect();
+    write_set_streamed(dir, stem, &contents, cancel)
+}
+
+/// Writes a member's bytes into the writer it is given.
+pub type Writes<'a> = Box<dyn Fn(&mut dyn Write) -> std::io::Result<()> + 'a>;
+
+/// What a member file of a set holds: bytes, or a function that writes them (streamed
+/// into the temp file, so that a large table or data array is never held twice in memory).
+pub enum Content<'a> {
+    /// The bytes.
+    Bytes(std::borrow::Cow<'a, [u8]>),
+    /// Writes the bytes into the writer it is given.
+    Stream(Writes<'a>),
+}
+
+impl Content<'_> {
+    /// Writes the content into `w`.
+    pub fn write_to(&self, w: &mut dyn Write) -> std::io::Result<()> {
+        match self {
+            Content::Bytes(b) => w.write_all(b),
+            Content::Stream(f) => f(w),
+        }
+    }
+}
+
+/// [`write_set`] of members whose content may be streamed ([`Content`]); the same rules
+/// and guarantees.
+///
+/// # Errors
+/// As [`write_set`].
+pub fn write_set_streamed(
+    dir: &Path,
+    stem: &str,
+    files: &[(String, Content)],
+    cancel: &AtomicBool,
+) -> Result<Vec<PathBuf>> {
     let mut all = members(files)?;
     let seen: BTreeSet<&str> = all.iter().map(|(n, _)| *n).collect();
     check_name(stem)?;
@@ -76,7 +116,8 @@ pub fn write_set(
     let manifest = manifest_name(stem);
     let mut listing: String = all.iter().map(|(n, _)| format!("{n}\n")).collect();
     listing.insert_str(0, "# maglev-bif output set: the files written together\n");
-    all.push((&manifest, Member::File(listing.as_bytes())));
+    let listing = Content::Bytes(listing.as_bytes().into());
+    all.push((&manifest, Member::File(&listing)));
     for (name, member) in &all {
         let target = dir.join(name);
         if matches!(member, Member::File(_)) && target.is_dir() {
@@ -101,7 +142,7 @@ pub fn write_set(
                 .or_default()
                 .push(Pending::Temp(tmp.clone()));
             match member {
-                Member::File(bytes) => write_synced(&tmp, bytes).map_err(|e| io(&tmp, e))?,
+                Member::File(content) => write_synced(&tmp, content).map_err(|e| io(&tmp, e))?,
                 Member::Folder(files) => write_folder(&tmp, files)?,
             }
             Ok(tmp)
@@ -150,13 +191,13 @@ pub fn write_set(
 
 /// One member of a set: a file, or a folder with its files by relative path.
 enum Member<'a> {
-    File(&'a [u8]),
-    Folder(Vec<(&'a str, &'a [u8])>),
+    File(&'a Content<'a>),
+    Folder(Vec<(&'a str, &'a Content<'a>)>),
 }
 
 /// `files` grouped into the set's members (a folder's files under its name), in order of
 /// first appearance; every name checked and unique.
-fn members(files: &[(String, Vec<u8>)]) -> Result<Vec<(&str, Member<'_>)>> {
+fn members<'a>(files: &'a [(String, Content<'a>)]) -> Result<Vec<(&'a str, Member<'a>)>> {
     let bad = |name: &str, why: &str| Error::invalid("output file name", format!("'{name}' {why}"));
     let mut seen = BTreeSet::new();
     let mut out: Vec<(&str, Member)> = Vec::new();
@@ -190,7 +231,7 @@ fn members(files: &[(String, Vec<u8>)]) -> Result<Vec<(&str, Member<'_>)>> {
 }
 
 /// Writes a folder's files under `root` (created) and syncs them and their folders.
-fn write_folder(root: &Path, files: &[(&str, &[u8])]) -> Result<()> {
+fn write_folder(root: &Path, files: &[(&str, &Content)]) -> Result<()> {
     let mut dirs = BTreeSet::from([root.to_path_buf()]);
     for (rel, bytes) in files {
         let path = root.join(rel);
@@ -345,10 +386,10 @@ fn io(path: &Path, source: std::io::Error) -> Error {
     }
 }
 
-fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut f = File::create(path)?;
-    f.write_all(bytes)?;
-    f.sync_all()
+fn write_synced(path: &Path, content: &Content) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, File::create(path)?);
+    content.write_to(&mut w)?;
+    w.into_inner().map_err(|e| e.into_error())?.sync_all()
 }
 
 /// Makes the renames durable (directories can be opened and synced on Unix only).
@@ -434,7 +475,11 @@ mod tests {
         fs::write(d.join("a.csv"), [2]).unwrap();
         let tmp_png = d.join(".a.png.tmp-1-1");
         fs::write(&tmp_png, [9]).unwrap();
-        let all = vec![("a.png", Member::File(&[9])), ("a.csv", Member::File(&[9]))];
+        let nine = Content::Bytes([9u8].as_slice().into());
+        let all = vec![
+            ("a.png", Member::File(&nine)),
+            ("a.csv", Member::File(&nine)),
+        ];
         let temps = vec![tmp_png.clone(), d.join(".a.csv.tmp-missing")];
         let mut pending = vec![Pending::Temp(tmp_png)];
         assert!(commit(&d, &all, &temps, &[], 1, 1, &mut pending).is_err());
@@ -442,6 +487,17 @@ mod tests {
         assert_eq!(fs::read(d.join("a.png")).unwrap(), [1]);
         assert_eq!(fs::read(d.join("a.csv")).unwrap(), [2]);
         assert_eq!(names(&d), ["a.csv", "a.png"]);
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    /// Oracle: the bytes the stream writes, read back.
+    #[test]
+    fn a_streamed_member_is_written_like_bytes() {
+        let d = scratch("stream");
+        let stream = Content::Stream(Box::new(|w| w.write_all(b"a,b\n1,2\n")));
+        let files = vec![("a.csv".to_string(), stream)];
+        write_set_streamed(&d, "a", &files, &GO).unwrap();
+        assert_eq!(fs::read(d.join("a.csv")).unwrap(), b"a,b\n1,2\n");
         fs::remove_dir_all(&d).unwrap();
     }
 

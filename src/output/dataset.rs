@@ -12,21 +12,10 @@ pub enum Values {
     F64(Vec<f64>),
     /// Unsigned 32-bit counts.
     U32(Vec<u32>),
-}
-
-impl Values {
-    /// Number of values.
-    pub fn len(&self) -> usize {
-        match self {
-            Values::F64(v) => v.len(),
-            Values::U32(v) => v.len(),
-        }
-    }
-
-    /// Whether there are none.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
+    /// The 64-bit floats of column `k` of the figure's table, written from the table rather
+    /// than copied (a grid's data file holds the table's columns; see
+    /// [`Dataset::from_grid`]).
+    Column(usize),
 }
 
 /// One array: its dimensions (outermost first), values and attributes.
@@ -135,7 +124,9 @@ impl Dataset {
 
     /// A table over a `nx` x `ny` grid (rows ordered by y, then x; the first two columns the
     /// x and y values) as variables over the dimensions (y, x), named after those columns,
-    /// with 1-D coordinates. The table's notes become the attribute `notes`.
+    /// with 1-D coordinates. The table's notes become the attribute `notes`. The grids
+    /// refer to the table's columns ([`Values::Column`]), so the data file of a large map
+    /// costs no second copy of its values.
     ///
     /// # Panics
     /// If the table has fewer than two columns or a column does not hold `nx * ny` values
@@ -164,12 +155,12 @@ impl Dataset {
             &cy.unit,
             &cy.long_name,
         ));
-        for (c, name) in table.columns.iter().zip(&names).skip(2) {
+        for (k, (c, name)) in table.columns.iter().zip(&names).enumerate().skip(2) {
             ds.variables.push(Variable::new(
                 name,
                 &[dy, dx],
                 &[ny, nx],
-                Values::F64(c.values.clone()),
+                Values::Column(k),
                 &c.unit,
                 &c.long_name,
             ));
@@ -276,6 +267,7 @@ mod tests {
         assert_eq!(ds.variables[0].values, Values::F64(vec![1.0, 2.0, 3.0]));
         assert_eq!(ds.variables[1].values, Values::F64(vec![5.0, 6.0]));
         assert_eq!(ds.variables[2].dims, ["kd", "kp"]);
+        assert_eq!(ds.variables[2].values, Values::Column(2));
         assert_eq!(ds.variables[2].shape, [2, 3]);
     }
 

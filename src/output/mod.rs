@@ -9,7 +9,9 @@ mod npy;
 mod table;
 mod zarr;
 
-pub use atomic::{abandon_pending, sweep_stale, write_set, MAX_FILE_NAME};
+pub use atomic::{
+    abandon_pending, sweep_stale, write_set, write_set_streamed, Content, MAX_FILE_NAME,
+};
 pub use dataset::{scene_attrs, Dataset, Values, Variable};
 pub use image::{png_bytes, png_rgba};
 pub use npy::{npy_bytes_f64, npy_bytes_u32};

@@ -68,8 +68,20 @@ impl Table {
     /// `pandas.read_csv(f)` read it as it is. Values use Rust's shortest round-trip
     /// formatting, so the CSV reproduces the data exactly.
     pub fn to_csv(&self) -> String {
-        let mut out = unique(self.columns.iter().map(Column::header)).join(",");
-        out.push('\n');
+        let mut out = Vec::new();
+        self.write_csv(&mut out).expect("writing into memory");
+        String::from_utf8(out).expect("the CSV is ASCII")
+    }
+
+    /// Writes [`Table::to_csv`]'s text into `w` row by row (a large table is never held as
+    /// text).
+    ///
+    /// # Errors
+    /// Those of `w`.
+    pub fn write_csv(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        let mut line = unique(self.columns.iter().map(Column::header)).join(",");
+        line.push('\n');
+        w.write_all(line.as_bytes())?;
         let rows = self
             .columns
             .iter()
@@ -77,18 +89,20 @@ impl Table {
             .max()
             .unwrap_or(0);
         for r in 0..rows {
-            let cells: Vec<String> = self
-                .columns
-                .iter()
-                .map(|c| match c.values.get(r) {
-                    Some(v) if v.is_finite() => number(*v),
-                    _ => String::new(),
-                })
-                .collect();
-            out.push_str(&cells.join(","));
-            out.push('\n');
+            line.clear();
+            for (k, c) in self.columns.iter().enumerate() {
+                if k > 0 {
+                    line.push(',');
+                }
+                match c.values.get(r) {
+                    Some(v) if v.is_finite() => line.push_str(&number(*v)),
+                    _ => {}
+                }
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
         }
-        out
+        Ok(())
     }
 }
 

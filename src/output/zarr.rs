@@ -1,11 +1,16 @@
-//! A [`Dataset`] as a Zarr v3 store (the `zarrs` crate, in memory): a root group whose
-//! attributes are the dataset's, one array per variable with `dimension_names` and its
-//! attributes, uncompressed chunks of at most 2^20 values split along the outermost
-//! dimension, and consolidated metadata in the root `zarr.json` so that
-//! `xarray.open_dataset(path)` reads the whole layout from one file.
+//! A [`Dataset`] as a Zarr v3 store: a root group whose attributes are the dataset's, one
+//! array per variable with `dimension_names` and its attributes, uncompressed chunks of at
+//! most 2^20 values split along the outermost dimension, and consolidated metadata in the
+//! root `zarr.json` so that `xarray.open_dataset(path)` reads the whole layout from one file.
+//! The metadata come from the `zarrs` crate (in memory); the chunks (the `bytes` codec:
+//! the values little-endian, the last chunk padded with the fill value) are streamed from
+//! the variables when the files are written, so a large map is never copied.
 
+use super::atomic::Content;
 use super::dataset::{Dataset, Values};
+use super::table::Table;
 use crate::error::{Error, Result};
+use std::io::Write;
 use std::sync::Arc;
 use zarrs::array::{data_type, ArrayBuilder, ArrayMetadataOptions};
 use zarrs::group::GroupBuilder;
@@ -19,13 +24,52 @@ use zarrs::storage::{ListableStorageTraits, ReadableStorageTraits};
 /// Most values in one chunk.
 const CHUNK_VALUES: usize = 1 << 20;
 
-/// The store's files as (path relative to the store's folder, bytes), sorted by path:
-/// `zarr.json`, `<variable>/zarr.json`, `<variable>/c/<i>/<j>...`.
+/// The values of a variable, borrowed from the dataset or from the table.
+#[derive(Clone, Copy)]
+enum Slice<'a> {
+    F64(&'a [f64]),
+    U32(&'a [u32]),
+}
+
+impl Slice<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Slice::F64(d) => d.len(),
+            Slice::U32(d) => d.len(),
+        }
+    }
+
+    /// Chunk `k` of `per_chunk` values as the `bytes` codec stores it: little-endian, the
+    /// last chunk padded with the fill value (NaN, 0).
+    fn write_chunk(&self, w: &mut dyn Write, k: usize, per_chunk: usize) -> std::io::Result<()> {
+        let (start, end) = (k * per_chunk, ((k + 1) * per_chunk).min(self.len()));
+        let start = start.min(end);
+        let pad = per_chunk - (end - start);
+        match self {
+            Slice::F64(d) => {
+                let padding = std::iter::repeat_n(&f64::NAN, pad);
+                for v in d[start..end].iter().chain(padding) {
+                    w.write_all(&v.to_le_bytes())?;
+                }
+            }
+            Slice::U32(d) => {
+                for v in d[start..end].iter().chain(std::iter::repeat_n(&0, pad)) {
+                    w.write_all(&v.to_le_bytes())?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The store's files as (path relative to the store's folder, content), sorted by path:
+/// `zarr.json`, `<variable>/zarr.json`, `<variable>/c/<i>/<j>...`; a [`Values::Column`]
+/// variable reads column k of `table`.
 ///
 /// # Errors
 /// [`Error::Invalid`] naming the variable whose shape does not match its values or that
 /// zarrs refuses (a builder's bug, reported rather than panicking).
-pub fn zarr_store(ds: &Dataset) -> Result<Vec<(String, Vec<u8>)>> {
+pub fn zarr_store<'a>(ds: &'a Dataset, table: &'a Table) -> Result<Vec<(String, Content<'a>)>> {
     let store = Arc::new(MemoryStore::new());
     let fail = |what: &str, e: &dyn std::fmt::Display| {
         Error::invalid("data file", format!("cannot encode {what} as Zarr: {e}"))
@@ -36,14 +80,23 @@ pub fn zarr_store(ds: &Dataset) -> Result<Vec<(String, Vec<u8>)>> {
         .map_err(|e| fail("the root group", &e))?;
     root.store_metadata()
         .map_err(|e| fail("the root group", &e))?;
+    let mut chunks: Vec<(String, Content<'a>)> = Vec::new();
     for v in &ds.variables {
+        let data = match &v.values {
+            Values::F64(d) => Slice::F64(d),
+            Values::U32(d) => Slice::U32(d),
+            Values::Column(k) => match table.columns.get(*k) {
+                Some(c) => Slice::F64(&c.values),
+                None => return Err(fail(&v.name, &format!("no table column {k}"))),
+            },
+        };
         let n: usize = v.shape.iter().product();
-        if n != v.values.len() || v.shape.len() != v.dims.len() {
+        if n != data.len() || v.shape.len() != v.dims.len() {
             return Err(fail(
                 &v.name,
                 &format!(
                     "{} values for shape {:?} over {:?}",
-                    v.values.len(),
+                    data.len(),
                     v.shape,
                     v.dims
                 ),
@@ -57,9 +110,9 @@ pub fn zarr_store(ds: &Dataset) -> Result<Vec<(String, Vec<u8>)>> {
         if let Some(c) = chunk.first_mut() {
             *c = rows as u64;
         }
-        let mut builder = match &v.values {
-            Values::F64(_) => ArrayBuilder::new(shape, chunk, data_type::float64(), f64::NAN),
-            Values::U32(_) => ArrayBuilder::new(shape, chunk, data_type::uint32(), 0u32),
+        let mut builder = match data {
+            Slice::F64(_) => ArrayBuilder::new(shape, chunk, data_type::float64(), f64::NAN),
+            Slice::U32(_) => ArrayBuilder::new(shape, chunk, data_type::uint32(), 0u32),
         };
         builder
             .dimension_names(Some(v.dims.clone()))
@@ -72,17 +125,14 @@ pub fn zarr_store(ds: &Dataset) -> Result<Vec<(String, Vec<u8>)>> {
             .store_metadata_opt(&plain)
             .map_err(|e| fail(&v.name, &e))?;
         let per_chunk = rows * inner;
-        let chunks = outer.div_ceil(rows);
-        let mut index = vec![0u64; v.shape.len()];
-        for k in 0..chunks {
-            if let Some(i) = index.first_mut() {
-                *i = k as u64;
+        for k in 0..outer.div_ceil(rows) {
+            // The default chunk key encoding: c/<outer index>/0/... (one index per dimension).
+            let mut key = format!("{}/c", v.name);
+            for d in 0..v.shape.len() {
+                key.push_str(&format!("/{}", if d == 0 { k } else { 0 }));
             }
-            let stored = match &v.values {
-                Values::F64(d) => array.store_chunk(&index, padded(d, k, per_chunk, f64::NAN)),
-                Values::U32(d) => array.store_chunk(&index, padded(d, k, per_chunk, 0)),
-            };
-            stored.map_err(|e| fail(&v.name, &e))?;
+            let write = move |w: &mut dyn Write| data.write_chunk(w, k, per_chunk);
+            chunks.push((key, Content::Stream(Box::new(write))));
         }
     }
     let node = Node::open(&store, "/").map_err(|e| fail("the hierarchy", &e))?;
@@ -103,9 +153,10 @@ pub fn zarr_store(ds: &Dataset) -> Result<Vec<(String, Vec<u8>)>> {
             "zarr.json" => sorted_consolidated(&bytes).map_err(|e| fail("the root group", &e))?,
             _ => bytes.to_vec(),
         };
-        files.push((key.as_str().to_string(), bytes));
+        files.push((key.as_str().to_string(), Content::Bytes(bytes.into())));
     }
-    files.sort();
+    files.extend(chunks);
+    files.sort_by(|a, b| a.0.cmp(&b.0));
     Ok(files)
 }
 
@@ -122,19 +173,23 @@ fn sorted_consolidated(bytes: &[u8]) -> std::result::Result<Vec<u8>, serde_json:
     serde_json::to_vec_pretty(&root)
 }
 
-/// Chunk `k` of `per_chunk` values of `data`, the last one padded with `fill`.
-fn padded<T: Copy>(data: &[T], k: usize, per_chunk: usize, fill: T) -> Vec<T> {
-    let start = (k * per_chunk).min(data.len());
-    let end = ((k + 1) * per_chunk).min(data.len());
-    let mut out = data[start..end].to_vec();
-    out.resize(per_chunk, fill);
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::output::dataset::Variable;
+
+    /// The files of `zarr_store(ds, table)` with their bytes.
+    fn written(ds: &Dataset, table: &Table) -> Result<Vec<(String, Vec<u8>)>> {
+        let files = zarr_store(ds, table)?;
+        Ok(files
+            .iter()
+            .map(|(n, c)| {
+                let mut b = Vec::new();
+                c.write_to(&mut b).unwrap();
+                (n.clone(), b)
+            })
+            .collect())
+    }
 
     /// Oracle: the Zarr v3 specification (root and array `zarr.json` fields, chunk keys
     /// `c/<i>/<j>`, little-endian raw bytes of the `bytes` codec), checked by hand.
@@ -158,7 +213,7 @@ mod tests {
             "-",
             "samples per bin",
         ));
-        let files = zarr_store(&ds).unwrap();
+        let files = written(&ds, &Table::default()).unwrap();
         let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(
             names,
@@ -188,6 +243,21 @@ mod tests {
         assert_eq!(get("x/c/0")[..8], 1.0f64.to_le_bytes());
     }
 
+    /// Oracle: the table's values, little-endian, written out by hand.
+    #[test]
+    fn a_column_variable_is_written_from_the_table() {
+        let t = Table::default().with("lle", "1/s", vec![0.5, -1.0]);
+        let mut ds = Dataset::default();
+        let v = Variable::new("lle", &["x"], &[2], Values::Column(0), "1/s", "lle");
+        ds.variables.push(v);
+        let files = written(&ds, &t).unwrap();
+        let c = &files.iter().find(|(n, _)| n == "lle/c/0").unwrap().1;
+        assert_eq!(c[..8], 0.5f64.to_le_bytes());
+        assert_eq!(c[8..], (-1.0f64).to_le_bytes());
+        ds.variables[0].values = Values::Column(1);
+        assert!(zarr_store(&ds, &t).is_err());
+    }
+
     /// Oracle: the chunk arithmetic by hand: 2^20 values per chunk, so a 3 x 2^19 array
     /// takes two chunks of 2 rows, the second padded.
     #[test]
@@ -202,17 +272,17 @@ mod tests {
             "-",
             "h",
         ));
-        let files = zarr_store(&ds).unwrap();
+        let files = written(&ds, &Table::default()).unwrap();
         let chunk = |k: &str| files.iter().find(|(n, _)| n == k).map(|(_, b)| b.len());
         assert_eq!(chunk("h/c/0/0"), Some(2 * n * 4));
         assert_eq!(chunk("h/c/1/0"), Some(2 * n * 4));
         assert_eq!(chunk("h/c/2/0"), None);
         let bad = Variable::new("b", &["x"], &[4], Values::F64(vec![1.0]), "-", "b");
-        let e = zarr_store(&Dataset {
+        let bad = Dataset {
             variables: vec![bad],
             ..Dataset::default()
-        })
-        .unwrap_err();
+        };
+        let e = zarr_store(&bad, &Table::default()).err().unwrap();
         assert!(e.to_string().contains("cannot encode b"), "{e}");
     }
 }

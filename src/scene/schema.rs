@@ -405,7 +405,7 @@ const CHAOS_MAP: &[Field] = &[
         "plot.x.steps",
         "integer",
         "required",
-        "2..=2000",
+        "2..=4096",
         "number of columns",
     ),
     AXIS_Y[0],
@@ -414,7 +414,7 @@ const CHAOS_MAP: &[Field] = &[
         "plot.y.steps",
         "integer",
         "required",
-        "2..=2000",
+        "2..=4096",
         "number of rows",
     ),
     f(

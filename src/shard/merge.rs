@@ -140,7 +140,7 @@ pub fn merge(dir: &Path) -> Result<(Scene, Rendered)> {
                 backend_used: ran.engine.clone(),
                 precision_used: if ran.precision == "f32" { "f32" } else { "f64" },
             };
-            chaos_map::present(&scene, spec, &run)?
+            chaos_map::present(&scene, spec, run)?
         }
         _ => return Err(merge_error(dir, &["the shards' scene has no sweep".into()])),
     };

@@ -43,7 +43,7 @@ impl Part {
     /// The part a scheduler's environment names: Slurm's `SLURM_ARRAY_TASK_ID` minus
     /// `SLURM_ARRAY_TASK_MIN` (0 when unset) of `SLURM_ARRAY_TASK_COUNT`, or Kubernetes'
     /// `JOB_COMPLETION_INDEX` of `count` (`--shard-count`; Kubernetes does not tell the
-    /// count). `None` outside an array job.
+    /// count), with the variables it came from, in words. `None` outside an array job.
     ///
     /// # Errors
     /// [`Error::OutOfRange`] naming the variable when it is not a valid index, or when
@@ -51,7 +51,7 @@ impl Part {
     pub fn from_env(
         var: impl Fn(&str) -> Option<String>,
         count: Option<u32>,
-    ) -> Result<Option<Part>> {
+    ) -> Result<Option<(Part, &'static str)>> {
         let num = |name: &str| -> Result<Option<u32>> {
             match var(name) {
                 None => Ok(None),
@@ -72,25 +72,26 @@ impl Part {
                     allowed: "the array's task count (or give --shard-count)".into(),
                 })?,
             };
-            (
-                id.checked_sub(min),
-                n,
-                "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN",
-            )
+            let from = match count {
+                Some(_) => "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN of --shard-count",
+                None => "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN of SLURM_ARRAY_TASK_COUNT",
+            };
+            (id.checked_sub(min), n, from)
         } else if let Some(i) = num("JOB_COMPLETION_INDEX")? {
             let n = count.ok_or_else(|| Error::OutOfRange {
                 field: "--shard-count".into(),
                 value: "missing".into(),
                 allowed: "the job's completions, needed with JOB_COMPLETION_INDEX".into(),
             })?;
-            (Some(i), n, "JOB_COMPLETION_INDEX")
+            (Some(i), n, "JOB_COMPLETION_INDEX of --shard-count")
         } else {
             return Ok(None);
         };
+        let field = from.split(" of ").next().unwrap_or(from);
         match index.and_then(|i| Part::new(i, count)) {
-            Some(p) => Ok(Some(p)),
+            Some(p) => Ok(Some((p, from))),
             None => Err(Error::OutOfRange {
-                field: from.into(),
+                field: field.into(),
                 value: format!("{index:?} of {count}"),
                 allowed: format!("0 <= index < count <= {MAX_PARTS}"),
             }),
@@ -136,11 +137,15 @@ mod tests {
             ("SLURM_ARRAY_TASK_MIN", "10"),
             ("SLURM_ARRAY_TASK_COUNT", "8"),
         ]);
-        assert_eq!(Part::from_env(slurm, None).unwrap(), Some(p(2, 8)));
+        let part = |e: Result<Option<(Part, &str)>>| e.unwrap().map(|(p, _)| p);
+        assert_eq!(part(Part::from_env(slurm, None)), Some(p(2, 8)));
+        let (_, from) = Part::from_env(slurm, None).unwrap().unwrap();
+        assert!(from.starts_with("SLURM_ARRAY_TASK_ID"), "{from}");
+        assert_eq!(part(Part::from_env(slurm, Some(4))), Some(p(2, 4)));
         let k8s = env(&[("JOB_COMPLETION_INDEX", "5")]);
-        assert_eq!(Part::from_env(k8s, Some(6)).unwrap(), Some(p(5, 6)));
+        assert_eq!(part(Part::from_env(k8s, Some(6))), Some(p(5, 6)));
         let e = Part::from_env(k8s, None).unwrap_err().to_string();
         assert!(e.contains("--shard-count"), "{e}");
-        assert_eq!(Part::from_env(env(&[]), None).unwrap(), None);
+        assert_eq!(part(Part::from_env(env(&[]), None)), None);
     }
 }

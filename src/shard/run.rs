@@ -83,8 +83,9 @@ fn matches(h: &Header, key: &str, part: Part, range: &Range<u64>, total: u64) ->
 /// What a chunk loop runs and stores.
 struct Chunked<'a, T> {
     plan: &'a Plan,
-    /// Items (columns, cells) of the whole run and instance-steps per item.
+    /// Items (columns, cells) of the whole run, what they are and instance-steps per item.
     total: u64,
+    items: &'static str,
     item_steps: f64,
     /// At least this many chunks (tiles that fit the GPU's bindings).
     min_parts: u64,
@@ -112,6 +113,15 @@ impl<T> Chunked<'_, T> {
                 path: d.to_path_buf(),
                 source,
             })?;
+            if self.plan.verbose {
+                eprintln!(
+                    "checkpoint: {parts} chunks of at most {} {} in {} (the same command \
+                     resumes after an interruption)",
+                    self.total.div_ceil(parts as u64),
+                    self.items,
+                    d.display()
+                );
+            }
         }
         let bar = progress.bar((self.total as f64 * self.item_steps) as u64, label);
         let quiet = Progress {
@@ -200,6 +210,7 @@ pub fn run_orbits(
     let chunks = Chunked {
         plan,
         total: sweep.x.steps as u64,
+        items: "columns",
         item_steps: column_steps(sweep, measure),
         min_parts: 1,
         y_range: Some(y),
@@ -323,6 +334,7 @@ pub fn run_cells(
     let chunks = Chunked {
         plan,
         total,
+        items: "cells",
         item_steps: cell_steps(job),
         min_parts: total.div_ceil(tile.max(1)),
         y_range: None,
@@ -452,7 +464,7 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             let job = spec.job(scene.model);
             let total = spec.x.steps as u64 * spec.y.steps as u64;
             let range = part.range(total);
-            let tile = crate::plots::chaos_map::tile_cells(&engine, scene.model, total)?;
+            let tile = crate::plots::chaos_map::tile_cells(&engine, &job, total)?;
             let run = run_cells(
                 &engine,
                 range.end - range.start,

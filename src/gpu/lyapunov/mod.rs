@@ -6,7 +6,7 @@
 
 mod run;
 
-pub use run::check_cells_fit;
+pub use run::{cell_bytes, check_cells_fit};
 
 use super::kernel::{self, Pipelines, Tuning};
 use super::shader::{cache_key, lyapunov_source};

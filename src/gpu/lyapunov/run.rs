@@ -2,7 +2,7 @@
 //! dispatches and the readback into classified instances.
 
 use super::{ring, ModelCells, ModelTangent};
-use crate::analysis::lyapunov::{Class, Lyapunov, LyapunovResult};
+use crate::analysis::lyapunov::{Class, Lyapunov, LyapunovResult, LyapunovSpec};
 use crate::analysis::orbit::sample_period;
 use crate::engine::Precision;
 use crate::error::Result;
@@ -51,6 +51,37 @@ pub fn check_cells_fit(
     Ok(())
 }
 
+/// The per-instance buffers of a run of `model` under `spec`: (label, bytes per instance),
+/// in the order of `Batches::buffers`.
+fn strides(precision: Precision, model: &Model, spec: &LyapunovSpec) -> [(&'static str, u64); 4] {
+    let real = real_bytes(precision);
+    let m = ring(spec).max(1) as u64;
+    let ns = model.n_states() as u64;
+    [
+        ("record", rec_len(ns as usize) as u64 * real),
+        ("track", std::mem::size_of::<TangentTrack>() as u64),
+        ("ring", m * ns * real),
+        ("dev", m * real),
+    ]
+}
+
+/// GPU memory of one cell of `model` with `ics` initial states under `spec`: (the largest
+/// share of one binding: the widest per-instance buffer of its instances, or its parameter
+/// record; all its buffers together). A tile of n cells binds at most n times the first
+/// and allocates n times the second.
+pub fn cell_bytes(
+    precision: Precision,
+    model: &Model,
+    spec: &LyapunovSpec,
+    ics: u64,
+) -> (u64, u64) {
+    let per_instance = strides(precision, model, spec);
+    let widest = per_instance.iter().map(|s| s.1).max().unwrap_or(0);
+    let all: u64 = per_instance.iter().map(|s| s.1).sum();
+    let column = column_len(model) as u64 * real_bytes(precision);
+    ((widest * ics).max(column), all * ics + column)
+}
+
 /// One run: the batches, the shared buffers and the header.
 pub(super) struct Run<'a> {
     ctx: &'a Context,
@@ -95,14 +126,7 @@ impl<'a> Run<'a> {
         let cells = ctx.buffer("cells", cell_bytes, usage)?;
         ctx.queue
             .write_buffer(&cells, 0, &encode(precision, &cell_values));
-        let m = ring(job.spec).max(1) as u64;
-        let ns = job.model.n_states() as u64;
-        let strides = [
-            ("record", rec_len(ns as usize) as u64 * real),
-            ("track", std::mem::size_of::<TangentTrack>() as u64),
-            ("ring", m * ns * real),
-            ("dev", m * real),
-        ];
+        let strides = strides(precision, job.model, job.spec);
         let slots = [
             Slot::Header,
             Slot::Whole(&consts),

@@ -4,12 +4,14 @@
 //! the CSV and `.npy` files always hold both, only the figure differs.
 
 pub mod cells;
+mod tiles;
+
+pub use tiles::{tile_cells, tiles_line, TILE_BYTES};
 
 use super::axis::AxisSpec;
 use super::{Rendered, RunContext};
 use crate::analysis::lyapunov::{Class, LyapunovSpec};
 use crate::analysis::orbit::Strobe;
-use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, State, Variant, PARAMS};
 use crate::output::{npy_bytes_f64, Dataset, Table};
@@ -68,9 +70,9 @@ pub struct Spec {
     /// "lyapunov" (default) or "period".
     #[serde(default)]
     pub measure: Measure,
-    /// Horizontal parameter axis (2..=2000 steps).
+    /// Horizontal parameter axis (2..=4096 steps).
     pub x: AxisSpec,
-    /// Vertical parameter axis (2..=2000 steps), a different parameter.
+    /// Vertical parameter axis (2..=4096 steps), a different parameter.
     pub y: AxisSpec,
     /// Initial states: "rest" (default) or up to 16 normalised states; a cell reports the
     /// largest exponent over them and the number of distinct attractors.
@@ -152,7 +154,7 @@ impl Spec {
             ));
         }
         for (name, axis) in [("plot.x", &self.x), ("plot.y", &self.y)] {
-            axis.validate(name, 2, 2000)?;
+            axis.validate(name, 2, 4096)?;
         }
         let n = self.x0.states().len();
         check_range("plot.x0 (number of states)", n as f64, 1.0, 16.0)?;
@@ -250,34 +252,6 @@ impl Spec {
     }
 }
 
-/// Most cells of one tile on `engine`: on the GPU the most whose parameter buffer fits one
-/// storage binding, otherwise all `total`.
-///
-/// # Errors
-/// When not even one cell fits.
-pub fn tile_cells(engine: &Engine, model: Variant, total: u64) -> Result<u64> {
-    let Engine::Gpu { ctx, precision, .. } = engine else {
-        return Ok(total.max(1));
-    };
-    let model = model.model();
-    let fit = |n: u64| crate::gpu::lyapunov::check_cells_fit(ctx, *precision, model, n as usize);
-    let fits = |n: u64| fit(n).is_ok();
-    fit(1)?;
-    if fits(total) {
-        return Ok(total.max(1));
-    }
-    // The largest n that fits, by bisection (fits(lo), !fits(hi)).
-    let (mut lo, mut hi) = (1u64, total);
-    while hi - lo > 1 {
-        let mid = lo + (hi - lo) / 2;
-        match fits(mid) {
-            true => lo = mid,
-            false => hi = mid,
-        }
-    }
-    Ok(lo)
-}
-
 /// Status codes of the CSV `status` column.
 fn status_code(c: Class) -> f64 {
     match c {
@@ -354,37 +328,55 @@ fn edges(a: &AxisSpec) -> (f64, f64) {
     (a.range[0] - half, a.range[1] + half)
 }
 
-/// Runs every cell (in tiles that fit the GPU's bindings, checkpointed when `ctx.resume`
-/// is set, see `shard`) and builds the figure, the table and the `.lle.npy` / `.period.npy`
+/// Runs every cell (in tiles of bounded memory, [`tile_cells`], checkpointed when
+/// `ctx.resume` is set, see `shard`) and builds the figure, the table and the `.lle.npy` / `.period.npy`
 /// grids.
 pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     let (engine, chosen) = shard::open_engine(scene, ctx)?;
     let total = spec.x.steps as u64 * spec.y.steps as u64;
     let plan = shard::Plan::of(scene, &engine, ctx)?;
+    let job = spec.job(scene.model);
+    let tile = tile_cells(&engine, &job, total)?;
     let run = shard::run_cells(
         &engine,
         total,
         &|r| spec.cells_in(&scene.params, r),
-        &spec.job(scene.model),
+        &job,
         ctx,
         &plan,
-        tile_cells(&engine, scene.model, total)?,
+        tile,
     )?;
-    let mut out = present(scene, spec, &run)?;
+    let mut out = present(scene, spec, run)?;
     out.summary.extend(chosen);
+    out.summary.extend(tiles_line(&engine, tile, total));
     Ok(out)
 }
 
 /// The figure, table, grids and provenance of the map `spec` of `scene` from its cells.
-pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
+/// The cells are turned into the table's columns and dropped before anything else is built,
+/// so that a large map holds its values once (plus the figure's raster).
+pub fn present(scene: &Scene, spec: &Spec, run: CellRun) -> Result<Rendered> {
     let (nx, ny) = (spec.x.steps as usize, spec.y.steps as usize);
-    let r = &run.results;
-    let lle: Vec<f64> = r.iter().map(|c| c.lle_per_s).collect();
-    let period: Vec<f64> = r
-        .iter()
-        .map(|c| c.period().map_or(f64::NAN, |k| k as f64))
-        .collect();
     let shown = spec.shown_periods as usize;
+    let CellRun {
+        results: r,
+        backend_used,
+        precision_used,
+    } = run;
+    let summary = summary(&r, &backend_used);
+    let column = |f: &dyn Fn(&CellResult) -> f64| r.iter().map(f).collect::<Vec<f64>>();
+    let shown_categories = match spec.measure {
+        Measure::Lyapunov => None,
+        Measure::Period => Some(column(&|c| category(c.class, shown) as f64)),
+    };
+    let lle = column(&|c| c.lle_per_s);
+    let lle_tau = column(&|c| c.lle);
+    let period = column(&|c| c.period().map_or(f64::NAN, |k| k as f64));
+    let status = column(&|c| status_code(c.class));
+    let attractors = column(&|c| c.attractors as f64);
+    let escaped = column(&|c| c.escaped as f64);
+    drop(r);
+    let shown_values = shown_categories.unwrap_or_else(|| lle.clone());
     let (title, raster) = match spec.measure {
         Measure::Lyapunov => {
             let largest = lle
@@ -404,7 +396,7 @@ pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
                     y: edges(&spec.y),
                     nx,
                     ny,
-                    values: lle.clone(),
+                    values: shown_values,
                     colormap: Colormap::Diverging,
                     scale: Scale::Linear {
                         lo: -limit,
@@ -423,7 +415,7 @@ pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
                     y: edges(&spec.y),
                     nx,
                     ny,
-                    values: r.iter().map(|c| category(c.class, shown) as f64).collect(),
+                    values: shown_values,
                     colormap: Colormap::Viridis,
                     scale: Scale::Categorical { labels, colors },
                     label: "stroboscopic period / class".into(),
@@ -452,28 +444,24 @@ pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
     let xs = (0..ny).flat_map(|_| (0..nx as u32).map(|i| spec.x.value(i)));
     let ys = (0..ny as u32).flat_map(|j| std::iter::repeat_n(spec.y.value(j), nx));
     let unit = |a: &AxisSpec| PARAMS[a.index()].unit;
+    let npys = [
+        (".lle.npy".to_string(), npy_bytes_f64(ny, nx, &lle)?),
+        (".period.npy".to_string(), npy_bytes_f64(ny, nx, &period)?),
+    ];
     let mut table = Table::default()
         .with(&spec.x.param, unit(&spec.x), xs.collect())
         .with(&spec.y.param, unit(&spec.y), ys.collect())
-        .with("lle", "1/s", lle.clone())
+        .with("lle", "1/s", lle)
         .long_name("largest Lyapunov exponent (largest over the initial states)")
-        .with("lle_tau", "1/tau", r.iter().map(|c| c.lle).collect())
+        .with("lle_tau", "1/tau", lle_tau)
         .long_name("largest Lyapunov exponent per normalised time")
-        .with("period", "periods", period.clone())
+        .with("period", "periods", period)
         .long_name("detected period in forcing periods (empty: none)")
-        .with(
-            "status",
-            "-",
-            r.iter().map(|c| status_code(c.class)).collect(),
-        )
+        .with("status", "-", status)
         .long_name("class code (see the notes)")
-        .with(
-            "attractors",
-            "-",
-            r.iter().map(|c| c.attractors as f64).collect(),
-        )
+        .with("attractors", "-", attractors)
         .long_name("distinct bounded attractors")
-        .with("escaped", "-", r.iter().map(|c| c.escaped as f64).collect())
+        .with("escaped", "-", escaped)
         .long_name("initial states that diverged or touched the rail");
     table.notes = vec![
         format!(
@@ -484,19 +472,16 @@ pub fn present(scene: &Scene, spec: &Spec, run: &CellRun) -> Result<Rendered> {
         "lle: largest over the initial states; attractors: distinct bounded attractors; \
          escaped: initial states that diverged or touched the rail"
             .into(),
-        format!("backend: {}", run.backend_used),
+        format!("backend: {backend_used}"),
     ];
     let data = Dataset::from_grid(&table, nx, ny);
     let mut out = Rendered::new(figure, table);
     out.data = Some(data);
-    out.extra
-        .push((".lle.npy".into(), npy_bytes_f64(ny, nx, &lle)?));
-    out.extra
-        .push((".period.npy".into(), npy_bytes_f64(ny, nx, &period)?));
-    out.summary = summary(r, &run.backend_used);
+    out.extra.extend(npys);
+    out.summary = summary;
     out.provenance = vec![
-        ("backend_used".into(), run.backend_used.clone()),
-        ("precision_used".into(), run.precision_used.into()),
+        ("backend_used".into(), backend_used),
+        ("precision_used".into(), precision_used.into()),
         (
             "lyapunov_method".into(),
             "tangent equations with RK4, renormalised every forcing period (Benettin)".into(),
