@@ -3,15 +3,13 @@
 //! diverged columns marked, on the GPU or the CPU backend.
 
 mod figure;
-mod spec;
 mod table;
-
-pub use spec::{GridStates, InitialStates, NamedStart, Spec};
 
 use super::{Rendered, RunContext};
 use crate::engine::{Backend, Engine, Ran};
 use crate::error::Result;
 use crate::output::npy_bytes_u32;
+use crate::scene::plot::bifurcation::Spec;
 use crate::scene::Scene;
 use crate::shard;
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
@@ -90,8 +88,12 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
 /// result `r`, computed by `ran`.
 pub fn present(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> Result<Rendered> {
     let (sweep, measure) = spec.sweep(&scene.params, scene.model);
-    let mut out = Rendered::new(figure(scene, spec, r, ran), table(spec, &sweep, r, ran));
-    out.data = Some(dataset(spec, &out.table, r));
+    let y = &sweep.model.observables()[measure.observable];
+    let mut out = Rendered::new(
+        figure(scene, spec, y, r, ran),
+        table(spec, &sweep, y, r, ran),
+    );
+    out.data = Some(dataset(spec, y, &out.table, r));
     let (rows, cols) = (spec.bins as usize, spec.x.steps as usize);
     out.extra
         .push((".npy".into(), npy_bytes_u32(rows, cols, &r.histogram)?));
