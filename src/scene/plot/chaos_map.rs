@@ -57,9 +57,9 @@ pub struct Spec {
     /// "lyapunov" (default) or "period".
     #[serde(default)]
     pub measure: Measure,
-    /// Horizontal parameter axis (2..=2000 steps).
+    /// Horizontal parameter axis (2..=4096 steps).
     pub x: AxisSpec,
-    /// Vertical parameter axis (2..=2000 steps), a different parameter.
+    /// Vertical parameter axis (2..=4096 steps), a different parameter.
     pub y: AxisSpec,
     /// Initial states: "rest" (default) or up to 16 normalised states; a cell reports the
     /// largest exponent over them and the number of distinct attractors.
@@ -141,7 +141,7 @@ impl Spec {
             ));
         }
         for (name, axis) in [("plot.x", &self.x), ("plot.y", &self.y)] {
-            axis.validate(name, 2, 2000)?;
+            axis.validate(name, 2, 4096)?;
         }
         let n = self.x0.states().len();
         check_range("plot.x0 (number of states)", n as f64, 1.0, 16.0)?;
