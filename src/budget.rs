@@ -153,7 +153,7 @@ pub fn scene_cost(scene: &Scene, points: bool) -> Cost {
         }
         Plot::ChaosMap(s) => {
             let cells = s.x.steps as f64 * s.y.steps as f64;
-            let ics = s.x0.states().len() as f64;
+            let ics = s.x0.count() as f64;
             let periods = s.transient_periods as f64 + s.periods as f64;
             let ring = s.max_period as f64 * 2.0 * 5.0 * 8.0;
             // The state and one tangent vector: two instances per cell and initial state.

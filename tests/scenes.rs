@@ -245,3 +245,25 @@ fn every_numeric_field_out_of_range_is_rejected_by_name() {
         }
     }
 }
+
+/// Oracle: the list of bundled models (`model::BUNDLED`). Every bundled model has a scene in
+/// `scenes/` (the maglev ones as "linearized" / "full", the default being "linearized").
+#[test]
+fn every_bundled_model_has_a_scene() {
+    let used: Vec<String> = scene_files()
+        .iter()
+        .map(|p| {
+            Scene::load(Some(p), &[])
+                .expect("valid")
+                .model
+                .name()
+                .to_string()
+        })
+        .collect();
+    for (name, _) in maglev_bif::model::BUNDLED {
+        assert!(
+            used.iter().any(|u| u == name),
+            "no scene in scenes/ uses model {name}"
+        );
+    }
+}

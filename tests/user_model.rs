@@ -132,3 +132,54 @@ fn user_pendulum_diagram_on_gpu_and_cpu_is_the_linear_response_at_small_forcing(
         assert!(gpu.summary[0].starts_with("gpu"), "{:?}", gpu.summary);
     }
 }
+
+/// A map over (F, c) at small forcing, from rest.
+const MAP: &str = r#"title = "Driven pendulum map"
+output = "pendulum_map"
+model = "pendulum.toml"
+
+[plot]
+kind = "chaos_map"
+measure = "period"
+x = { param = "F", range = [0.005, 0.02], steps = 3 }
+y = { param = "c", range = [0.4, 0.6], steps = 2 }
+transient_periods = 60
+periods = 40
+steps_per_period = 64
+max_period = 8
+shown_periods = 4
+"#;
+
+/// Oracle: the linearised pendulum theta'' + c theta' + theta = 0, whose tangent vectors
+/// decay as e^(-c t / 2) (eigenvalues -c/2 +- i sqrt(1 - c^2/4)): at small forcing every cell
+/// is period 1 with largest exponent -c/2, to 5e-3 (the non-normal period map lets the mean
+/// log growth over 40 periods wander by log(cond) / 314 < 1e-3; the nonlinearity adds less).
+/// The GPU agrees with the CPU: in f32 to 1e-3, in f64 to 1e-9.
+#[test]
+fn user_pendulum_chaos_map_on_gpu_and_cpu_has_the_linear_exponent_at_small_forcing() {
+    let path = files("map", MAP);
+    let scene = Scene::load(Some(&path), &[]).unwrap();
+    let cpu = render(&scene, Backend::Cpu, Precision::F64);
+    let (c, lle, period) = (
+        column(&cpu, "c"),
+        column(&cpu, "lle_tau"),
+        column(&cpu, "period"),
+    );
+    assert_eq!(lle.len(), 6);
+    for k in 0..6 {
+        assert_eq!(period[k], 1.0, "cell {k}");
+        assert!(
+            (lle[k] + c[k] / 2.0).abs() < 5e-3,
+            "cell {k}: {} vs {}",
+            lle[k],
+            -c[k] / 2.0
+        );
+    }
+    for (precision, tol) in [(Precision::F32, 1e-3), (Precision::F64, 1e-9)] {
+        let gpu = render(&scene, Backend::Gpu, precision);
+        assert_eq!(column(&gpu, "period"), period, "{precision:?}");
+        for (g, c) in column(&gpu, "lle_tau").iter().zip(lle) {
+            assert!((g - c).abs() < tol, "{precision:?}: {g} vs {c}");
+        }
+    }
+}

@@ -5,7 +5,7 @@ use super::RenderArgs;
 use crate::budget::{bytes, scene_cost};
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::plots::chaos_map::cells::compute_cells;
+use crate::plots::chaos_map::cells::compute_model_cells;
 use crate::plots::RunContext;
 use crate::scene::Plot;
 use crate::scene::Scene;
@@ -135,22 +135,22 @@ fn calibrate(scene: &Scene, ctx: &RunContext) -> Result<Option<(Engine, Fit)>> {
         }
         Plot::ChaosMap(spec) => {
             let total = spec.x.steps as u64 * spec.y.steps as u64;
-            let ics = spec.x0.states().len() as u64;
+            let ics = spec.x0.count() as u64;
             let k = (CALIBRATION_INSTANCES / ics).clamp(1, total);
-            let cells: Vec<_> = (0..k)
+            let cells: Vec<f64> = (0..k)
                 .flat_map(|i| {
                     let n = i * total / k;
-                    spec.cells_in(&scene.params, n..n + 1)
+                    spec.cells_in(&scene.model, &scene.values, n..n + 1)
                 })
                 .collect();
-            let job = spec.job(scene.maglev());
+            let job = crate::plots::chaos_map::MapJob::new(scene, spec);
             let run = move |e: &Engine, p: u32| {
                 let mut j = job.clone();
                 j.spec.strobe.transient_periods = 0;
                 j.spec.strobe.samples = p;
                 j.spec.max_period = j.spec.max_period.min((p as usize / 2).max(1));
                 let start = Instant::now();
-                compute_cells(&cells, &j, e, &quiet)?;
+                compute_model_cells(&cells, &j.job(), e, &quiet)?;
                 Ok(start.elapsed().as_secs_f64())
             };
             (Box::new(run), spec.transient_periods + spec.periods, 0.0)
@@ -201,7 +201,7 @@ fn calibration_steps(scene: &Scene) -> f64 {
         }
         Plot::ChaosMap(spec) => {
             let total = spec.x.steps as u64 * spec.y.steps as u64;
-            let ics = spec.x0.states().len() as u64;
+            let ics = spec.x0.count() as u64;
             let k = (CALIBRATION_INSTANCES / ics).clamp(1, total);
             // The state and one tangent vector per initial state.
             2.0 * (k * ics) as f64 * spec.steps_per_period as f64

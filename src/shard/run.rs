@@ -6,8 +6,7 @@ use super::{cells, key, orbit, resume_dir, shard_dir, Part, DEFAULT_CHUNK_STEPS,
 use crate::analysis::orbit::Strobe;
 use crate::engine::{Backend, Engine, Ran};
 use crate::error::{Error, Result};
-use crate::model::Params;
-use crate::plots::chaos_map::cells::{compute_cells, CellJob, CellRun};
+use crate::plots::chaos_map::cells::{compute_model_cells, CellRun, ModelJob};
 use crate::plots::RunContext;
 use crate::scene::Plot;
 use crate::scene::{resolved_toml, Scene};
@@ -298,21 +297,23 @@ fn write_small(path: &Path, text: &str) -> std::io::Result<()> {
 }
 
 /// Instance-steps of one chaos-map cell: the state and one tangent vector per initial state.
-fn cell_steps(job: &CellJob) -> f64 {
+fn cell_steps(job: &ModelJob) -> f64 {
     let s = job.spec.strobe;
-    2.0 * job.x0.len() as f64 * s.steps_per_period as f64 * (s.transient_periods + s.samples) as f64
+    let ics = job.x0.len() / job.model.n_states();
+    2.0 * ics as f64 * s.steps_per_period as f64 * (s.transient_periods + s.samples) as f64
 }
 
-/// Computes the `total` cells of a map (`cells_of(range)`: the parameters of a range of
-/// them) in chunks of at most `tile` cells, checkpointed as `plan` says.
+/// Computes the `total` cells of a map (`cells_of(range)`: the parameter values of a range
+/// of them, `n_params` per cell) in chunks of at most `tile` cells, checkpointed as `plan`
+/// says.
 ///
 /// # Errors
-/// Those of [`compute_cells`]; [`Error::Io`] for a checkpoint that cannot be written.
+/// Those of [`compute_model_cells`]; [`Error::Io`] for a checkpoint that cannot be written.
 pub fn run_cells(
     engine: &Engine,
     total: u64,
-    cells_of: &dyn Fn(Range<u64>) -> Vec<Params>,
-    job: &CellJob,
+    cells_of: &dyn Fn(Range<u64>) -> Vec<f64>,
+    job: &ModelJob,
     ctx: &RunContext,
     plan: &Plan,
     tile: u64,
@@ -322,7 +323,7 @@ pub fn run_cells(
             progress: p.visible,
             ..ctx.clone()
         };
-        compute_cells(&cells_of(r), job, engine, &ctx)
+        compute_model_cells(&cells_of(r), job, engine, &ctx)
     };
     let ran = plan.ran.clone();
     let decode = |b: &[u8]| {
@@ -462,15 +463,18 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             (header, orbit::encode(&r))
         }
         Plot::ChaosMap(spec) => {
-            let job = spec.job(scene.maglev());
+            let job = crate::plots::chaos_map::MapJob::new(scene, spec);
             let total = spec.x.steps as u64 * spec.y.steps as u64;
             let range = part.range(total);
-            let tile = crate::plots::chaos_map::tile_cells(&engine, &job, total)?;
+            let tile = crate::plots::chaos_map::tile_cells(&engine, &job.job(), total)?;
             let run = run_cells(
                 &engine,
                 range.end - range.start,
-                &|r| spec.cells_in(&scene.params, range.start + r.start..range.start + r.end),
-                &job,
+                &|r| {
+                    let cells = range.start + r.start..range.start + r.end;
+                    spec.cells_in(&scene.model, &scene.values, cells)
+                },
+                &job.job(),
                 ctx,
                 &Plan {
                     dir: None,

@@ -9,24 +9,52 @@ mod tiles;
 pub use tiles::{tile_cells, tiles_line, TILE_BYTES};
 
 use super::{Rendered, RunContext};
-use crate::analysis::lyapunov::Class;
+use crate::analysis::lyapunov::{Class, LyapunovSpec};
 use crate::error::Result;
-use crate::model::Variant;
+use crate::model::Model;
 use crate::output::{npy_bytes_f64, Dataset, Table};
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale};
 use crate::scene::plot::axis::AxisSpec;
 use crate::scene::plot::chaos_map::{Measure, Spec};
 use crate::scene::Scene;
 use crate::shard;
-use cells::{CellJob, CellResult, CellRun};
+use cells::{CellResult, CellRun, ModelJob};
+use std::sync::Arc;
 
-impl Spec {
-    /// What every cell of this map computes.
-    pub fn job(&self, model: Variant) -> CellJob {
-        CellJob {
-            model,
-            x0: self.x0.states(),
-            spec: self.lyapunov_spec(),
+/// What every cell of a map computes, owned (the borrowed form is [`MapJob::job`]).
+#[derive(Debug, Clone)]
+pub struct MapJob {
+    /// The scene's model.
+    pub model: Arc<Model>,
+    /// The initial states, `model.n_states()` values each.
+    pub x0: Vec<f64>,
+    /// Model time between two samples of an autonomous model (0 for a forced one).
+    pub sample_interval: f64,
+    /// Step, transient, averaging window, period search and dead band.
+    pub spec: LyapunovSpec,
+    /// Tolerance for two periodic attractors to count as one.
+    pub attractor_tol: f64,
+}
+
+impl MapJob {
+    /// What every cell of the map `spec` of `scene` computes.
+    pub fn new(scene: &Scene, spec: &Spec) -> MapJob {
+        MapJob {
+            model: scene.model.clone(),
+            x0: spec.x0.states(scene.model.n_states()).concat(),
+            sample_interval: spec.sample_interval.unwrap_or(0.0),
+            spec: spec.lyapunov_spec(),
+            attractor_tol: spec.attractor_tol,
+        }
+    }
+
+    /// The job as the cell backends take it.
+    pub fn job(&self) -> ModelJob<'_> {
+        ModelJob {
+            model: &self.model,
+            x0: &self.x0,
+            sample_interval: self.sample_interval,
+            spec: &self.spec,
             attractor_tol: self.attractor_tol,
         }
     }
@@ -78,16 +106,28 @@ fn category(c: Class, shown: usize) -> usize {
     }
 }
 
-/// Legend labels and colours of the period map's categories; "rail contact" only for the
-/// full model (the last category, so dropping it shifts no other).
-fn categories(shown: usize, max_period: usize, variant: Variant) -> (Vec<String>, Vec<Rgb>) {
+/// Legend labels and colours of the period map's categories; the stop by an event ("rail
+/// contact" for the maglev models, else the model's event names) only for a model with
+/// events (the last category, so dropping it shifts no other).
+fn categories(shown: usize, max_period: usize, scene: &Scene) -> (Vec<String>, Vec<Rgb>) {
     let mut labels: Vec<String> = (1..=shown).map(|k| format!("P{k}")).collect();
     let mut colors = PERIOD_COLORS[..shown].to_vec();
     labels.push(format!(
         "longer (P{}..P{max_period} or none found, lle < 0)",
         shown + 1
     ));
-    labels.extend(["chaotic", "quasi-periodic", "diverged", "rail contact"].map(String::from));
+    let events: Vec<&str> = scene
+        .model
+        .events()
+        .iter()
+        .map(|e| e.status.name.as_str())
+        .collect();
+    let stop = match scene.variant {
+        Some(_) => "rail contact".to_string(),
+        None => format!("stopped: {}", events.join(", ")),
+    };
+    labels.extend(["chaotic", "quasi-periodic", "diverged"].map(String::from));
+    labels.push(stop);
     colors.extend([
         Rgb(128, 128, 128),
         Rgb(214, 39, 40),
@@ -95,7 +135,7 @@ fn categories(shown: usize, max_period: usize, variant: Variant) -> (Vec<String>
         Rgb(25, 25, 25),
         Rgb(110, 70, 30),
     ]);
-    if variant == Variant::Linearized {
+    if events.is_empty() {
         labels.pop();
         colors.pop();
     }
@@ -115,13 +155,13 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     let (engine, chosen) = shard::open_engine(scene, ctx)?;
     let total = spec.x.steps as u64 * spec.y.steps as u64;
     let plan = shard::Plan::of(scene, &engine, ctx)?;
-    let job = spec.job(scene.maglev());
-    let tile = tile_cells(&engine, &job, total)?;
+    let job = MapJob::new(scene, spec);
+    let tile = tile_cells(&engine, &job.job(), total)?;
     let run = shard::run_cells(
         &engine,
         total,
-        &|r| spec.cells_in(&scene.params, r),
-        &job,
+        &|r| spec.cells_in(&scene.model, &scene.values, r),
+        &job.job(),
         ctx,
         &plan,
         tile,
@@ -187,7 +227,7 @@ pub fn present(scene: &Scene, spec: &Spec, run: CellRun) -> Result<Rendered> {
             )
         }
         Measure::Period => {
-            let (labels, colors) = categories(shown, spec.max_period as usize, scene.maglev());
+            let (labels, colors) = categories(shown, spec.max_period as usize, scene);
             (
                 "stroboscopic period and class".to_string(),
                 Raster {

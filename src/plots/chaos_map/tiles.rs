@@ -5,10 +5,9 @@
 //! after another through `shard::run_cells`; every cell is integrated on its own, so the
 //! tiling changes no result.
 
-use super::cells::{CellJob, CellResult, Instance};
+use super::cells::{CellResult, Instance, ModelJob};
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::model::Params;
 
 /// Working memory of one tile: GPU buffers, or the CPU's parameter sets and results.
 pub const TILE_BYTES: u64 = 256 << 20;
@@ -17,17 +16,18 @@ pub const TILE_BYTES: u64 = 256 << 20;
 ///
 /// # Errors
 /// When not even one cell's parameter record fits the GPU's storage binding.
-pub fn tile_cells(engine: &Engine, job: &CellJob, total: u64) -> Result<u64> {
-    let ics = job.x0.len().max(1) as u64;
+pub fn tile_cells(engine: &Engine, job: &ModelJob, total: u64) -> Result<u64> {
+    let model = job.model;
+    let ics = (job.x0.len() / model.n_states()).max(1) as u64;
     let tile = match engine {
         Engine::Cpu => {
-            let per_cell = std::mem::size_of::<Params>()
+            // Parameter values, result, and per instance its record and sample box.
+            let per_cell = 8 * model.n_params()
                 + std::mem::size_of::<CellResult>()
-                + ics as usize * std::mem::size_of::<Instance>();
+                + ics as usize * (std::mem::size_of::<Instance>() + 16 * model.n_states());
             TILE_BYTES / per_cell as u64
         }
         Engine::Gpu { ctx, precision, .. } => {
-            let model = job.model.model();
             crate::gpu::lyapunov::check_cells_fit(ctx, *precision, model, 1)?;
             let (binding, all) =
                 crate::gpu::lyapunov::cell_bytes(*precision, model, &job.spec, ics);

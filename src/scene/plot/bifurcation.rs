@@ -139,30 +139,7 @@ impl Spec {
             super::reject_pulse_inputs(params, "bifurcation")?;
         }
         self.x.validate("plot.x", model, 2, MAX_COLUMNS)?;
-        match (model.is_forced(), self.sample_interval) {
-            (true, Some(_)) => {
-                return Err(Error::invalid(
-                    "plot.sample_interval",
-                    format!(
-                        "model {} is forced and samples once per forcing period; remove \
-                         sample_interval",
-                        model.name()
-                    ),
-                ))
-            }
-            (false, None) => {
-                return Err(Error::invalid(
-                    "plot.sample_interval",
-                    format!(
-                        "model {} is autonomous (no forcing): give the model time between \
-                         two samples, e.g. sample_interval = 0.5",
-                        model.name()
-                    ),
-                ))
-            }
-            (false, Some(dt)) => check_range("plot.sample_interval", dt, 1e-9, 1e6)?,
-            (true, None) => {}
-        }
+        super::check_sample_interval(model, self.sample_interval)?;
         let first = model.observables().first().map(|o| o.name.name.clone());
         let observable = self.observable.take().or(first).unwrap_or_default();
         model.observable_index(&observable).map_err(|e| match e {

@@ -5,7 +5,7 @@ use super::axis::AxisSpec;
 use crate::analysis::lyapunov::LyapunovSpec;
 use crate::analysis::orbit::Strobe;
 use crate::error::{Error, Result};
-use crate::model::{check_model, check_range, Params, State, Variant};
+use crate::model::{check_model, check_range, Model, Params, Variant};
 use serde::{Deserialize, Serialize};
 
 /// What the figure shows.
@@ -19,33 +19,42 @@ pub enum Measure {
     Period,
 }
 
-/// `x0 = "rest"`: the equilibrium, X = 0.
+/// `x0 = "rest"`: every state 0 (the maglev models' equilibrium).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum NamedState {
-    /// X = (0, 0, 0, 0).
+    /// X = 0.
     Rest,
 }
 
-/// Initial states of every cell: `"rest"` or a list of normalised states (u, u', v, v').
+/// Initial states of every cell: `"rest"` or a list of model states (maglev: u, u', v, v').
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(
     untagged,
-    expecting = "plot.x0 must be \"rest\" or a list of normalised states [[u, du, v, dv], ...]"
+    expecting = "plot.x0 must be \"rest\" or a list of model states [[u, du, v, dv], ...]"
 )]
 pub enum InitialStates {
     /// A named state.
     Named(NamedState),
-    /// Explicit states; several reveal coexisting attractors.
-    List(Vec<[f64; 4]>),
+    /// Explicit states, one value per model state each; several reveal coexisting
+    /// attractors.
+    List(Vec<Vec<f64>>),
 }
 
 impl InitialStates {
-    /// The states as vectors.
-    pub fn states(&self) -> Vec<State> {
+    /// The states, `n` values each for "rest".
+    pub fn states(&self, n: usize) -> Vec<Vec<f64>> {
         match self {
-            InitialStates::Named(NamedState::Rest) => vec![State::zeros()],
-            InitialStates::List(v) => v.iter().map(|s| State::from(*s)).collect(),
+            InitialStates::Named(NamedState::Rest) => vec![vec![0.0; n]],
+            InitialStates::List(v) => v.clone(),
+        }
+    }
+
+    /// Number of initial states.
+    pub fn count(&self) -> usize {
+        match self {
+            InitialStates::Named(_) => 1,
+            InitialStates::List(v) => v.len(),
         }
     }
 }
@@ -65,16 +74,21 @@ pub struct Spec {
     /// largest exponent over them and the number of distinct attractors.
     #[serde(default = "defaults::x0")]
     pub x0: InitialStates,
-    /// Forcing periods discarded first (0..=1e6).
+    /// Sample periods discarded first (0..=1e6): forcing periods, or `sample_interval`s of an
+    /// autonomous model.
     #[serde(default = "defaults::transient_periods")]
     pub transient_periods: u32,
     /// Periods averaged for the exponent and searched for a period (2..=1e6). Chaotic
     /// exponents scatter by about 2.5/sqrt(periods) relative (kp = 4500).
     #[serde(default = "defaults::periods")]
     pub periods: u32,
-    /// RK4 steps per forcing period (16..=10000).
+    /// RK4 steps per sample period (16..=10000).
     #[serde(default = "defaults::steps_per_period")]
     pub steps_per_period: u32,
+    /// Model time between two samples (renormalisations) of an autonomous model (required
+    /// there, refused for a forced model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_interval: Option<f64>,
     /// Largest period searched for (1..=1000, at most periods / 2).
     #[serde(default = "defaults::max_period")]
     pub max_period: u32,
@@ -128,9 +142,18 @@ mod defaults {
 }
 
 impl Spec {
-    /// Checks every field and that every cell is a valid model; errors name `plot.<field>`.
-    pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
-        super::reject_pulse_inputs(params, "chaos_map")?;
+    /// Checks every field against `model` at parameter values `values` (`maglev`: the maglev
+    /// parameters and variant, whose every cell must also be a valid suspension); errors
+    /// name `plot.<field>`.
+    pub fn validate(
+        self,
+        model: &Model,
+        _values: &[f64],
+        maglev: Option<(&Params, Variant)>,
+    ) -> Result<Spec> {
+        if let Some((params, _)) = maglev {
+            super::reject_pulse_inputs(params, "chaos_map")?;
+        }
         if self.x.param == self.y.param {
             return Err(Error::invalid(
                 "plot.y.param",
@@ -141,11 +164,20 @@ impl Spec {
             ));
         }
         for (name, axis) in [("plot.x", &self.x), ("plot.y", &self.y)] {
-            axis.validate(name, variant.model(), 2, 4096)?;
+            axis.validate(name, model, 2, 4096)?;
         }
-        let n = self.x0.states().len();
+        super::check_sample_interval(model, self.sample_interval)?;
+        let n = self.x0.count();
         check_range("plot.x0 (number of states)", n as f64, 1.0, 16.0)?;
-        for (i, s) in self.x0.states().iter().enumerate() {
+        let ns = model.n_states();
+        for (i, s) in self.x0.states(ns).iter().enumerate() {
+            if s.len() != ns {
+                return Err(Error::OutOfRange {
+                    field: format!("plot.x0[{i}]"),
+                    value: format!("{} values", s.len()),
+                    allowed: format!("{ns} values, one per state of model {}", model.name()),
+                });
+            }
             for (k, v) in s.iter().enumerate() {
                 check_range(&format!("plot.x0[{i}][{k}]"), *v, -1e3, 1e3)?;
             }
@@ -167,7 +199,9 @@ impl Spec {
         if let Some(l) = self.lle_limit {
             check_range("plot.lle_limit", l, 1e-12, 1e6)?;
         }
-        self.check_cells(params, variant)?;
+        if let Some((params, variant)) = maglev {
+            self.check_cells(params, variant)?;
+        }
         Ok(self)
     }
 
@@ -212,20 +246,22 @@ impl Spec {
         }
     }
 
-    /// Full parameter sets of all cells, row by row from the smallest y; `cells[j * nx + i]`
-    /// has x value `i` and y value `j`.
-    pub fn cells(&self, base: &Params) -> Vec<Params> {
-        self.cells_in(base, 0..self.x.steps as u64 * self.y.steps as u64)
-    }
-
-    /// The parameter sets of cells `range` of [`Spec::cells`] (a tile of the map).
-    pub fn cells_in(&self, base: &Params, range: std::ops::Range<u64>) -> Vec<Params> {
-        let m = Variant::Linearized.model();
-        let (ix, iy, nx) = (self.x.index(m), self.y.index(m), self.x.steps as u64);
+    /// The parameter values of cells `range` of the map (a tile), `model.n_params()` per
+    /// cell from the values `base`, row by row from the smallest y: cell `j * nx + i` has x
+    /// value `i` and y value `j`.
+    pub fn cells_in(&self, model: &Model, base: &[f64], range: std::ops::Range<u64>) -> Vec<f64> {
+        let (ix, iy, nx) = (
+            self.x.index(model),
+            self.y.index(model),
+            self.x.steps as u64,
+        );
         range
-            .map(|n| {
+            .flat_map(|n| {
                 let (i, j) = ((n % nx) as u32, (n / nx) as u32);
-                base.with(ix, self.x.value(i)).with(iy, self.y.value(j))
+                let mut v = base.to_vec();
+                v[ix] = self.x.value(i);
+                v[iy] = self.y.value(j);
+                v
             })
             .collect()
     }

@@ -84,15 +84,19 @@ impl Plot {
         values: &[f64],
         maglev: Option<(&Params, Variant)>,
     ) -> Result<Plot> {
-        if let Plot::Bifurcation(s) = self {
-            return Ok(Plot::Bifurcation(s.validate(model, values, maglev)?));
+        match self {
+            Plot::Bifurcation(s) => {
+                return Ok(Plot::Bifurcation(s.validate(model, values, maglev)?))
+            }
+            Plot::ChaosMap(s) => return Ok(Plot::ChaosMap(s.validate(model, values, maglev)?)),
+            _ => {}
         }
         let Some((params, variant)) = maglev else {
             return Err(Error::invalid(
                 "model",
                 format!(
                     "kind = \"{}\" runs the maglev models only (\"linearized\", \"full\"); \
-                     model {} can draw kind = \"bifurcation\"",
+                     model {} can draw kind = \"bifurcation\" and \"chaos_map\"",
                     self.kind(),
                     model.name()
                 ),
@@ -103,9 +107,35 @@ impl Plot {
             Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
             Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
             Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
-            Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(params, variant)?),
+            Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(model, values, maglev)?),
             Plot::Bifurcation(s) => Plot::Bifurcation(s.validate(model, values, maglev)?),
         })
+    }
+}
+
+/// `plot.sample_interval` of a kind that samples `model`: required (1e-9..=1e6 model time
+/// units) for an autonomous model, refused for a forced one, which samples once per forcing
+/// period.
+pub(crate) fn check_sample_interval(model: &Model, sample_interval: Option<f64>) -> Result<()> {
+    let field = "plot.sample_interval";
+    match (model.is_forced(), sample_interval) {
+        (true, Some(_)) => Err(Error::invalid(
+            field,
+            format!(
+                "model {} is forced and samples once per forcing period; remove sample_interval",
+                model.name()
+            ),
+        )),
+        (false, None) => Err(Error::invalid(
+            field,
+            format!(
+                "model {} is autonomous (no forcing): give the model time between two samples, \
+                 e.g. sample_interval = 0.5",
+                model.name()
+            ),
+        )),
+        (false, Some(dt)) => crate::model::check_range(field, dt, 1e-9, 1e6),
+        (true, None) => Ok(()),
     }
 }
 
