@@ -144,7 +144,8 @@ fn random_point(r: &mut Rng, c: &Coeffs) -> (f64, State) {
 }
 
 /// Oracle: `Maglev::deriv` under `excitation` (sinusoid, shock, bump), `Maglev::accel`'s
-/// coil current and the observables of MODEL.md (written out below), at 100 random states and times for each of 100
+/// coil current and the observables of MODEL.md (written out below, with the time-response
+/// quantities in mm and A), at 100 random states and times for each of 100
 /// random parameter points per model file, to 1e-12 relative to the largest component.
 #[test]
 fn generic_maglev_right_hand_sides_equal_the_hand_written_ones() {
@@ -204,6 +205,22 @@ fn generic_maglev_right_hand_sides_equal_the_hand_written_ones() {
                     "{name} current {} vs {current}",
                     o[obs[7]]
                 );
+                // The time-response quantities in mm and A (MODEL.md §2: x = c0 u,
+                // z2 = c0 (u + v), y = c0 v, gap c0 + r - x, r = c0 rho, i = i0 j).
+                let mm = 1e3 * p.get("c0").unwrap();
+                let i0 = Derived::new(&p).i0;
+                let si = [
+                    ("frame", mm * s[0], mm),
+                    ("body", mm * (s[0] + s[2]), mm),
+                    ("relative", mm * s[2], mm),
+                    ("air_gap", mm * (1.0 + e.rho - s[0]), mm),
+                    ("track", mm * e.rho, mm),
+                    ("coil_current", i0 * current, i0),
+                ];
+                for (ob, want, scale) in si {
+                    let got = o[m.observable_index(ob).unwrap()];
+                    assert!(rel(got, want, scale) < 1e-12, "{name} {ob} {got} vs {want}");
+                }
             }
         }
         eprintln!("{name}: worst relative difference of the right-hand side {worst:e}");

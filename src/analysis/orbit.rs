@@ -107,15 +107,36 @@ pub fn model_periods(
     x0: &[f64],
     h: f64,
     table: &[[f64; 2]],
-    (first, transient, samples): (u32, u32, u32),
+    periods: (u32, u32, u32),
     mut on_sample: impl FnMut(&mut Evaluator, f64, &[f64]),
 ) -> (Vec<f64>, Option<(u32, u32)>) {
+    let n = (table.len() / 2) as u64;
+    let (x, stop) = model_steps(ev, x0, h, table, periods, |ev, t, x, end| {
+        if end {
+            on_sample(ev, t, x)
+        }
+    });
+    (x, stop.map(|(code, g)| (code, ((g - 1) / n) as u32)))
+}
+
+/// [`model_periods`] calling `on_step(ev, t, x, end_of_period)` after every step of the
+/// kept periods (`end_of_period` true at the sample); the stop is (code, global step
+/// number counted from 1, so that it ended at model time g h).
+pub fn model_steps(
+    ev: &mut Evaluator,
+    x0: &[f64],
+    h: f64,
+    table: &[[f64; 2]],
+    (first, transient, samples): (u32, u32, u32),
+    mut on_step: impl FnMut(&mut Evaluator, f64, &[f64], bool),
+) -> (Vec<f64>, Option<(u32, u64)>) {
     let n = table.len() / 2;
     let dim = x0.len();
     let mut x = x0.to_vec();
     let mut next = vec![0.0; dim];
     let mut work = vec![0.0; 5 * dim];
     for p in first..first + transient + samples {
+        let kept = p >= first + transient;
         for k in 0..n {
             let g = (p as usize * n + k) as f64;
             let trig = step_trig(table, k);
@@ -123,13 +144,13 @@ pub fn model_periods(
                 ev.deriv_table(ts, y, trig[STAGE_TRIG[stage]], dy)
             });
             if let Some(code) = ev.stop_table(g * h + h, &next, trig[2]) {
-                return (x, Some((code, p)));
+                return (x, Some((code, (p as usize * n + k + 1) as u64)));
             }
             x.copy_from_slice(&next);
-        }
-        if p >= first + transient {
-            let end = ((p as usize + 1) * n) as f64;
-            on_sample(ev, end * h, &x);
+            if kept {
+                let end = (p as usize * n + k + 1) as f64;
+                on_step(ev, end * h, &x, k + 1 == n);
+            }
         }
     }
     (x, None)

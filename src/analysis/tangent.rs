@@ -14,7 +14,7 @@
 use super::orbit::{step_trig, STAGE_TRIG};
 use crate::error::Error;
 use crate::integrate::rk4_stages;
-use crate::model::{Evaluator, Model, STATUS_DIVERGED};
+use crate::model::{Evaluator, Model};
 
 /// An orbit with c tangent vectors and the buffers of its steps (allocated once).
 #[derive(Debug, Clone)]
@@ -147,11 +147,7 @@ impl Lost {
     /// in seconds (`time_scale` model time units per second) and `hint`.
     pub fn error(self, model: &Model, time_scale: f64, hint: &str) -> Error {
         let (what, t) = match self {
-            Lost::Stopped {
-                code: STATUS_DIVERGED,
-                t,
-            } => ("diverged".to_string(), t),
-            Lost::Stopped { code, t } => (format!("met '{}'", model.status_name(code)), t),
+            Lost::Stopped { code, t } => (model.status_says(code).to_string(), t),
             Lost::Tangent { t } => ("has a tangent that over- or underflowed".to_string(), t),
         };
         Error::Trajectory {

@@ -142,6 +142,19 @@ impl Model {
         }
     }
 
+    /// Words for "the trajectory ..." sentences about status `code`: "diverged", or the
+    /// event's `says` (e.g. "touched the rail").
+    pub fn status_says(&self, code: u32) -> &str {
+        match code {
+            STATUS_DIVERGED => "diverged",
+            k => self
+                .def
+                .events
+                .get((k as usize).wrapping_sub(2))
+                .map_or("stopped", |e| e.says.as_str()),
+        }
+    }
+
     /// Index of the parameter `name`, or an error listing the valid names.
     pub fn param_index(&self, name: &str) -> Result<usize> {
         self.def

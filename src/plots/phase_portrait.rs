@@ -7,158 +7,143 @@
 //! state as sample `n` of a bifurcation column.
 
 use super::Rendered;
-use crate::analysis::orbit::{cos_table, step_periods};
+use crate::analysis::orbit::{model_steps, sample_period, trig_table};
 use crate::analysis::period::{detect_period, MAX_PERIOD};
 use crate::error::{Error, Result};
-use crate::model::{Derived, Maglev, State};
+use crate::model::Evaluator;
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
 use crate::scene::plot::phase_portrait::Spec;
 use crate::scene::schema::STROBOSCOPIC;
 use crate::scene::Scene;
 
-/// [`step_periods`] with a divergence or contact turned into an error with its time in s
-/// (counted from the start of this stretch of integration).
-fn run_periods(
-    m: &Maglev,
-    s: &mut State,
-    table: &[f64],
-    periods: u32,
-    w0: f64,
-    each_step: impl FnMut(&State),
-    each_period: impl FnMut(&State),
-) -> Result<()> {
-    step_periods(m, s, table, periods, each_step, each_period).map_err(|(stop, tau)| {
-        Error::Trajectory {
-            what: stop.to_string(),
-            t: tau / w0,
-            hint: "choose parameters with a bounded response (see the bifurcation diagram)".into(),
-        }
-    })
-}
-
 /// Integrates and builds the figure, the trajectory table and the Poincare points file.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let m = Maglev::new(scene.model, &scene.params);
-    let w0 = Derived::new(&scene.params).w0;
-    let table = cos_table(spec.steps_per_period);
-    let mut s = State::from(spec.x0);
-    run_periods(
-        &m,
-        &mut s,
-        &table,
-        spec.transient_periods,
-        w0,
-        |_| {},
-        |_| {},
-    )?;
-    let (ix, iy) = (spec.x.index(), spec.y.index());
-    // The line starts where the transient ends; the points are the ends of kept periods.
-    let mut traj: Vec<State> = vec![s];
-    let mut section: Vec<State> = Vec::with_capacity(spec.periods as usize);
-    run_periods(
-        &m,
-        &mut s,
-        &table,
-        spec.periods,
-        w0,
-        |x| traj.push(*x),
-        |x| section.push(*x),
-    )?;
-    let mut long_section = section.clone();
-    if spec.poincare_periods > 0 {
-        let extra = spec.poincare_periods.saturating_sub(spec.periods);
-        run_periods(
-            &m,
-            &mut s,
-            &table,
-            extra,
-            w0,
-            |_| {},
-            |x| long_section.push(*x),
-        )?;
-    }
-    let flat: Vec<f64> = long_section
-        .iter()
-        .flat_map(|x| x.iter().copied())
-        .collect();
-    let period = detect_period(&flat, 4, 1e-5, MAX_PERIOD);
+    let model = scene.model.model();
+    let values = scene.params.values_for(model);
+    let (qx, qy) = spec.axes(model)?;
+    let mut ev = model.evaluator(&values);
+    let ts = ev.time_scale();
+    let t_period = sample_period(&ev, 0.0)?;
+    let n = spec.steps_per_period;
+    let h = t_period / n as f64;
+    let table = trig_table(n, model.is_forced());
+    let x0 = match spec.x0.is_empty() {
+        true => ev.equilibrium_guess(),
+        false => spec.x0.clone(),
+    };
+    let dim = model.n_states();
+    let extra = match spec.poincare_periods {
+        0 => 0,
+        p => p.saturating_sub(spec.periods),
+    };
+    let stopped = |stop: Option<(u32, u64)>| match stop {
+        Some((code, g)) => Err(Error::Trajectory {
+            what: model.status_says(code).to_string(),
+            t: g as f64 * h / ts,
+            hint: "choose parameters with a bounded response (see the bifurcation diagram)".into(),
+        }),
+        None => Ok(()),
+    };
+    let transient = spec.transient_periods;
+    let (start, stop) = model_steps(&mut ev, &x0, h, &table, (0, transient, 0), |_, _, _, _| {});
+    stopped(stop)?;
+    // The line starts where the transient ends and follows every step of `periods` periods;
+    // the Poincare points are the ends of those and of `extra` more periods.
+    let mut obs = vec![0.0; model.observables().len()];
+    let mut at = |ev: &mut Evaluator, t: f64, x: &[f64]| {
+        ev.observe(t, x, &mut obs);
+        [qx.value(&obs, x), qy.value(&obs, x)]
+    };
+    let t0 = transient as f64 * t_period;
+    let (mut traj, mut section) = (start.clone(), Vec::new());
+    let mut traj_xy = vec![at(&mut ev, t0, &start)];
+    let mut sect_xy = Vec::new();
+    let mut done = 0u32;
+    let kept = (transient, 0, spec.periods + extra);
+    let (_, stop) = model_steps(&mut ev, &start, h, &table, kept, |ev, t, x, end| {
+        if done < spec.periods {
+            traj.extend_from_slice(x);
+            traj_xy.push(at(ev, t, x));
+        }
+        if end {
+            section.extend_from_slice(x);
+            sect_xy.push(at(ev, t, x));
+            done += 1;
+        }
+    });
+    stopped(stop)?;
+    let period = detect_period(&section, dim, 1e-5, MAX_PERIOD);
     let period_text = match period {
         Some(p) => format!("period {p}"),
         None => format!("aperiodic (no period <= {MAX_PERIOD})"),
     };
-    let h = m.c.period() / spec.steps_per_period as f64;
-    let col = |v: &[State], i: usize| v.iter().map(|x| x[i]).collect::<Vec<_>>();
-    let dots = |v: &[State], label: &str, color: Rgb, size: f32| {
-        let mut sr = Series::new(Some(label.into()), col(v, ix), col(v, iy));
+    let n_points = section.len() / dim;
+    let xy = |v: &[[f64; 2]], i: usize| v.iter().map(|p| p[i]).collect::<Vec<_>>();
+    let dots = |v: &[[f64; 2]], label: &str, color: Rgb, size: f32| {
+        let mut sr = Series::new(Some(label.into()), xy(v, 0), xy(v, 1));
         sr.color = Some(color);
         sr.size = size;
         Layer::Points(sr)
     };
-    let mut line = Series::new(Some("trajectory".into()), col(&traj, ix), col(&traj, iy));
+    let mut line = Series::new(Some("trajectory".into()), xy(&traj_xy, 0), xy(&traj_xy, 1));
     line.size = 0.8;
     line.color = Some(Rgb(60, 90, 160));
+    let shown = (spec.periods as usize).min(sect_xy.len());
     let mut panels = vec![Panel {
         title: Some(format!(
             "trajectory, {} periods after {} transient",
             spec.periods, spec.transient_periods
         )),
-        x: Axis::auto(spec.x.label()),
-        y: Axis::auto(spec.y.label()),
+        x: Axis::auto(qx.axis_label()),
+        y: Axis::auto(qy.axis_label()),
         layers: vec![
             Layer::Line(line),
-            dots(&section, "Poincare points", Rgb(220, 40, 30), 5.0),
+            dots(&sect_xy[..shown], "Poincare points", Rgb(220, 40, 30), 5.0),
         ],
         legend: true,
     }];
     if spec.poincare_periods > 0 {
         panels.push(Panel {
             title: Some(format!(
-                "Poincare section, {} periods: {period_text}",
-                long_section.len()
+                "Poincare section, {n_points} periods: {period_text}"
             )),
-            x: Axis::auto(spec.x.label()),
-            y: Axis::auto(spec.y.label()),
-            layers: vec![dots(
-                &long_section,
-                "stroboscopic points",
-                Rgb(20, 20, 20),
-                2.5,
-            )],
+            x: Axis::auto(qx.axis_label()),
+            y: Axis::auto(qy.axis_label()),
+            layers: vec![dots(&sect_xy, "stroboscopic points", Rgb(20, 20, 20), 2.5)],
             legend: false,
         });
     }
-    let t_period = m.c.period();
-    let tau0 = spec.transient_periods as f64 * t_period;
-    let data = Table::default()
-        .with(
-            "tau",
-            "-",
-            (0..traj.len()).map(|i| tau0 + i as f64 * h).collect(),
-        )
-        .with("u", "-", col(&traj, 0))
-        .with("du", "-", col(&traj, 1))
-        .with("v", "-", col(&traj, 2))
-        .with("dv", "-", col(&traj, 3));
-    let mut points = Table::default()
-        .with(
-            "n",
-            "-",
-            (0..long_section.len()).map(|n| n as f64).collect(),
-        )
-        .long_name("sample index after the transient")
-        .with(
-            "tau",
-            "-",
-            (0..long_section.len())
-                .map(|n| tau0 + (n + 1) as f64 * t_period)
-                .collect(),
-        )
-        .long_name("normalised time of the sample, (transient_periods + n + 1) T")
-        .with("u", "-", col(&long_section, 0))
-        .with("du", "-", col(&long_section, 1))
-        .with("v", "-", col(&long_section, 2))
-        .with("dv", "-", col(&long_section, 3));
+    // Normalised models (with a time scale) count time as tau, others as t.
+    let time = match model.definition().time {
+        Some(_) => "tau",
+        None => "t",
+    };
+    let states = |t: Table, v: &[f64]| {
+        model.states().iter().enumerate().fold(t, |t, (j, s)| {
+            let col = v.iter().skip(j).step_by(dim).copied().collect();
+            t.with(&s.name.name, &s.unit, col)
+        })
+    };
+    let steps = traj.len() / dim;
+    let data = states(
+        Table::default().with(time, "-", (0..steps).map(|i| t0 + i as f64 * h).collect()),
+        &traj,
+    );
+    let mut points = states(
+        Table::default()
+            .with("n", "-", (0..n_points).map(|n| n as f64).collect())
+            .long_name("sample index after the transient")
+            .with(
+                time,
+                "-",
+                (0..n_points)
+                    .map(|n| t0 + (n + 1) as f64 * t_period)
+                    .collect(),
+            )
+            .long_name("model time of the sample, (transient_periods + n + 1) T"),
+        &section,
+    );
     points.notes.push(format!(
         "stroboscopic section, {period_text}; samples {STROBOSCOPIC}"
     ));

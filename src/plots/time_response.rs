@@ -1,55 +1,60 @@
-//! `kind = "time_response"`: chosen quantities (frame, body, relative, gap, current, track)
-//! in SI units against time, integrated with RK4 on the CPU from a given initial state, with
-//! every input of the model (sinusoid, shock, bump). An optional `vary` draws one series per
-//! value of a parameter.
+//! `kind = "time_response"`: chosen observables or states of the model against time in
+//! seconds, integrated with RK4 on the CPU from a given initial state, with every input of
+//! the model (forcing, shock, bump: whatever its right-hand side has). An optional `vary`
+//! draws one series per value of a parameter.
 
 use super::Rendered;
 use crate::error::Result;
-use crate::integrate::{integrate_rk4, Driven, Outcome};
-use crate::model::{Derived, Maglev, Params, State, Variant};
+use crate::integrate::{integrate_rk4_flow, Outcome};
+use crate::model::{Model, Params};
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
-use crate::scene::plot::time_response::{Layout, Spec};
+use crate::scene::plot::time_response::{Layout, Quantity, Spec};
 use crate::scene::plot::vary::family;
 use crate::scene::Scene;
 
 /// Most rows written to the CSV and points drawn per series.
 const MAX_ROWS: usize = 5000;
 
-/// One integrated series: sampled times and quantity values, and how it ended.
+/// One integrated series: sampled times (s) and quantity values, and how it ended (the stop
+/// time in s).
 struct Run {
     t: Vec<f64>,
     values: Vec<Vec<f64>>,
-    outcome: Outcome,
+    outcome: Outcome<u32>,
 }
 
-fn integrate(spec: &Spec, p: &Params, variant: Variant) -> Run {
-    let d = Derived::new(p);
-    let m = Maglev::new(variant, p);
-    let c0 = p.get("c0").expect("c0");
+/// Integrates `model` at `values` from `spec`'s initial state over `spec`'s window, the
+/// step `dt` seconds (`dt` times the time scale in model time), keeping at most
+/// [`MAX_ROWS`] samples of `quantities`.
+fn integrate(spec: &Spec, quantities: &[Quantity], model: &Model, values: &[f64]) -> Run {
+    let mut ev = model.evaluator(values);
+    let ts = ev.time_scale();
     let steps = (spec.t_end / spec.dt).round() as usize;
     let keep = (steps / MAX_ROWS).max(1);
-    let h = spec.dt * d.w0;
-    let x = spec.x0_si;
-    let s0 = State::new(x[0] / c0, x[1] / (c0 * d.w0), x[2] / c0, x[3] / (c0 * d.w0));
+    let h = spec.dt * ts;
+    let mut x = spec.initial_state(model, values);
     let mut run = Run {
         t: vec![],
-        values: vec![vec![]; spec.quantities.len()],
+        values: vec![vec![]; quantities.len()],
         outcome: Outcome::Completed,
     };
+    let mut obs = vec![0.0; model.observables().len()];
+    let mut observer = model.evaluator(values);
     let mut n = 0usize;
-    let (_, outcome) = integrate_rk4(&Driven(&m), 0.0, s0, h, steps, |tau, s| {
-        let t = tau / d.w0;
+    let outcome = integrate_rk4_flow(&mut ev, 0.0, &mut x, h, steps, |tau, x| {
+        let t = tau / ts;
         if n % keep == 0 && t >= spec.t_start - 0.5 * spec.dt {
             run.t.push(t);
-            for (q, col) in spec.quantities.iter().zip(&mut run.values) {
-                col.push(q.value(&m, &d, c0, tau, s));
+            observer.observe(tau, x, &mut obs);
+            for (q, col) in quantities.iter().zip(&mut run.values) {
+                col.push(q.value(&obs, x));
             }
         }
         n += 1;
     });
     run.outcome = match outcome {
-        Outcome::Stopped { stop, t } => Outcome::Stopped { stop, t: t / d.w0 },
+        Outcome::Stopped { stop, t } => Outcome::Stopped { stop, t: t / ts },
         o => o,
     };
     run
@@ -57,28 +62,29 @@ fn integrate(spec: &Spec, p: &Params, variant: Variant) -> Run {
 
 /// Integrates every series and builds the figure and table.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
+    let model = scene.model.model();
+    let quantities = spec.resolve(model)?;
     let sets = family(spec.vary.as_ref(), &scene.params)?;
     let runs: Vec<Run> = sets
         .iter()
-        .map(|(p, _)| integrate(spec, p, scene.model))
+        .map(|(p, _): &(Params, _)| integrate(spec, &quantities, model, &p.values_for(model)))
         .collect();
     let longest = runs.iter().max_by_key(|r| r.t.len()).expect("one run");
     let mut table = Table::default().with("t", "s", longest.t.clone());
     let mut summary = vec![];
     let mut marks = vec![];
     for ((_, label), run) in sets.iter().zip(&runs) {
-        for (q, col) in spec.quantities.iter().zip(&run.values) {
-            let (name, unit) = q.column();
+        for (q, col) in quantities.iter().zip(&run.values) {
             let name = match label {
-                Some(l) => format!("{name} ({l})"),
-                None => name.to_string(),
+                Some(l) => format!("{} ({l})", q.name),
+                None => q.name.clone(),
             };
             let mut col = col.clone();
             col.resize(longest.t.len(), f64::NAN);
-            table = table.with(&name, unit, col);
+            table = table.with(&name, &q.unit, col);
         }
         if let Outcome::Stopped { stop, t } = run.outcome {
-            let what = stop.to_string();
+            let what = model.status_says(stop).to_string();
             let who = label.clone().unwrap_or_else(|| "the trajectory".into());
             summary.push(format!(
                 "{who} {what} at t = {t:.4} s; drawn up to that time"
@@ -108,18 +114,18 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
     let mut panels = vec![];
     match spec.layout {
         Layout::PerQuantity => {
-            for (qi, q) in spec.quantities.iter().enumerate() {
+            for (qi, q) in quantities.iter().enumerate() {
                 let mut layers: Vec<Layer> = legends
                     .iter()
                     .zip(&runs)
                     .map(|(l, r)| series(r, qi, l.clone()))
                     .collect();
                 layers.extend(marks.iter().cloned());
-                panels.push(panel(None, time_axis(), Axis::auto(q.label()), layers));
+                panels.push(panel(None, time_axis(), Axis::auto(q.axis_label()), layers));
             }
         }
         Layout::PerValue | Layout::Overlay => {
-            let unit = spec.quantities[0].column().1;
+            let unit = &quantities[0].unit;
             let groups: Vec<Vec<usize>> = if spec.layout == Layout::PerValue {
                 (0..runs.len()).map(|i| vec![i]).collect()
             } else {
@@ -128,10 +134,10 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
             for g in groups {
                 let mut layers = vec![];
                 for &ri in &g {
-                    for (qi, q) in spec.quantities.iter().enumerate() {
+                    for (qi, q) in quantities.iter().enumerate() {
                         let l = match &legends[ri] {
-                            Some(v) if g.len() > 1 => format!("{} ({v})", q.name()),
-                            _ => q.name().to_string(),
+                            Some(v) if g.len() > 1 => format!("{} ({v})", q.label),
+                            _ => q.label.clone(),
                         };
                         layers.push(series(&runs[ri], qi, Some(l)));
                     }
@@ -142,7 +148,7 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
                 } else {
                     None
                 };
-                let names: Vec<&str> = spec.quantities.iter().map(|q| q.name()).collect();
+                let names: Vec<&str> = quantities.iter().map(|q| q.label.as_str()).collect();
                 panels.push(panel(
                     title,
                     time_axis(),

@@ -1,40 +1,10 @@
 //! The `[plot]` table of `kind = "phase_portrait"`: the state plane, the transient and the
 //! periods drawn, and its validation.
 
+use super::time_response::Quantity;
 use crate::error::{Error, Result};
 use crate::model::{check_range, Params, Variant};
 use serde::{Deserialize, Serialize};
-
-/// A normalised state variable (MODEL.md §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StateVar {
-    /// Frame displacement u = x/c0.
-    U,
-    /// Frame velocity du/dtau.
-    Du,
-    /// Relative displacement v = y/c0.
-    V,
-    /// Relative velocity dv/dtau.
-    Dv,
-}
-
-impl StateVar {
-    /// Index into the state vector.
-    pub fn index(self) -> usize {
-        self as usize
-    }
-
-    /// Axis label.
-    pub fn label(self) -> &'static str {
-        match self {
-            StateVar::U => "$u = x/c_0$ [-]",
-            StateVar::Du => "$u' = du/dτ$ [-]",
-            StateVar::V => "$v = y/c_0$ [-]",
-            StateVar::Dv => "$v' = dv/dτ$ [-]",
-        }
-    }
-}
 
 /// The `[plot]` table of a phase portrait.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,14 +16,14 @@ pub struct Spec {
     pub periods: u32,
     /// RK4 steps per forcing period (16..=10000).
     pub steps_per_period: u32,
-    /// Horizontal variable.
-    pub x: StateVar,
-    /// Vertical variable.
-    pub y: StateVar,
+    /// Horizontal variable: an observable or a state of the model, by name.
+    pub x: String,
+    /// Vertical variable: an observable or a state of the model, by name.
+    pub y: String,
     /// Periods of the extra Poincare-only panel (0 = no such panel; up to 1e6).
     pub poincare_periods: u32,
-    /// Initial state (u, u', v, v'), normalised.
-    pub x0: [f64; 4],
+    /// Initial state in the model's state units (empty: the model's equilibrium guess).
+    pub x0: Vec<f64>,
 }
 
 impl Default for Spec {
@@ -62,17 +32,35 @@ impl Default for Spec {
             transient_periods: 1000,
             periods: 60,
             steps_per_period: 400,
-            x: StateVar::U,
-            y: StateVar::Du,
+            x: String::new(),
+            y: String::new(),
             poincare_periods: 3000,
-            x0: [0.0; 4],
+            x0: vec![],
         }
     }
 }
 
 impl Spec {
-    /// Checks ranges; errors name `plot.<field>`.
-    pub fn validate(self, params: &Params, _variant: Variant) -> Result<Spec> {
+    /// The horizontal and vertical variables in `model` (empty names: its first and second
+    /// state).
+    ///
+    /// # Errors
+    /// A name that is neither an observable nor a state, naming `plot.x` or `plot.y`.
+    pub fn axes(&self, model: &crate::model::Model) -> Result<(Quantity, Quantity)> {
+        let pick = |name: &str, k: usize, field: &str| {
+            let states = model.states();
+            let name = match name.is_empty() {
+                true => &states[k.min(states.len() - 1)].name.name,
+                false => name,
+            };
+            Quantity::of(model, name, field)
+        };
+        Ok((pick(&self.x, 0, "plot.x")?, pick(&self.y, 1, "plot.y")?))
+    }
+
+    /// Checks ranges and names against `variant`'s model; errors name `plot.<field>`.
+    pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
+        let model = variant.model();
         super::reject_pulse_inputs(params, "phase_portrait")?;
         check_range(
             "plot.transient_periods",
@@ -93,10 +81,22 @@ impl Spec {
             0.0,
             1e6,
         )?;
+        if !self.x0.is_empty() && self.x0.len() != model.n_states() {
+            return Err(Error::invalid(
+                "plot.x0",
+                format!(
+                    "model {} has {} states, got {} values",
+                    model.name(),
+                    model.n_states(),
+                    self.x0.len()
+                ),
+            ));
+        }
         for (i, v) in self.x0.iter().enumerate() {
             check_range(&format!("plot.x0[{i}]"), *v, -1e3, 1e3)?;
         }
-        if self.x == self.y {
+        let (x, y) = self.axes(model)?;
+        if x.name == y.name {
             return Err(Error::invalid(
                 "plot.y",
                 "choose a variable different from plot.x",

@@ -3,67 +3,81 @@
 
 use super::vary::Vary;
 use crate::error::{Error, Result};
-use crate::model::{bump, check_range, excitation, Derived, Maglev, Params, State, Variant};
+use crate::model::{check_range, Model, Params, Variant};
 use serde::{Deserialize, Serialize};
 
-/// A quantity of the time response, in SI units (lengths drawn in mm).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Quantity {
-    /// Frame displacement x = z1 (up = toward the rail).
-    Frame,
-    /// Car-body displacement z2.
-    Body,
-    /// Relative (spring) displacement y = z2 - z1.
-    Relative,
-    /// Air gap c0 + r - x.
-    Gap,
-    /// Coil current i.
-    Current,
-    /// Track irregularity r.
-    Track,
+/// A quantity of the time response: an observable of the model, or a state (in the
+/// model's units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Quantity {
+    /// The observable's or state's name.
+    pub name: String,
+    /// Its unit.
+    pub unit: String,
+    /// What it is (figure text, math markup).
+    pub label: String,
+    /// Where it is: `Ok(k)` observable k, `Err(j)` state j.
+    pub source: std::result::Result<usize, usize>,
 }
 
 impl Quantity {
-    /// What it is, with its symbol (figure text, math markup).
-    pub fn name(self) -> &'static str {
-        match self {
-            Quantity::Frame => "frame $x$",
-            Quantity::Body => "body $z_2$",
-            Quantity::Relative => "relative $y$",
-            Quantity::Gap => "air gap $c_0 + r - x$",
-            Quantity::Current => "coil current $i$",
-            Quantity::Track => "track $r$",
+    /// The observable `name` of `model` (first), else its state `name`; errors name `field`
+    /// and list both.
+    pub fn of(model: &Model, name: &str, field: &str) -> Result<Quantity> {
+        if let Some(k) = model.observables().iter().position(|o| o.name.name == name) {
+            let o = &model.observables()[k];
+            let label = if o.doc.is_empty() { name } else { &o.doc };
+            return Ok(Quantity {
+                name: name.to_string(),
+                unit: o.unit.clone(),
+                label: label.to_string(),
+                source: Ok(k),
+            });
         }
-    }
-
-    /// Axis label: the name with the unit.
-    pub fn label(self) -> String {
-        format!("{} [{}]", self.name(), self.column().1)
-    }
-
-    /// Name and unit for the CSV header.
-    pub fn column(self) -> (&'static str, &'static str) {
-        match self {
-            Quantity::Frame => ("frame_x", "mm"),
-            Quantity::Body => ("body_z2", "mm"),
-            Quantity::Relative => ("relative_y", "mm"),
-            Quantity::Gap => ("gap", "mm"),
-            Quantity::Current => ("current", "A"),
-            Quantity::Track => ("track_r", "mm"),
+        if let Some(j) = model.states().iter().position(|s| s.name.name == name) {
+            let s = &model.states()[j];
+            return Ok(Quantity {
+                name: name.to_string(),
+                unit: s.unit.clone(),
+                label: name.to_string(),
+                source: Err(j),
+            });
         }
+        let list = |v: Vec<&str>| v.join(", ");
+        Err(Error::invalid(
+            field,
+            format!(
+                "'{name}' is not an observable or a state of model {}; observables: {}; \
+                 states: {}",
+                model.name(),
+                list(
+                    model
+                        .observables()
+                        .iter()
+                        .map(|o| o.name.name.as_str())
+                        .collect()
+                ),
+                list(
+                    model
+                        .states()
+                        .iter()
+                        .map(|s| s.name.name.as_str())
+                        .collect()
+                ),
+            ),
+        ))
     }
 
-    /// The value at normalised time `tau` and state `s`.
-    pub fn value(self, m: &Maglev, d: &Derived, c0: f64, tau: f64, s: &State) -> f64 {
-        let mm = 1e3 * c0;
-        match self {
-            Quantity::Frame => mm * s[0],
-            Quantity::Body => mm * (s[0] + s[2]),
-            Quantity::Relative => mm * s[2],
-            Quantity::Gap => mm * (1.0 + bump(&m.c, tau).0 - s[0]),
-            Quantity::Current => d.i0 * m.accel(s, &excitation(&m.c, tau)).current,
-            Quantity::Track => mm * bump(&m.c, tau).0,
+    /// Axis label: the label with the unit.
+    pub fn axis_label(&self) -> String {
+        format!("{} [{}]", self.label, self.unit)
+    }
+
+    /// Its value from the observables `obs` and the state `x`.
+    pub fn value(&self, obs: &[f64], x: &[f64]) -> f64 {
+        match self.source {
+            Ok(k) => obs[k],
+            Err(j) => x[j],
         }
     }
 }
@@ -91,10 +105,10 @@ pub struct Spec {
     pub t_start: f64,
     /// RK4 step, s (1e-7..=1e-2).
     pub dt: f64,
-    /// Quantities to draw.
-    pub quantities: Vec<Quantity>,
-    /// Initial state in SI units [x (m), x' (m/s), y (m), y' (m/s)] (the sweep kinds' `x0` is normalised).
-    pub x0_si: [f64; 4],
+    /// Observables or states of the model to draw, by name (empty: every state).
+    pub quantities: Vec<String>,
+    /// Initial state in the model's state units (empty: the model's equilibrium guess).
+    pub x0: Vec<f64>,
     /// Panel arrangement.
     pub layout: Layout,
     /// Optional parameter variation, one series per value.
@@ -107,8 +121,8 @@ impl Default for Spec {
             t_end: 5.0,
             t_start: 0.0,
             dt: 1e-4,
-            quantities: vec![Quantity::Frame, Quantity::Body],
-            x0_si: [0.0; 4],
+            quantities: vec![],
+            x0: vec![],
             layout: Layout::PerQuantity,
             vary: None,
         }
@@ -116,8 +130,35 @@ impl Default for Spec {
 }
 
 impl Spec {
-    /// Checks ranges; errors name `plot.<field>`.
+    /// The quantities drawn, looked up in `model` (every state when none are listed).
+    ///
+    /// # Errors
+    /// A name that is neither an observable nor a state, naming `plot.quantities[k]`.
+    pub fn resolve(&self, model: &Model) -> Result<Vec<Quantity>> {
+        if self.quantities.is_empty() {
+            let names = model.states().iter().map(|s| s.name.name.as_str());
+            return names
+                .map(|n| Quantity::of(model, n, "plot.quantities"))
+                .collect();
+        }
+        self.quantities
+            .iter()
+            .enumerate()
+            .map(|(k, n)| Quantity::of(model, n, &format!("plot.quantities[{k}]")))
+            .collect()
+    }
+
+    /// The initial state: `x0`, or the model's equilibrium guess at `values`.
+    pub fn initial_state(&self, model: &Model, values: &[f64]) -> Vec<f64> {
+        match self.x0.is_empty() {
+            true => model.evaluator(values).equilibrium_guess(),
+            false => self.x0.clone(),
+        }
+    }
+
+    /// Checks ranges and names against `variant`'s model; errors name `plot.<field>`.
     pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
+        let model = variant.model();
         check_range("plot.t_end", self.t_end, 1e-6, 1e4)?;
         check_range("plot.t_start", self.t_start, 0.0, self.t_end * (1.0 - 1e-9))?;
         check_range("plot.dt", self.dt, 1e-7, 1e-2)?;
@@ -127,31 +168,36 @@ impl Spec {
                 "t_end/dt exceeds 2e8 steps; raise dt",
             ));
         }
-        if self.quantities.is_empty() {
-            return Err(Error::invalid(
-                "plot.quantities",
-                "list at least one quantity",
-            ));
-        }
         if let Some(k) =
             (1..self.quantities.len()).find(|&k| self.quantities[..k].contains(&self.quantities[k]))
         {
             return Err(Error::invalid(
                 format!("plot.quantities[{k}]"),
-                "repeats an earlier quantity; list each at most once (up to 6)",
+                "repeats an earlier quantity; list each at most once",
             ));
         }
-        for (i, v) in self.x0_si.iter().enumerate() {
-            check_range(&format!("plot.x0_si[{i}]"), *v, -10.0, 10.0)?;
+        let quantities = self.resolve(model)?;
+        if !self.x0.is_empty() && self.x0.len() != model.n_states() {
+            return Err(Error::invalid(
+                "plot.x0",
+                format!(
+                    "model {} has {} states, got {} values",
+                    model.name(),
+                    model.n_states(),
+                    self.x0.len()
+                ),
+            ));
         }
-        if self.layout != Layout::PerQuantity {
-            let unit = self.quantities[0].column().1;
-            if self.quantities.iter().any(|q| q.column().1 != unit) {
-                return Err(Error::invalid(
-                    "plot.layout",
-                    "overlay and per_value need quantities of one unit; use per_quantity",
-                ));
-            }
+        for (i, v) in self.x0.iter().enumerate() {
+            check_range(&format!("plot.x0[{i}]"), *v, -1e6, 1e6)?;
+        }
+        if self.layout != Layout::PerQuantity
+            && quantities.iter().any(|q| q.unit != quantities[0].unit)
+        {
+            return Err(Error::invalid(
+                "plot.layout",
+                "overlay and per_value need quantities of one unit; use per_quantity",
+            ));
         }
         if let Some(v) = &self.vary {
             v.validate("plot.vary", params, variant, 12)?;
