@@ -29,8 +29,7 @@ pub fn tile_cells(engine: &Engine, job: &ModelJob, total: u64) -> Result<u64> {
         }
         Engine::Gpu { ctx, precision, .. } => {
             crate::gpu::lyapunov::check_cells_fit(ctx, *precision, model, 1)?;
-            let (binding, all) =
-                crate::gpu::lyapunov::cell_bytes(*precision, model, &job.spec, ics);
+            let (binding, all) = crate::gpu::lyapunov::cell_bytes(*precision, model, job.spec, ics);
             (ctx.summary.max_storage_binding / binding).min(TILE_BYTES / all)
         }
     };
