@@ -105,7 +105,6 @@ fn amplitude_frequency_scenes_build() {
 #[test]
 fn amplitude_frequency_rejects_bad_input() {
     let err = |o: &[&str]| load(SCENES[0], o).unwrap_err();
-    assert!(matches!(err(&["model=\"full\""]), Error::Invalid { field, .. } if field == "model"));
     let e = err(&["plot.harmonics=20"]);
     assert!(matches!(e, Error::OutOfRange { field, .. } if field == "plot.time_samples"));
     let e = load(SCENES[1], &["plot.vary.param=\"Omega\""]).unwrap_err();
@@ -118,4 +117,24 @@ fn amplitude_frequency_rejects_bad_input() {
     assert!(matches!(e, Error::OutOfRange { field, .. } if field == "plot.sweep.steps_per_period"));
     let e = err(&["plot.omega_range=[2.0, 1.0]"]);
     assert!(matches!(e, Error::Invalid { field, .. } if field == "plot.omega_range"));
+}
+
+/// The full magnet model is balanced too (harmonic balance works for any forced model): at
+/// a small forcing it builds a curve; at the paper's forcing the response reaches the gap
+/// (u = 1, where the inverse-square magnet force is singular) and Newton fails at the first
+/// frequency: an error naming the model and the frequency, not a curve.
+#[test]
+fn amplitude_frequency_of_the_full_model() {
+    let fast = ["model=\"full\"", "plot.harmonics=3", "plot.time_samples=16"];
+    let scene = load(SCENES[0], &[&fast[..], &["params.F0=2e4"]].concat()).unwrap();
+    let out = build(&scene, &RunContext::default()).unwrap();
+    assert!(out.table.columns[0].values.len() > 20);
+    let scene = load(SCENES[0], &fast).unwrap();
+    match build(&scene, &RunContext::default()) {
+        Err(e @ Error::NoConvergence { .. }) => {
+            assert!(e.to_string().contains("model maglev_full"), "{e}");
+        }
+        Err(e) => panic!("expected NoConvergence, got {e}"),
+        Ok(_) => panic!("expected NoConvergence, got a curve"),
+    }
 }

@@ -7,7 +7,7 @@ use maglev_bif::analysis::continuation::{continue_branch, ContinuationOptions};
 use maglev_bif::analysis::floquet::floquet_multipliers;
 use maglev_bif::analysis::harmonic_balance::{solve_at, HbOptions, HbSolution};
 use maglev_bif::integrate::{Dopri5, Outcome, Tolerances};
-use maglev_bif::model::{bundled, Model};
+use maglev_bif::model::{bundled, Model, Params, Variant};
 use std::f64::consts::PI;
 
 /// The Duffing model and its values for (delta, alpha, beta, gamma, omega).
@@ -29,9 +29,10 @@ fn hb(harmonics: usize) -> HbOptions {
     }
 }
 
-/// (max - min)/2 of x over one forcing period after `transient` periods from `x0`, by
-/// DOPRI5 at tight tolerances read at 4000 dense-output times (the independent oracle).
-fn dopri5_amplitude(m: &Model, values: &[f64], x0: &[f64], transient: usize) -> f64 {
+/// (max - min)/2 of state `state` over one forcing period after `transient` periods from
+/// `x0`, by DOPRI5 at tight tolerances read at 4000 dense-output times (the independent
+/// oracle).
+fn dopri5_amplitude(m: &Model, values: &[f64], x0: &[f64], transient: usize, state: usize) -> f64 {
     let mut ev = m.evaluator(values);
     let period = 2.0 * PI / ev.frequency();
     let t0 = transient as f64 * period;
@@ -46,8 +47,8 @@ fn dopri5_amplitude(m: &Model, values: &[f64], x0: &[f64], transient: usize) -> 
     let mut x = x0.to_vec();
     let (out, _) = Dopri5::new(tol)
         .integrate_flow(&mut ev, 0.0, &mut x, t0 + period, &times, |_, x| {
-            lo = lo.min(x[0]);
-            hi = hi.max(x[0]);
+            lo = lo.min(x[state]);
+            hi = hi.max(x[state]);
         })
         .unwrap();
     assert_eq!(out, Outcome::Completed);
@@ -86,8 +87,8 @@ fn duffing_hb_amplitude_matches_dopri5_steady_state_on_both_branches() {
 
     let mut at = values.clone();
     at[m.param_index("omega").unwrap()] = 1.3;
-    let rk_upper = dopri5_amplitude(&m, &at, &upper.initial_state(), 150);
-    let rk_lower = dopri5_amplitude(&m, &at, &[0.0, 0.0], 150);
+    let rk_upper = dopri5_amplitude(&m, &at, &upper.initial_state(), 150, 0);
+    let rk_lower = dopri5_amplitude(&m, &at, &[0.0, 0.0], 150, 0);
     for (hb, rk) in [(&upper, rk_upper), (&lower, rk_lower)] {
         let a = hb.amplitudes[0];
         assert!((a - rk).abs() < 1e-6 * rk, "HB {a} vs DOPRI5 {rk}");
@@ -97,7 +98,7 @@ fn duffing_hb_amplitude_matches_dopri5_steady_state_on_both_branches() {
         let s = solve_at(&m, &values, om, None, &hb(7)).unwrap();
         let mut at = values.clone();
         at[m.param_index("omega").unwrap()] = om;
-        let rk = dopri5_amplitude(&m, &at, &[0.0, 0.0], 150);
+        let rk = dopri5_amplitude(&m, &at, &[0.0, 0.0], 150, 0);
         let a = s.amplitudes[0];
         assert!(
             s.stable && (a - rk).abs() < 1e-6 * rk,
@@ -171,4 +172,32 @@ fn floquet_multipliers_of_damped_linear_oscillator_match_closed_form() {
     // The harmonic-balance solution carries the same multipliers and is stable.
     let s = solve_at(&m, &values, omega, None, &hb(3)).unwrap();
     assert!(s.stable && (s.multiplier_max - modulus).abs() < 1e-6 * modulus);
+}
+
+/// Oracle: DOPRI5 steady state of the full maglev model (inverse-square magnet, a
+/// non-polynomial nonlinearity that AFT only approximates) at a small forcing (F0 = 2e4 N,
+/// u ~ 0.06: the clamp and the rail stay far), MODEL.md §7.9's gains and Omega = 3.4. The
+/// linearised model's amplitude differs from it by the magnet nonlinearity, which the
+/// balance must resolve: its error is far below that difference.
+#[test]
+fn full_maglev_hb_matches_dopri5_at_small_forcing() {
+    let mut p = Params::default();
+    for (name, v) in [("F0", 2e4), ("kp", 7600.0), ("kd", -0.9), ("Omega", 3.4)] {
+        p.set(name, v, name).unwrap();
+    }
+    let full = Variant::Full.model();
+    let values = p.values_for(full);
+    let s = solve_at(full, &values, 3.4, None, &hb(5)).unwrap();
+    assert!(s.stable);
+    let lin = Variant::Linearized.model();
+    let l = solve_at(lin, &p.values_for(lin), 3.4, None, &hb(5)).unwrap();
+    for state in [0, 2] {
+        let rk = dopri5_amplitude(full, &values, &[0.0; 4], 150, state);
+        let (a, al) = (s.amplitudes[state], l.amplitudes[state]);
+        assert!(
+            (a - rk).abs() < 1e-6 * rk,
+            "state {state}: HB {a} vs DOPRI5 {rk}"
+        );
+        assert!((a - al).abs() > 100.0 * (a - rk).abs(), "{a} {al} {rk}");
+    }
 }

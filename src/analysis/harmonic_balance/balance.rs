@@ -260,10 +260,12 @@ impl<'m> Balance<'m> {
                 return Ok(a);
             }
             let (j, _) = self.jacobian(&a, omega);
-            let da = j
-                .lu()
-                .solve(&r)
-                .ok_or_else(|| fail("singular Jacobian (fold?); use continue_branch"))?;
+            let da = j.lu().solve(&r).ok_or_else(|| {
+                fail(
+                    "singular Jacobian: at a fold (continue from a nearby solution with \
+                         continue_branch) or where the model is singular (lower the forcing)",
+                )
+            })?;
             a -= da;
         }
         Err(fail(

@@ -13,7 +13,7 @@ use super::Rendered;
 use crate::analysis::continuation::{continue_branch, Branch, ContinuationOptions};
 use crate::analysis::frequency_sweep::{sweep_up_down, SweepOptions, UpDown};
 use crate::error::{Error, Result};
-use crate::model::{Model, Params, Variant};
+use crate::model::{Model, Params};
 use crate::render::{Axis, Figure, Panel};
 use crate::scene::plot::amplitude_frequency::Spec;
 use crate::scene::plot::vary::family;
@@ -33,13 +33,13 @@ struct Curve {
 /// Continues the curve of parameter set `p` (and sweeps it, if asked); errors name the
 /// curve when it has a label.
 fn compute(
+    model: &Model,
     spec: &Spec,
     p: &Params,
     ci: usize,
     label: Option<String>,
     legend: Option<String>,
 ) -> Result<Curve> {
-    let model = Variant::Linearized.model();
     let values = p.values_for(model);
     let co = ContinuationOptions {
         ds: ContinuationOptions::default().ds.min(spec.ds_max),
@@ -118,6 +118,7 @@ fn body_frame(model: &Model) -> Result<[usize; 2]> {
 
 /// Continues every curve (and sweeps, if asked) and builds the figure and tables.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
+    let model = scene.model.model();
     let curves = family(spec.vary.as_ref(), &scene.params)?
         .into_iter()
         .enumerate()
@@ -127,11 +128,11 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
                 .as_ref()
                 .zip(label.as_ref())
                 .map(|(v, l)| v.legend(l));
-            compute(spec, &p, ci, label, legend)
+            compute(model, spec, &p, ci, label, legend)
         })
         .collect::<Result<Vec<_>>>()?;
     let unit = spec.frequency_unit;
-    let states = body_frame(Variant::Linearized.model())?;
+    let states = body_frame(model)?;
     let panel = |title: &str, state: usize, ylabel: &str| Panel {
         title: Some(title.into()),
         x: Axis::auto(unit.label()),

@@ -135,16 +135,6 @@ impl Spec {
     /// Checks ranges; errors name `plot.<field>`.
     pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
         super::reject_pulse_inputs(params, "amplitude_frequency")?;
-        if variant != Variant::Linearized {
-            return Err(Error::invalid(
-                "model",
-                format!(
-                    "\"{}\" is not supported: amplitude_frequency uses harmonic balance of the \
-                     linearized model; allowed: \"linearized\"",
-                    variant.name()
-                ),
-            ));
-        }
         let [lo, hi] = self.omega_range;
         check_range("plot.omega_range[0]", lo, OMEGA_MIN, OMEGA_MAX)?;
         check_range("plot.omega_range[1]", hi, OMEGA_MIN, OMEGA_MAX)?;
