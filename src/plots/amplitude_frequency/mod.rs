@@ -118,7 +118,7 @@ fn body_frame(model: &Model) -> Result<[usize; 2]> {
 
 /// Continues every curve (and sweeps, if asked) and builds the figure and tables.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let model = scene.model.model();
+    let model = scene.maglev().model();
     let curves = family(spec.vary.as_ref(), &scene.params)?
         .into_iter()
         .enumerate()
