@@ -334,3 +334,103 @@ fn bad_input_names_the_field() {
     let p = params(&[("ka", ka_min)]);
     assert!(matches!(analyze(&p), Err(Error::Invalid { field, .. }) if field == "params.ka"));
 }
+
+/// Largest real part (1/s) of the eigenvalues of the normalised equilibrium Jacobian of
+/// MODEL.md §3 written out in tests/common.rs (`linear_system`), times w0 = sqrt(k1/m1).
+fn max_re_oracle(p: &Params) -> f64 {
+    let w0 = (p.get("k1").unwrap() / p.get("m1").unwrap()).sqrt();
+    let a = linear_system(p).0;
+    // A bounded QR iteration (nalgebra's complex_eigenvalues can loop forever here).
+    let schur = nalgebra::Schur::try_new(a, f64::EPSILON, 1000)
+        .or_else(|| nalgebra::Schur::try_new(a.transpose(), f64::EPSILON, 1000))
+        .unwrap_or_else(|| panic!("the QR iteration does not converge for {a}"));
+    let eig = schur.complex_eigenvalues();
+    w0 * eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Oracle: the equilibrium Jacobian of MODEL.md §3 written out in tests/common.rs (no model
+/// file, no Newton, no Hopf finder): a 12 x 10 stability map of the kd x kp scene, through
+/// the generic equilibrium and eigenvalues of the model file, has every cell's largest real
+/// part to 1e-9 relative (1e-12 1/s absolute) and its verdict, and the drawn boundary
+/// kd_crit(kp) is where the oracle's largest real part changes sign (bisected here, to
+/// 1e-7 A s/m), at every kp of the fine line.
+#[test]
+fn stability_map_cells_and_boundary_match_the_independent_jacobian() {
+    use maglev_bif::plots::{build, RunContext};
+    use maglev_bif::render::Layer;
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/stability_map_kd_kp.toml");
+    let sets: Vec<String> = ["plot.x.steps=12", "plot.y.steps=10"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let scene = maglev_bif::scene::Scene::load(Some(&path), &sets).unwrap();
+    let r = build(&scene, &RunContext::default()).unwrap();
+    let col = |name: &str| {
+        let c = r.table.columns.iter().find(|c| c.name == name);
+        c.unwrap_or_else(|| panic!("no column {name}"))
+            .values
+            .clone()
+    };
+    let (kd, kp, max_re, stable) = (col("kd"), col("kp"), col("max_re"), col("stable"));
+    assert_eq!(max_re.len(), 120);
+    for k in 0..120 {
+        let p = scene
+            .params
+            .with(param_index("kd").unwrap(), kd[k])
+            .with(param_index("kp").unwrap(), kp[k]);
+        let want = max_re_oracle(&p);
+        let err = (max_re[k] - want).abs();
+        assert!(
+            err < 1e-9 * want.abs() + 1e-12,
+            "kd {} kp {}: {} vs {want}",
+            kd[k],
+            kp[k],
+            max_re[k]
+        );
+        assert_eq!(stable[k], if want < 0.0 { 1.0 } else { 0.0 });
+    }
+    let line = r.figure.panels[0]
+        .layers
+        .iter()
+        .find_map(|l| match l {
+            Layer::Line(s) => Some(s),
+            _ => None,
+        })
+        .expect("the boundary line");
+    let mut checked = 0;
+    // Below kp_min = i0/c0 = 3005.89 A/m (a4 < 0) no kd stabilises: no point there.
+    for (&kd_crit, &kp) in line.xs.iter().zip(&line.ys).step_by(40) {
+        if kp < 3005.89 {
+            assert!(kd_crit.is_nan(), "kp {kp}: {kd_crit}");
+            continue;
+        }
+        let at = |kd: f64| {
+            max_re_oracle(
+                &scene
+                    .params
+                    .with(param_index("kd").unwrap(), kd)
+                    .with(param_index("kp").unwrap(), kp),
+            )
+        };
+        let (mut lo, mut hi) = (kd_crit - 0.5, kd_crit + 0.5);
+        assert!(
+            at(lo) > 0.0 && at(hi) < 0.0,
+            "kp {kp}: no sign change around {kd_crit}"
+        );
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if at(mid) > 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        assert!(
+            (kd_crit - 0.5 * (lo + hi)).abs() < 1e-7,
+            "kp {kp}: {kd_crit} vs {lo}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 9);
+}

@@ -20,8 +20,9 @@ pub struct StabilityArgs {
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// The parameter whose Hopf point (a complex pair crossing the imaginary axis, nearest
-    /// its current value) is reported. Default per bundled model: kd (maglev, ems_1dof),
-    /// rho (lorenz), a (rossler), delta (duffing), mu (van_der_pol); none for model files.
+    /// its current value) is reported. Default: the model file's `[stability] hopf` (bundled
+    /// models: kd for maglev and ems_1dof, rho lorenz, a rossler, delta duffing, mu
+    /// van_der_pol).
     #[arg(long, value_name = "PARAM")]
     pub hopf: Option<String>,
     /// Print one JSON object: model, params, equilibrium, eigenvalues [1/s],
@@ -30,18 +31,6 @@ pub struct StabilityArgs {
     /// hopf_omega, transversality.
     #[arg(long)]
     pub json: bool,
-}
-
-/// The Hopf parameter of a bundled model when `--hopf` is not given.
-fn default_hopf(model: &str) -> Option<&'static str> {
-    match model {
-        "maglev_linearized" | "maglev_full" | "ems_1dof" => Some("kd"),
-        "lorenz" => Some("rho"),
-        "rossler" => Some("a"),
-        "duffing" => Some("delta"),
-        "van_der_pol" => Some("mu"),
-        _ => None,
-    }
 }
 
 /// Whether `m` is one of the bundled maglev models (which have the published report).
@@ -63,7 +52,7 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
     let m = model::load(&args.model)?;
     let v = values(&m, &args.set)?;
     let lin = linearise(&m, &v)?;
-    let param = args.hopf.as_deref().or(default_hopf(m.name()));
+    let param = args.hopf.as_deref().or(m.hopf_param());
     let (found, note) = match param {
         Some(p) => {
             let i = m.param_index(p)?;
@@ -86,7 +75,8 @@ pub fn run(args: &StabilityArgs) -> Result<()> {
         None => (
             None,
             Some(format!(
-                "model {} has no default Hopf parameter: name one with --hopf PARAM",
+                "model {} has no default Hopf parameter ([stability] hopf): name one with \
+                 --hopf PARAM",
                 m.name()
             )),
         ),

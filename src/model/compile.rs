@@ -240,7 +240,7 @@ fn rewrite_phase(text: &str, ast: Ast, phase: &str) -> Result<Ast, ExprError> {
 /// [`Error::Model`] at `file:line:col` naming the symbol: syntax errors, unknown names,
 /// names used where their kind is not allowed or before their definition, duplicate names,
 /// a state without a derivative (or a derivative of something that is not a state), a
-/// misused forcing phase, an unknown state in `[divergence]`.
+/// misused forcing phase, an unknown state in `[divergence]`, an unknown parameter in `[stability]`.
 pub fn compile(src: Source, def: Definition) -> Result<Model, Error> {
     compile_fixed(src, def, &[])
 }
@@ -433,6 +433,14 @@ fn compile_fixed(src: Source, def: Definition, fixed: &[(usize, f64)]) -> Result
             ));
         };
         bounded[i] = true;
+    }
+    if let Some(h) = &def.hopf {
+        if !def.params.iter().any(|p| p.name.name == h.name) {
+            return Err(src.error(
+                h.at,
+                format!("stability.hopf: '{}' is not a parameter", h.name),
+            ));
+        }
     }
     let rhs_jac: Vec<Id> = rhs_ids.iter().chain(&jac).copied().collect();
     let tape = Tape::compile(

@@ -170,6 +170,9 @@ pub struct Definition {
     pub equilibrium: Vec<ExprDef>,
     /// Time normalisation, if the model has one.
     pub time: Option<TimeDef>,
+    /// The parameter whose Hopf point the stability analysis reports by default
+    /// (`[stability] hopf = "NAME"`), if the file names one.
+    pub hopf: Option<Name>,
 }
 
 type Table<'i> = DeTable<'i>;
@@ -361,7 +364,7 @@ impl Reader<'_> {
 pub const RESERVED: [&str; 2] = ["t", "pi"];
 
 /// Sections a model file may have.
-const SECTIONS: [&str; 12] = [
+const SECTIONS: [&str; 13] = [
     "model",
     "states",
     "parameters",
@@ -374,6 +377,7 @@ const SECTIONS: [&str; 12] = [
     "events",
     "equilibrium",
     "time",
+    "stability",
 ];
 
 /// Reads the structure of a model file.
@@ -611,6 +615,24 @@ pub fn read(src: Source) -> Result<Definition, Error> {
         }
     };
 
+    let hopf = match top.get("stability") {
+        None => None,
+        Some(sv) => {
+            let t = r.table(sv, "[stability]")?;
+            r.only(t, &["hopf"], "[stability]")?;
+            match t.get("hopf") {
+                None => None,
+                Some(h) => {
+                    let text = r.text(h, "stability.hopf")?;
+                    Some(Name {
+                        name: text.text,
+                        at: text.at,
+                    })
+                }
+            }
+        }
+    };
+
     Ok(Definition {
         name,
         title,
@@ -627,5 +649,6 @@ pub fn read(src: Source) -> Result<Definition, Error> {
         divergence,
         events,
         time,
+        hopf,
     })
 }

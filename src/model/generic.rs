@@ -155,6 +155,12 @@ impl Model {
         }
     }
 
+    /// The parameter whose Hopf point the stability analysis reports by default (the
+    /// file's `[stability] hopf`), if any.
+    pub fn hopf_param(&self) -> Option<&str> {
+        self.def.hopf.as_ref().map(|h| h.name.as_str())
+    }
+
     /// Index of the parameter `name`, or an error listing the valid names.
     pub fn param_index(&self, name: &str) -> Result<usize> {
         self.def
