@@ -276,7 +276,8 @@ fn bench_json_parses_and_has_every_figure() {
         [
             ("gpu", "f32", None),
             ("cpu", "f64", threads),
-            ("cpu", "f64", Some(1))
+            ("cpu", "f64", Some(1)),
+            ("cpu-scalar", "f64", threads)
         ]
     );
     for r in rates {
@@ -289,6 +290,10 @@ fn bench_json_parses_and_has_every_figure() {
     let ratio = j["sweep"]["ratios"]["gpu_over_cpu"].as_f64().unwrap();
     assert!((ratio - rate(0) / rate(1)).abs() <= 1e-9 * ratio);
     assert!(!j["sweep"]["ratios"]["gpu_over_cpu_single"].is_null());
+    let simd = j["sweep"]["ratios"]["cpu_over_cpu_scalar"]
+        .as_f64()
+        .unwrap();
+    assert!((simd - rate(1) / rate(3)).abs() <= 1e-9 * simd);
     assert_eq!(j["map"]["cells"], 16);
     assert_eq!(j["map"]["rates"].as_array().unwrap().len(), 2);
     assert!(!j["map"]["ratios"]["gpu_over_cpu"].is_null());

@@ -357,7 +357,7 @@ fn oversized_inputs_and_runs_are_refused_before_allocation_or_work() {
         &["bench", "--size", "1e5", "--periods", "1e5"],
         &["render", "--out", s(&out), "--budget", "1e13", s(&big)],
     ];
-    let costs = ["5.63e13", "1e13", "6e12", "5.63e13"];
+    let costs = ["5.63e13", "1e13", "8e12", "5.63e13"];
     for (args, cost) in cases.iter().zip(costs) {
         let (code, stderr, peak) = run_measured(args);
         assert_eq!(code, Some(2), "{args:?}: {stderr}");

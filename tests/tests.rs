@@ -19,6 +19,7 @@ mod hb_models;
 mod histogram;
 mod hopf;
 mod integrate;
+mod lanes;
 mod lyapunov;
 mod model;
 mod model_def;

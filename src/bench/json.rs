@@ -15,7 +15,8 @@ fn precision_name(p: Precision) -> &'static str {
 
 /// One measured rate: backend, precision, threads (`null` for the GPU), seconds,
 /// instance-steps and per second, GFLOP/s at `flops` per step, and percent of the CPU's
-/// peak in that precision (`null` for a GPU that is not a CPU adapter such as lavapipe).
+/// nominal peak in that precision and of its measured f64 peak (`null` for a GPU that is
+/// not a CPU adapter such as lavapipe, and the measured one for f32).
 fn rate(
     backend: &str,
     precision: Precision,
@@ -35,6 +36,8 @@ fn rate(
         "instance_steps_per_s": t.rate(),
         "gflops": t.rate() * flops as f64 / 1e9,
         "percent_of_peak": on_cpu.then(|| machine.percent_of_peak(t.rate(), flops, f64)),
+        "percent_of_measured_peak": (on_cpu && f64)
+            .then(|| machine.percent_of_measured_peak(t.rate(), flops)),
     })
 }
 
@@ -73,7 +76,10 @@ pub fn bench_json(
             true,
         ),
     ];
-    let mut ratios = json!({ "gpu_over_cpu": sweep.gpu.rate() / sweep.cpu.rate() });
+    let mut ratios = json!({
+        "gpu_over_cpu": sweep.gpu.rate() / sweep.cpu.rate(),
+        "cpu_over_cpu_scalar": sweep.cpu.rate() / sweep.cpu_scalar.rate(),
+    });
     if let Some(c1) = sweep.cpu_single {
         rates.push(rate(
             "cpu",
@@ -87,6 +93,15 @@ pub fn bench_json(
         ratios["gpu_over_cpu_single"] = json!(sweep.gpu.rate() / c1.rate());
         ratios["cpu_over_cpu_single"] = json!(sweep.cpu.rate() / c1.rate());
     }
+    rates.push(rate(
+        "cpu-scalar",
+        Precision::F64,
+        Some(sweep.threads),
+        sweep.cpu_scalar,
+        step,
+        machine,
+        true,
+    ));
     let map = map.map(|m| {
         let cells = m.cells() as f64;
         json!({

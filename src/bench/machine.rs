@@ -1,6 +1,7 @@
 //! What a benchmark's rates are measured against: the floating-point operations of one RK4
-//! step, counted from a compiled model's tape, and the CPU's peak (model name, threads,
-//! vector width, clock) as read from the running machine.
+//! step, counted from a compiled model's tape, and the CPU's peak: nominal (model name,
+//! threads, vector width, clock as read from the running machine) and measured (chains of
+//! fused multiply-adds on every thread).
 
 use crate::expr::{Instr, Op, Tape};
 use crate::model::compile::{G_RHS, G_RHS_JACOBIAN};
@@ -69,6 +70,10 @@ pub struct Machine {
     pub peak_f64_gflops: f64,
     /// Peak f32 GFLOP/s (twice the lanes).
     pub peak_f32_gflops: f64,
+    /// f64 GFLOP/s that FMA chains attain on all threads at the time of the run
+    /// ([`measured_fma_peak`]; about a quarter of the nominal peak on the shared 2-core
+    /// development machine, PERF_NOTES).
+    pub measured_peak_f64_gflops: f64,
 }
 
 impl Machine {
@@ -99,7 +104,13 @@ impl Machine {
             fma_units,
             peak_f64_gflops: peak,
             peak_f32_gflops: 2.0 * peak,
+            measured_peak_f64_gflops: measured_fma_peak(),
         }
+    }
+
+    /// Percent of the measured f64 peak that `rate` steps/s of `flops` each reach.
+    pub fn percent_of_measured_peak(&self, rate: f64, flops: u64) -> f64 {
+        100.0 * rate * flops as f64 / (self.measured_peak_f64_gflops * 1e9)
     }
 
     /// Percent of the peak in f64 (`f64`) or f32 that `rate` steps/s of `flops` each reach.
@@ -116,6 +127,76 @@ impl Machine {
 /// FMA counts 2 flops).
 fn peak_gflops(threads: usize, lanes: u32, fma_units: u32, ghz: f64) -> f64 {
     threads as f64 * lanes as f64 * 2.0 * fma_units as f64 * ghz
+}
+
+/// Independent FMA chains per thread: enough to cover a 4-cycle latency on 2 FMA ports
+/// (PERF_NOTES: 12 chains, as the machine's peak was measured there).
+const CHAINS: usize = 12;
+
+/// `iters` rounds of [`CHAINS`] chains of `L`-lane FMAs; the sum, so nothing is dropped.
+#[inline(always)]
+fn fma_chains<const L: usize>(iters: u64) -> f64 {
+    let (a, b) = (
+        std::hint::black_box(0.999_999_9),
+        std::hint::black_box(1e-9),
+    );
+    let mut acc = [[1.0f64; L]; CHAINS];
+    for _ in 0..iters {
+        for c in &mut acc {
+            for x in c.iter_mut() {
+                *x = x.mul_add(a, b);
+            }
+        }
+    }
+    acc.iter().flatten().sum()
+}
+
+/// GFLOP/s of [`fma_chains`] on one thread in the widest build the CPU has (an FMA is 2
+/// flops), the best of three runs of about 30 ms.
+fn thread_fma_gflops() -> f64 {
+    let iters: u64 = 10_000_000;
+    let run = |f: &dyn Fn() -> (f64, usize)| {
+        (0..3)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                let (sum, lanes) = f();
+                std::hint::black_box(sum);
+                let flops = 2.0 * (iters as usize * CHAINS * lanes) as f64;
+                flops / t.elapsed().as_secs_f64().max(1e-9) / 1e9
+            })
+            .fold(0.0, f64::max)
+    };
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f,fma")]
+        fn avx512(iters: u64) -> f64 {
+            fma_chains::<8>(iters)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2(iters: u64) -> f64 {
+            fma_chains::<4>(iters)
+        }
+        let (f512, f2) = (
+            is_x86_feature_detected!("avx512f"),
+            is_x86_feature_detected!("avx2"),
+        );
+        if f512 && is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
+            return run(&|| (unsafe { avx512(iters) }, 8));
+        }
+        if f2 && is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has AVX2 and FMA, checked just above.
+            return run(&|| (unsafe { avx2(iters) }, 4));
+        }
+    }
+    run(&|| (fma_chains::<2>(iters), 2))
+}
+
+/// The f64 FMA throughput that every rayon thread attains at once, in GFLOP/s: the sum
+/// over the threads of [`thread_fma_gflops`], all running together (so the figure feels
+/// the same load as the benchmark beside it).
+pub fn measured_fma_peak() -> f64 {
+    rayon::broadcast(|_| thread_fma_gflops()).iter().sum()
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -1,5 +1,6 @@
-//! Throughput benchmarks: the same orbit sweep on the GPU backend and on the CPU backend
-//! (all cores, and one thread), in one process; the Lyapunov map in `map`.
+//! Throughput benchmarks: the same orbit sweep on the GPU backend, on the CPU backend (the
+//! SIMD lanes path, all cores and one thread) and on the scalar CPU path (all cores), in
+//! one process; the Lyapunov map in `map`.
 
 mod json;
 mod machine;
@@ -9,12 +10,14 @@ pub use json::bench_json;
 pub use machine::{rk4_step_flops, tangent_step_flops, Machine};
 pub use map::{run_map_bench, MapBenchReport, MapBenchSize};
 
-use crate::analysis::orbit::Strobe;
+use crate::analysis::orbit::{sample_period, trig_table, Strobe};
 use crate::engine::{Engine, Precision};
 use crate::error::{Error, Result};
 use crate::gpu::{Context, Tuning};
 use crate::model::{Params, Variant};
+use crate::sweep::lanes::LaneGroup;
 use crate::sweep::{Axis, OrbitMeasure, Progress, Sweep, X0};
+use rayon::prelude::*;
 use std::fmt;
 use std::time::Instant;
 
@@ -93,11 +96,13 @@ pub struct BenchReport {
     pub precision: Precision,
     /// GPU backend.
     pub gpu: Timing,
-    /// CPU backend, all rayon threads.
+    /// CPU backend (SIMD lanes path), all rayon threads.
     pub cpu: Timing,
+    /// The scalar CPU path (the lanes path one instance at a time), all rayon threads.
+    pub cpu_scalar: Timing,
     /// Rayon threads of the CPU run.
     pub threads: usize,
-    /// CPU backend on one thread (the scalar reference), if measured.
+    /// CPU backend on one thread, if measured.
     pub cpu_single: Option<Timing>,
 }
 
@@ -110,8 +115,40 @@ fn time(engine: &Engine, sweep: &Sweep, measure: &OrbitMeasure) -> Result<Timing
     })
 }
 
+/// The sweep's orbits on the scalar CPU path: the lanes path one instance at a time (a
+/// [`LaneGroup`] of one lane: the same compiled kernel and protocol in scalar f64
+/// arithmetic, as a hand-written scalar loop would run it), rayon over instances on all
+/// threads; the samples are not binned.
+fn time_scalar(sweep: &Sweep, measure: &OrbitMeasure) -> Result<Timing> {
+    let model = &*sweep.model;
+    let s = measure.strobe;
+    let n = s.steps_per_period;
+    let table = trig_table(n, model.is_forced());
+    let obs = measure.observable;
+    let x0 = vec![0.0; model.n_states()];
+    let columns: Vec<Vec<f64>> = (0..sweep.x.steps).map(|c| sweep.values(c)).collect();
+    let t = Instant::now();
+    let steps = columns
+        .par_iter()
+        .map(|v| {
+            let h = sample_period(&model.evaluator(v), 0.0)? / n as f64;
+            let mut one = LaneGroup::<1>::new(model, [v], [h], [&x0]);
+            let [orbit] = one.run(&table, (0, s.transient_periods, s.samples), obs);
+            let done = match orbit.stop {
+                Some((_, p)) => p + 1,
+                None => s.transient_periods + s.samples,
+            };
+            Ok(done as u64 * n as u64)
+        })
+        .sum::<Result<u64>>()?;
+    Ok(Timing {
+        seconds: t.elapsed().as_secs_f64().max(1e-9),
+        steps,
+    })
+}
+
 /// Runs the benchmark sweep of `size` on the GPU (`ctx`, `precision`; pipelines compiled
-/// before timing), on the CPU with all threads and, if `single_thread`, on one thread.
+/// before timing), on the CPU with all threads, on the scalar CPU path with all threads and, if `single_thread`, on the CPU with one thread.
 ///
 /// # Errors
 /// Invalid size; GPU errors; [`Error::Unsupported`] for f64 without `SHADER_F64`.
@@ -136,6 +173,7 @@ pub fn run_bench(
     gpu.run_orbits(&small, &small_measure, &Progress::hidden())?;
     let gpu_t = time(&gpu, &sweep, &measure)?;
     let cpu_t = time(&Engine::Cpu, &sweep, &measure)?;
+    let cpu_scalar = time_scalar(&sweep, &measure)?;
     let cpu_single = if single_thread {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
@@ -151,6 +189,7 @@ pub fn run_bench(
         precision,
         gpu: gpu_t,
         cpu: cpu_t,
+        cpu_scalar,
         threads: rayon::current_num_threads(),
         cpu_single,
     })
@@ -176,22 +215,30 @@ impl fmt::Display for BenchReport {
         )?;
         writeln!(
             f,
-            "cpu  f64, {} threads: {:.3e} instance-steps/s ({:.2} s)",
+            "cpu  f64 SIMD lanes, {} threads: {:.3e} instance-steps/s ({:.2} s)",
             self.threads,
             self.cpu.rate(),
             self.cpu.seconds
         )?;
+        writeln!(
+            f,
+            "cpu  f64 scalar, {} threads: {:.3e} instance-steps/s ({:.2} s)",
+            self.threads,
+            self.cpu_scalar.rate(),
+            self.cpu_scalar.seconds
+        )?;
         if let Some(c1) = self.cpu_single {
             writeln!(
                 f,
-                "cpu  f64, 1 thread: {:.3e} instance-steps/s ({:.2} s)",
+                "cpu  f64 SIMD lanes, 1 thread: {:.3e} instance-steps/s ({:.2} s)",
                 c1.rate(),
                 c1.seconds
             )?;
         }
         write!(
             f,
-            "ratio gpu/cpu: {:.2}x",
+            "ratio cpu SIMD/scalar: {:.2}x, gpu/cpu: {:.2}x",
+            self.cpu.rate() / self.cpu_scalar.rate(),
             self.gpu.rate() / self.cpu.rate()
         )?;
         if let Some(c1) = self.cpu_single {

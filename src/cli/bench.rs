@@ -42,7 +42,8 @@ pub struct BenchArgs {
     /// (seconds, instance-steps/s, GFLOP/s, % of peak) with the ratios.
     #[arg(long)]
     pub json: bool,
-    /// Work budget (every case counted: the sweep on the GPU, all threads and one thread;
+    /// Work budget (every case counted: the sweep on the GPU, the CPU with all threads and
+    /// one thread, and the scalar CPU path;
     /// the map, state and tangent, on the GPU and the CPU).
     #[command(flatten)]
     pub budget: super::BudgetArgs,
@@ -64,7 +65,8 @@ pub fn devices() -> Result<()> {
 
 /// Runs the benchmark and prints the report.
 pub fn run(args: &BenchArgs) -> Result<()> {
-    let runs = if args.no_single_thread { 2.0 } else { 3.0 };
+    // GPU, CPU SIMD and CPU scalar, and the CPU on one thread unless skipped.
+    let runs = if args.no_single_thread { 3.0 } else { 4.0 };
     let sweep = runs * args.size as f64 * args.periods as f64 * 200.0;
     let side = args.map_side as f64;
     let map = match args.no_map {
@@ -102,15 +104,19 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     println!("{report}");
     let flops = rk4_step_flops(crate::model::Variant::Linearized.model());
     println!(
-        "machine: {}, {} threads, {} f64 lanes at {:.2} GHz: f64 peak {:.1} GFLOP/s ({} FMA \
-         units per core assumed); {flops} flops per RK4 step: cpu at {:.2} % of the f64 peak",
+        "machine: {}, {} threads, {} f64 lanes at {:.2} GHz: f64 peak {:.1} GFLOP/s nominal \
+         ({} FMA units per core assumed), {:.1} GFLOP/s measured (FMA chains on every thread); \
+         {flops} flops per RK4 step: cpu SIMD at {:.2} % of the nominal f64 peak, {:.1} % of \
+         the measured one",
         machine.cpu_model,
         machine.threads,
         machine.f64_lanes,
         machine.clock_ghz,
         machine.peak_f64_gflops,
         machine.fma_units,
-        machine.percent_of_peak(report.cpu.rate(), flops, true)
+        machine.measured_peak_f64_gflops,
+        machine.percent_of_peak(report.cpu.rate(), flops, true),
+        machine.percent_of_measured_peak(report.cpu.rate(), flops)
     );
     if let Some(map) = map {
         println!("{map}");

@@ -173,12 +173,13 @@ fn truth(x: bool) -> f64 {
     }
 }
 
-#[inline(always)]
-fn run<V: Value>(instrs: &[Instr], regs: &mut [V]) {
-    for i in instrs {
-        let a = regs[i.a as usize];
-        let b = regs[i.b as usize];
-        let v = match i.op {
+impl Op {
+    /// The value of the operation on `a`, `b` and `c` (operands it does not use are
+    /// ignored), lane by lane: what the interpreter runs per instruction and the compiled
+    /// kernels (`sweep::compiled`) call with a constant `self`.
+    #[inline(always)]
+    pub fn apply<V: Value>(self, a: V, b: V, c: V) -> V {
+        match self {
             Op::Neg => a.map(|x| -x),
             Op::Add => a.zip(b, |x, y| x + y),
             Op::Sub => a.zip(b, |x, y| x - y),
@@ -192,12 +193,20 @@ fn run<V: Value>(instrs: &[Instr], regs: &mut [V]) {
             Op::And => a.zip(b, |x, y| truth(x != 0.0 && y != 0.0)),
             Op::Or => a.zip(b, |x, y| truth(x != 0.0 || y != 0.0)),
             Op::Not => a.map(|x| truth(x == 0.0)),
-            Op::Select => {
-                let c = regs[i.c as usize];
-                a.zip3(b, c, |k, x, y| if k != 0.0 { x } else { y })
-            }
+            Op::Select => a.zip3(b, c, |k, x, y| if k != 0.0 { x } else { y }),
+        }
+    }
+}
+
+#[inline(always)]
+fn run<V: Value>(instrs: &[Instr], regs: &mut [V]) {
+    for i in instrs {
+        let (a, b) = (regs[i.a as usize], regs[i.b as usize]);
+        let c = match i.op {
+            Op::Select => regs[i.c as usize],
+            _ => a,
         };
-        regs[i.dst as usize] = v;
+        regs[i.dst as usize] = i.op.apply(a, b, c);
     }
 }
 

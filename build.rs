@@ -1,0 +1,257 @@
+//! Build script: compiles every bundled model (`models/*.toml`) with the project's own model
+//! compiler (`src/expr`, `src/model/definition.rs` and `src/model/compile.rs`, included
+//! below as they are) and writes each right-hand side as straight-line Rust over lanes to
+//! `$OUT_DIR/compiled_models.rs`, the kernels of `src/sweep/compiled.rs`. Per model: the
+//! body specialised to the defaults' decided selections and, where it differs, the general
+//! body. At run time a lane group uses a kernel only when its own specialised body is that
+//! kernel's instruction for instruction, so the kernels compute exactly what the tape does.
+
+// The included compiler is used here only in part (no WGSL, no evaluation API).
+#![allow(dead_code, unused_imports)]
+
+use std::fmt::Write;
+use std::path::Path;
+
+#[path = "src/expr/mod.rs"]
+mod expr;
+
+/// Stand-in for `crate::error`: the one error the model compiler returns.
+mod error {
+    /// A model file error at `file:line:col`.
+    #[derive(Debug)]
+    pub enum Error {
+        Model { location: String, message: String },
+    }
+}
+
+// The compiler's own modules sit at the root here, so that their `super::` paths (to
+// `definition` and `generic`) resolve as in the library.
+#[path = "src/model/compile.rs"]
+mod compile;
+#[path = "src/model/definition.rs"]
+mod definition;
+
+/// Stand-in for `crate::model`: what the definition reader names there.
+mod model {
+    /// Where a default value comes from (the reader's tags).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Provenance {
+        Paper,
+        Derived,
+        Assumed,
+    }
+}
+
+/// Stand-in for `model::generic`: a `Model` that keeps what the compiler gives it.
+mod generic {
+    use crate::compile::Slots;
+    use crate::definition::Definition;
+    use crate::expr::Tape;
+
+    /// What the compiler produces, as far as the kernels need it.
+    pub struct Model {
+        pub file: String,
+        pub def: Definition,
+        pub slots: Slots,
+        pub tape: Tape,
+    }
+
+    impl Model {
+        pub(super) fn new(
+            file: &str,
+            def: Definition,
+            slots: Slots,
+            tape: Tape,
+            _bounded: Vec<bool>,
+        ) -> Model {
+            Model {
+                file: file.to_string(),
+                def,
+                slots,
+                tape,
+            }
+        }
+        pub fn file(&self) -> &str {
+            &self.file
+        }
+        pub fn definition(&self) -> &Definition {
+            &self.def
+        }
+    }
+}
+
+use compile::{Slots, G_RHS};
+use expr::{Instr, Op, Specialised};
+
+fn main() {
+    println!("cargo:rerun-if-changed=models");
+    println!("cargo:rerun-if-changed=src/expr");
+    println!("cargo:rerun-if-changed=src/model/compile.rs");
+    println!("cargo:rerun-if-changed=src/model/definition.rs");
+    let mut files: Vec<_> = std::fs::read_dir("models")
+        .expect("models/ exists")
+        .map(|e| e.expect("models/ is readable").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut kernels = Vec::new();
+    for path in &files {
+        kernels.extend(model_kernels(path));
+    }
+    let out = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"))
+        .join("compiled_models.rs");
+    std::fs::write(out, source(&kernels)).expect("OUT_DIR is writable");
+}
+
+/// One kernel: the model's name, whether it is the defaults' specialisation, the slots, the
+/// register count and the body.
+struct Kernel {
+    model: String,
+    specialised: bool,
+    slots: Slots,
+    registers: u32,
+    body: Specialised,
+}
+
+/// The kernels of the model file at `path`: specialised at the defaults, and the general
+/// body if that differs.
+fn model_kernels(path: &Path) -> Vec<Kernel> {
+    let text = std::fs::read_to_string(path).expect("model file is readable");
+    let name = path.file_stem().unwrap().to_string_lossy().to_string();
+    let file = format!("<bundled>/{name}.toml");
+    let src = definition::Source {
+        file: &file,
+        text: &text,
+    };
+    let def = definition::read(src).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    let m = compile::compile(src, def).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+    let tape = &m.tape;
+    let mut regs = tape.register_file::<f64>();
+    for (k, p) in m.def.params.iter().enumerate() {
+        regs[k] = p.default;
+    }
+    tape.run_prelude(&mut regs);
+    let spec = tape.specialise(G_RHS, &mut regs);
+    let general = Specialised {
+        body: tape.groups[G_RHS].body.clone(),
+        outputs: tape.groups[G_RHS].outputs.clone(),
+    };
+    let kernel = |specialised, body| Kernel {
+        model: name.clone(),
+        specialised,
+        slots: m.slots,
+        registers: tape.registers,
+        body,
+    };
+    let mut out = vec![kernel(true, spec.clone())];
+    if general != spec {
+        out.push(kernel(false, general));
+    }
+    out
+}
+
+/// `Op::...` as Rust (the `Debug` form names the variants and their payload types alike).
+fn op_path(op: Op) -> String {
+    let d = format!("{op:?}");
+    match d.split_once('(') {
+        Some((outer, inner)) => format!("Op::{outer}({outer}::{inner}"),
+        None => format!("Op::{d}"),
+    }
+}
+
+fn instr_literal(i: &Instr) -> String {
+    format!(
+        "Instr {{ op: {}, dst: {}, a: {}, b: {}, c: {} }}",
+        op_path(i.op),
+        i.dst,
+        i.a,
+        i.b,
+        i.c
+    )
+}
+
+/// The Rust expression of register `r` inside kernel `k`.
+fn operand(k: &Kernel, computed: &[bool], r: u32) -> String {
+    let s = k.slots;
+    if computed[r as usize] {
+        format!("r{r}")
+    } else if r >= s.state(0) && r < s.time() {
+        format!("y[{}]", r - s.params)
+    } else if r == s.time() {
+        "t".into()
+    } else if r == s.cos() {
+        "V::splat(trig[0])".into()
+    } else if r == s.sin() {
+        "V::splat(trig[1])".into()
+    } else {
+        format!("g[{r}]")
+    }
+}
+
+fn source(kernels: &[Kernel]) -> String {
+    let mut s = String::from(
+        "// Generated by build.rs from models/*.toml: do not edit.\n\n\
+         /// Every compiled kernel: the body it transcribes and its outputs.\n\
+         pub const KERNELS: &[Compiled] = &[\n",
+    );
+    for k in kernels {
+        let body: Vec<String> = k.body.body.iter().map(instr_literal).collect();
+        writeln!(
+            s,
+            "    Compiled {{ model: {:?}, specialised: {}, registers: {}, states: {}, \
+             body: &[{}], outputs: &{:?} }},",
+            k.model,
+            k.specialised,
+            k.registers,
+            k.slots.states,
+            body.join(", "),
+            k.body.outputs
+        )
+        .unwrap();
+    }
+    s.push_str("];\n\n");
+    for (n, k) in kernels.iter().enumerate() {
+        let mut computed = vec![false; k.registers as usize];
+        let what = match k.specialised {
+            true => "specialised to the selections decided at its defaults",
+            false => "in general",
+        };
+        writeln!(
+            s,
+            "/// `{}`'s right-hand side, {what}.\npub struct K{n};\n\n\
+             impl Kernel for K{n} {{\n    #[inline(always)]\n    \
+             fn rhs<V: Value>(g: &[V], t: V, y: &[V], trig: [f64; 2], dy: &mut [V]) {{\n        \
+             let (g, y, dy) = (&g[..{}], &y[..{}], &mut dy[..{}]);",
+            k.model, k.registers, k.slots.states, k.slots.states
+        )
+        .unwrap();
+        // Silence "unused" for kernels that read no time, forcing or instance register.
+        s.push_str("        let _ = (t, trig, g);\n");
+        for i in &k.body.body {
+            let a = operand(k, &computed, i.a);
+            let b = operand(k, &computed, i.b);
+            let c = operand(k, &computed, i.c);
+            writeln!(
+                s,
+                "        let r{} = {}.apply({a}, {b}, {c});",
+                i.dst,
+                op_path(i.op)
+            )
+            .unwrap();
+            computed[i.dst as usize] = true;
+        }
+        for (j, &r) in k.body.outputs.iter().enumerate() {
+            writeln!(s, "        dy[{j}] = {};", operand(k, &computed, r)).unwrap();
+        }
+        s.push_str("    }\n}\n\n");
+    }
+    s.push_str(
+        "/// Runs `v` with kernel number `k` of [`KERNELS`].\n\
+         pub fn visit<F: Visitor>(k: usize, v: F) -> F::Output {\n    match k {\n",
+    );
+    for n in 0..kernels.len() {
+        writeln!(s, "        {n} => v.visit::<K{n}>(),").unwrap();
+    }
+    s.push_str("        _ => unreachable!(\"no compiled kernel {k}\"),\n    }\n}\n");
+    s
+}
