@@ -517,3 +517,80 @@ fn a_slurm_array_task_renders_its_shard_without_a_flag_unless_no_shard() {
     assert!(out.join("chaos_kp_kd_lyapunov.png").exists());
     std::fs::remove_dir_all(out).unwrap();
 }
+
+/// Oracle: the same command with `--points` run in one piece. The checkpointed run (8
+/// chunks) is stopped with SIGKILL once every chunk is on disk (paused after the sweep,
+/// before any file is written: `MAGLEV_BIF_TEST_PAUSE=sweep`); the same command reuses all
+/// 8 and writes the same files, the points table included, byte for byte.
+#[test]
+fn points_are_checkpointed_and_a_resumed_run_writes_the_same_points() {
+    let (whole, killed) = (temp_dir("points-whole"), temp_dir("points-killed"));
+    let scene = fig13(&["--backend", "cpu", "--points"]);
+    let args = |out: &Path, extra: &[&str]| {
+        let mut a: Vec<String> = vec!["render".into(), "--out".into(), out.display().to_string()];
+        a.extend(scene.iter().cloned());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    ok(&args(&whole, &[])
+        .iter()
+        .map(String::as_str)
+        .collect::<Vec<_>>());
+    let chunked = args(&killed, &["--chunk-steps", "2.2e5"]);
+    let mut child = command()
+        .args(&chunked)
+        .env("MAGLEV_BIF_TEST_PAUSE", "sweep")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let paused = std::io::BufRead::lines(stderr)
+        .map_while(Result::ok)
+        .any(|l| l.contains("paused at sweep"));
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(paused, "the run ended without pausing after its sweep");
+    let log = ok(&chunked.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(log.contains("reused 8 of 8 chunks"), "{log}");
+    let (a, b) = (files(&whole), files(&killed));
+    assert!(
+        a.keys().any(|k| k.ends_with(".points.csv")),
+        "{:?}",
+        a.keys()
+    );
+    same_files("points resume", &a, &b);
+    for d in [whole, killed] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}
+
+/// Oracle: the rule of the module doc of `shard` (a continuation keeps no boundary state,
+/// so it cannot resume): a continuation longer than one chunk says so and leaves no
+/// checkpoint behind.
+#[test]
+fn a_long_continuation_diagram_says_that_it_cannot_resume() {
+    let out = temp_dir("continuation");
+    let scene: Vec<String> = [
+        "scenes/fig13_bifurcation_kp_continuation.toml",
+        "--set",
+        "plot.x.steps=24",
+        "--set",
+        "plot.transient_periods=30",
+        "--set",
+        "plot.samples=10",
+        "--set",
+        "plot.steps_per_period=64",
+        "--chunk-steps",
+        "1e4",
+    ]
+    .map(String::from)
+    .to_vec();
+    let log = render_with(&scene, &out, &[], &[]);
+    let note = "resume is not available for continuation diagrams because";
+    assert!(log.contains(note), "{log}");
+    assert!(!out
+        .join(".fig13_bifurcation_kp_continuation.resume")
+        .exists());
+    std::fs::remove_dir_all(out).unwrap();
+}

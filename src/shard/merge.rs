@@ -127,7 +127,8 @@ pub fn merge(dir: &Path) -> Result<(Scene, Rendered)> {
             let y = head.y_range.unwrap_or((-1.0, 1.0));
             let mut results = Vec::new();
             for (f, _, payload) in by_part.values() {
-                results.push(orbit::decode(payload, y).map_err(|w| corrupt(f, w))?);
+                let (r, _) = orbit::decode(payload, y).map_err(|w| corrupt(f, w))?;
+                results.push(r);
             }
             bifurcation::present(&scene, spec, &orbit::join(results), &ran)?
         }

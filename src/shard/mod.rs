@@ -8,8 +8,10 @@
 //! - `render --shard I/N` computes part I into `<out>/<stem>.shards/`; `merge` checks that
 //!   every part of one resolved scene is there and intact, joins and renders them;
 //! - a long run keeps its completed chunks in `<out>/.<stem>.resume/` (keyed by a hash of the
-//!   resolved scene, model and engine); the same command after an interruption, even
-//!   SIGKILL, reuses them and recomputes only the chunks that were in flight;
+//!   resolved scene, model and engine, and `--points`); the same command after an
+//!   interruption, even SIGKILL, reuses them and recomputes only the chunks that were in
+//!   flight (a continuation diagram is not checkpointed: each column starts from the state
+//!   the previous one ended in, which no chunk keeps);
 //! - a map larger than one GPU binding runs a tile of cells at a time.
 
 mod cells;
@@ -19,18 +21,24 @@ pub mod part;
 mod run;
 mod store;
 
+pub use orbit::Columns;
 pub use part::Part;
-pub use run::{open_engine, pilot_range, run_cells, run_orbits, run_part, Plan};
+pub use run::{open_engine, pilot_range, run_cells, run_orbits, run_part, sweep_steps, Plan};
 
 /// Instance-steps per chunk of a long run unless `--chunk-steps` says otherwise: about 20 s
 /// on the software adapter, a few minutes on two CPU cores, seconds on a large GPU.
 pub const DEFAULT_CHUNK_STEPS: f64 = 1e10;
 
+/// What a long continuation diagram says instead of checkpointing.
+pub const CONTINUATION_NOT_RESUMED: &str = "note: resume is not available for continuation \
+    diagrams because each column starts from the state the previous column ended in, which \
+    the checkpoint does not keep; an interrupted run starts again from the first column";
+
 /// Most columns of a diagram that the automatic y range's pilot integrates.
 pub const PILOT_COLUMNS: u32 = 64;
 
 /// Version of the chunk format and of the rules that decide a run's parts; part of the key.
-const FORMAT: &str = "maglev-bif chunks 1";
+const FORMAT: &str = "maglev-bif chunks 2";
 
 /// The folder of the shards of output stem `stem`.
 pub fn shard_dir(out: &std::path::Path, stem: &str) -> std::path::PathBuf {

@@ -4,9 +4,14 @@
 use super::store::{Reader, Writer};
 use crate::sweep::{OrbitResult, Status};
 
+/// A diagram's result over some columns and, with `--points`, every instance's
+/// stroboscopic states (oldest first, the model's states one after another).
+pub type Columns = (OrbitResult, Option<Vec<Vec<f64>>>);
+
 /// The payload of `r` (a run of some columns): the histogram, then per instance its status,
-/// counters, extent and tail, then the instance-steps.
-pub fn encode(r: &OrbitResult) -> Vec<u8> {
+/// counters, extent and tail, then the instance-steps, then whether points follow and, if
+/// so, per instance their count and values.
+pub fn encode((r, points): &Columns) -> Vec<u8> {
     let mut w = Writer::default();
     w.u32(r.columns);
     w.u32(r.ics as u32);
@@ -30,11 +35,16 @@ pub fn encode(r: &OrbitResult) -> Vec<u8> {
         r.tail[i].iter().for_each(|&y| w.f64(y));
     }
     w.u64(r.steps);
+    w.u32(points.is_some() as u32);
+    for states in points.iter().flatten() {
+        w.u64(states.len() as u64);
+        states.iter().for_each(|&v| w.f64(v));
+    }
     w.0
 }
 
 /// Reads what [`encode`] wrote, with the diagram's `y_range`.
-pub fn decode(bytes: &[u8], y_range: (f64, f64)) -> Result<OrbitResult, String> {
+pub fn decode(bytes: &[u8], y_range: (f64, f64)) -> Result<Columns, String> {
     let mut r = Reader(bytes);
     let (columns, ics, bins) = (r.u32()?, r.u32()? as usize, r.u32()?);
     let cells = bins as usize * columns as usize;
@@ -75,10 +85,39 @@ pub fn decode(bytes: &[u8], y_range: (f64, f64)) -> Result<OrbitResult, String> 
             .push((0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?);
     }
     out.steps = r.u64()?;
+    let points = match r.u32()? {
+        0 => None,
+        _ => {
+            let mut all = Vec::with_capacity(n);
+            for _ in 0..n {
+                let len = r.u64()? as usize;
+                if len > bytes.len() / 8 {
+                    return Err("more points than the payload holds".into());
+                }
+                all.push((0..len).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?);
+            }
+            Some(all)
+        }
+    };
     match r.done() {
-        true => Ok(out),
+        true => Ok((out, points)),
         false => Err("payload longer than its contents".into()),
     }
+}
+
+/// The result (and points) of the whole axis from those of consecutive column ranges, in
+/// order (the same y range, bins and initial states in each; points in all or none).
+pub fn join_columns(parts: Vec<Columns>) -> Columns {
+    let mut results = Vec::with_capacity(parts.len());
+    let mut points = Some(Vec::new());
+    for (r, p) in parts {
+        results.push(r);
+        points = points.zip(p).map(|(mut all, p)| {
+            all.extend(p);
+            all
+        });
+    }
+    (join(results), points)
 }
 
 /// The result of the whole axis from the results of consecutive column ranges, in order

@@ -1,8 +1,9 @@
 //! Running a sweep in parts: the chunk loop with its checkpoint files, the pilot that fixes
 //! a diagram's automatic y range, and one shard of a distributed run.
 
+use super::orbit::{self, Columns};
 use super::store::{self, Header};
-use super::{cells, key, orbit, resume_dir, shard_dir, Part, DEFAULT_CHUNK_STEPS, PILOT_COLUMNS};
+use super::{cells, key, resume_dir, shard_dir, Part, DEFAULT_CHUNK_STEPS, PILOT_COLUMNS};
 use crate::analysis::orbit::Strobe;
 use crate::engine::{Backend, Engine, Ran};
 use crate::error::{Error, Result};
@@ -11,7 +12,7 @@ use crate::plots::chaos_map::cells::{compute_cells, CellJob, CellRun};
 use crate::plots::RunContext;
 use crate::scene::Plot;
 use crate::scene::{resolved_toml, Scene};
-use crate::sweep::{auto_range, Axis, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
+use crate::sweep::{auto_range, Axis, OrbitMeasure, Progress, Status, Sweep, X0};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
@@ -40,8 +41,10 @@ impl Plan {
     pub fn of(scene: &Scene, engine: &Engine, ctx: &RunContext) -> Result<Plan> {
         let text = resolved_toml(scene, &[])?;
         let ran = engine.ran();
+        // Chunks with `--points` hold the states too: a run without them is another run.
+        let points = if ctx.points { "\n--points" } else { "" };
         Ok(Plan {
-            key: key(&text, &ran.engine),
+            key: key(&format!("{text}{points}"), &ran.engine),
             scene: text,
             ran,
             dir: ctx
@@ -172,6 +175,11 @@ impl<T> Chunked<'_, T> {
     }
 }
 
+/// Instance-steps of the whole sweep `sweep` under `m`.
+pub fn sweep_steps(sweep: &Sweep, m: &OrbitMeasure) -> f64 {
+    sweep.x.steps as f64 * column_steps(sweep, m)
+}
+
 /// Instance-steps of one column of `sweep` under `m`.
 fn column_steps(sweep: &Sweep, m: &OrbitMeasure) -> f64 {
     let s = m.strobe;
@@ -189,24 +197,27 @@ fn columns(sweep: &Sweep, range: Range<u64>) -> Sweep {
 }
 
 /// Runs the orbit sweep `sweep` (whose `measure.y_range` is given) in chunks of columns,
-/// checkpointed as `plan` says; the result equals one run of the whole sweep.
+/// each by `run` (the engine's orbit run of those columns, with `--points` their
+/// stroboscopic states too), checkpointed as `plan` says; the result equals one run of the
+/// whole sweep.
 ///
 /// # Errors
-/// Those of [`Engine::run_orbits`]; [`Error::Io`] for a checkpoint that cannot be written.
+/// Those of `run`; [`Error::Io`] for a checkpoint that cannot be written.
 pub fn run_orbits(
     engine: &Engine,
     sweep: &Sweep,
     measure: &OrbitMeasure,
     progress: &Progress,
     plan: &Plan,
-) -> Result<OrbitResult> {
+    run: &dyn Fn(&Sweep, &Progress) -> Result<Columns>,
+) -> Result<Columns> {
     let y = measure.y_range.ok_or_else(|| {
         Error::invalid(
             "plot.y_range",
             "a sweep in chunks needs its y range decided first",
         )
     })?;
-    let run = |r: Range<u64>, p: &Progress| engine.run_orbits(&columns(sweep, r), measure, p);
+    let run = |r: Range<u64>, p: &Progress| run(&columns(sweep, r), p);
     let decode = |b: &[u8]| orbit::decode(b, y);
     let chunks = Chunked {
         plan,
@@ -224,7 +235,7 @@ pub fn run_orbits(
     } else {
         "gpu"
     };
-    Ok(orbit::join(chunks.run(progress, label)?))
+    Ok(orbit::join_columns(chunks.run(progress, label)?))
 }
 
 /// The y range of a diagram, decided the same way by every process that runs a part of it:
@@ -459,7 +470,7 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             let range = part.range(total);
             let r = engine.run_orbits(&columns(&sweep, range.clone()), &measure, &progress)?;
             let header = plan.header(part, &range, total, measure.y_range);
-            (header, orbit::encode(&r))
+            (header, orbit::encode(&(r, None)))
         }
         Plot::ChaosMap(spec) => {
             let job = spec.job(scene.model);

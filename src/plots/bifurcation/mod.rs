@@ -23,8 +23,9 @@ use table::{check_points, cpu_points, dataset, points, table};
 ///
 /// Except for continuation, the y range is decided before the sweep ([`shard::pilot_range`]
 /// when it is automatic) and the columns run in chunks ([`shard::run_orbits`], checkpointed
-/// when `ctx.resume` is set; in one piece with `--points`), so that shards, resumed runs and
-/// one run give the same data.
+/// when `ctx.resume` is set, `--points` included), so that shards, resumed runs and one run
+/// give the same data. A continuation runs in one piece (and says so when it is long enough
+/// to be checkpointed otherwise).
 pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     let (sweep, mut measure) = spec.sweep(&scene.params, scene.model);
     let continuation = sweep.x0 == X0::Continue;
@@ -45,29 +46,39 @@ pub fn build(scene: &Scene, spec: &Spec, ctx: &RunContext) -> Result<Rendered> {
     if !continuation {
         measure.y_range = Some(shard::pilot_range(&engine, &sweep, &measure, &plan)?);
     }
-    let (r, recorded) = match (&engine, ctx.points) {
-        (_, false) if continuation => (engine.run_orbits(&sweep, &measure, &progress)?, None),
-        (_, false) => (
-            shard::run_orbits(&engine, &sweep, &measure, &progress, &plan)?,
-            None,
-        ),
-        (
-            Engine::Gpu {
-                ctx: gpu,
-                precision,
-                tuning,
-            },
-            true,
-        ) => {
-            let (r, p) = crate::gpu::run_orbits_with_points(
-                gpu, *precision, tuning, &sweep, &measure, &progress,
-            )?;
-            (r, Some(p))
+    // The columns `s` of the sweep, with `--points` their stroboscopic states too.
+    let run = |s: &Sweep, p: &Progress| -> Result<shard::Columns> {
+        match (&engine, ctx.points) {
+            (_, false) => Ok((engine.run_orbits(s, &measure, p)?, None)),
+            (
+                Engine::Gpu {
+                    ctx: gpu,
+                    precision,
+                    tuning,
+                },
+                true,
+            ) => {
+                let (r, points) =
+                    crate::gpu::run_orbits_with_points(gpu, *precision, tuning, s, &measure, p)?;
+                Ok((r, Some(points)))
+            }
+            (Engine::Cpu, true) => {
+                let r = engine.run_orbits(s, &measure, p)?;
+                Ok((r, Some(cpu_points(s, &measure, ctx)?)))
+            }
         }
-        (Engine::Cpu, true) => {
-            let r = engine.run_orbits(&sweep, &measure, &progress)?;
-            (r, Some(cpu_points(&sweep, &measure, ctx)?))
+    };
+    let (r, recorded) = match continuation {
+        true => {
+            if ctx.progress
+                && ctx.resume.is_some()
+                && shard::sweep_steps(&sweep, &measure) > plan.chunk_steps
+            {
+                eprintln!("{}", shard::CONTINUATION_NOT_RESUMED);
+            }
+            run(&sweep, &progress)?
         }
+        false => shard::run_orbits(&engine, &sweep, &measure, &progress, &plan, &run)?,
     };
     let mut out = present(scene, spec, &r, &engine.ran())?;
     if let Some(states) = &recorded {
