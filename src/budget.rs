@@ -118,8 +118,14 @@ pub fn available_memory() -> Option<f64> {
 /// the GPU record and its read-back copy.
 const INSTANCE_BYTES: f64 = 256.0;
 
-/// Host bytes per chaos-map cell: its parameter set, its GPU parameter row and its result.
+/// Host bytes per chaos-map cell while its tile runs: its parameter set, its GPU parameter
+/// row and its result.
 const CELL_BYTES: f64 = 768.0;
+
+/// Host bytes per chaos-map cell kept for the whole map: its result while it becomes the
+/// table's columns (48 + 48), the figure's raster (8) and allocator slack; a 4096 x 4096 map
+/// peaked at 1.81 GiB = 116 bytes a cell (BENCHMARKS.md, "Memory of a large chaos map").
+const MAP_CELL_BYTES: f64 = 120.0;
 
 /// Bytes per stored trajectory point (time and four state components, f64).
 const POINT_BYTES: f64 = 40.0;
@@ -156,10 +162,13 @@ pub fn scene_cost(scene: &Scene, points: bool) -> Cost {
             let ics = s.x0.states().len() as f64;
             let periods = s.transient_periods as f64 + s.periods as f64;
             let ring = s.max_period as f64 * 2.0 * 5.0 * 8.0;
+            // One tile's work at a time (`chaos_map::tile_cells`), the results for all cells.
+            let work = cells * (CELL_BYTES + ics * (INSTANCE_BYTES + ring));
+            let tile = crate::plots::chaos_map::TILE_BYTES as f64;
             // The state and one tangent vector: two instances per cell and initial state.
             (
                 2.0 * cells * ics * periods * s.steps_per_period as f64,
-                cells * (CELL_BYTES + ics * (INSTANCE_BYTES + ring)),
+                cells * MAP_CELL_BYTES + work.min(tile),
                 cells * 100.0,
             )
         }
@@ -197,9 +206,10 @@ pub fn scene_cost(scene: &Scene, points: bool) -> Cost {
             (cells, cells * 64.0, cells * 40.0)
         }
     };
+    // The CSV is streamed into its file, so its text never adds to the peak.
     Cost {
         instance_steps,
-        peak_bytes: canvas + png + data + table,
+        peak_bytes: canvas + png + data,
         output_bytes: png + table,
     }
 }
@@ -228,6 +238,33 @@ mod tests {
             ..tight
         };
         assert!(yes.check("s", &cost).is_ok());
+    }
+
+    /// Oracle: the measured peak of a 4096 x 4096 map (1.81 GiB max RSS, BENCHMARKS.md): the
+    /// estimate covers it and stays within twice of it, also with the default ring of 32
+    /// periods (the tiles bound the per-cell work whatever its size).
+    #[test]
+    fn a_4096_square_map_is_estimated_near_its_measured_peak() {
+        let measured = 1_899_468.0 * 1024.0;
+        for max_period in ["1", "32"] {
+            let sets = [
+                "plot.x.steps=4096".to_string(),
+                "plot.y.steps=4096".to_string(),
+                "plot.periods=64".to_string(),
+                format!("plot.max_period={max_period}"),
+                "plot.shown_periods=1".to_string(),
+            ];
+            let path = concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/scenes/chaos_kp_kd_lyapunov.toml"
+            );
+            let scene = Scene::load(Some(std::path::Path::new(path)), &sets).unwrap();
+            let peak = scene_cost(&scene, false).peak_bytes;
+            assert!(
+                peak >= measured && peak < 2.0 * measured,
+                "{max_period}: {peak}"
+            );
+        }
     }
 
     /// Oracle: the paper scenes in `scenes/` are what the default budget is sized for.
