@@ -164,7 +164,7 @@ pub fn scene_cost(scene: &Scene, points: bool) -> Cost {
             let ring = s.max_period as f64 * 2.0 * 5.0 * 8.0;
             // One tile's work at a time (`chaos_map::tile_cells`), the results for all cells.
             let work = cells * (CELL_BYTES + ics * (INSTANCE_BYTES + ring));
-            let tile = crate::plots::chaos_map::TILE_BYTES as f64;
+            let tile = crate::shard::TILE_BYTES as f64;
             // The state and one tangent vector: two instances per cell and initial state.
             (
                 2.0 * cells * ics * periods * s.steps_per_period as f64,

@@ -594,3 +594,35 @@ fn a_long_continuation_diagram_says_that_it_cannot_resume() {
         .exists());
     std::fs::remove_dir_all(out).unwrap();
 }
+
+/// Oracle: the same diagram in one piece on the same backend, byte for byte (a column's
+/// value and its instances do not depend on the columns run beside it). With the device's
+/// storage-binding limit lowered to 64 KiB, below the 48 columns' histogram (48 x 1000 bins
+/// x 4 bytes = 188 KiB), the GPU must run the diagram in chunks of columns.
+#[test]
+fn a_diagram_over_the_storage_binding_runs_in_chunks_on_the_gpu_with_identical_data() {
+    let scene = fig13(&[
+        "--backend",
+        "gpu",
+        "--precision",
+        "f32",
+        "--set",
+        "plot.bins=1000",
+    ]);
+    let (chunked, whole) = (temp_dir("diagram-chunks"), temp_dir("diagram-whole"));
+    let lowered = [("MAGLEV_BIF_TEST_MAX_STORAGE_BINDING", "65536")];
+    let log = render_with(&scene, &chunked, &[], &lowered);
+    let chunks: u32 = log
+        .split("checkpoint: ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no checkpoint line in:\n{log}"));
+    assert!(chunks >= 3, "{log}");
+    let log = render_with(&scene, &whole, &[], &[]);
+    assert!(!log.contains("checkpoint:"), "{log}");
+    same_files("gpu diagram chunks", &files(&whole), &files(&chunked));
+    for d in [chunked, whole] {
+        std::fs::remove_dir_all(d).unwrap();
+    }
+}

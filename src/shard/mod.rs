@@ -34,6 +34,10 @@ pub const CONTINUATION_NOT_RESUMED: &str = "note: resume is not available for co
     diagrams because each column starts from the state the previous column ended in, which \
     the checkpoint does not keep; an interrupted run starts again from the first column";
 
+/// Working memory of one chunk of a sweep: a map's tile (`chaos_map::tile_cells`), a
+/// diagram's columns on the GPU (their buffers).
+pub const TILE_BYTES: u64 = 256 << 20;
+
 /// Most columns of a diagram that the automatic y range's pilot integrates.
 pub const PILOT_COLUMNS: u32 = 64;
 

@@ -3,7 +3,9 @@
 
 use super::orbit::{self, Columns};
 use super::store::{self, Header};
-use super::{cells, key, resume_dir, shard_dir, Part, DEFAULT_CHUNK_STEPS, PILOT_COLUMNS};
+use super::{
+    cells, key, resume_dir, shard_dir, Part, DEFAULT_CHUNK_STEPS, PILOT_COLUMNS, TILE_BYTES,
+};
 use crate::analysis::orbit::Strobe;
 use crate::engine::{Backend, Engine, Ran};
 use crate::error::{Error, Result};
@@ -31,6 +33,8 @@ pub struct Plan {
     pub chunk_steps: f64,
     /// Say on stderr how many chunks were reused.
     pub verbose: bool,
+    /// Whether the chunks hold `--points`.
+    pub points: bool,
 }
 
 impl Plan {
@@ -53,6 +57,7 @@ impl Plan {
                 .map(|out| resume_dir(out, &scene.output)),
             chunk_steps: ctx.chunk_steps.unwrap_or(DEFAULT_CHUNK_STEPS),
             verbose: ctx.progress,
+            points: ctx.points,
         })
     }
 
@@ -219,12 +224,24 @@ pub fn run_orbits(
     })?;
     let run = |r: Range<u64>, p: &Progress| run(&columns(sweep, r), p);
     let decode = |b: &[u8]| orbit::decode(b, y);
+    let total = sweep.x.steps as u64;
+    // On the GPU, chunks of columns whose buffers each fit one binding and together the
+    // tile budget.
+    let tile = match engine {
+        Engine::Gpu { ctx, precision, .. } => {
+            let ics = sweep.ics() as u64;
+            let column = crate::gpu::orbit::column_bytes;
+            let (binding, all) = column(*precision, &sweep.model, measure, ics, plan.points);
+            (ctx.summary.max_storage_binding / binding).min(TILE_BYTES / all)
+        }
+        Engine::Cpu => total,
+    };
     let chunks = Chunked {
         plan,
-        total: sweep.x.steps as u64,
+        total,
         items: "columns",
         item_steps: column_steps(sweep, measure),
-        min_parts: 1,
+        min_parts: total.div_ceil(tile.max(1)),
         y_range: Some(y),
         run: &run,
         encode: orbit::encode,
@@ -468,9 +485,16 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             measure.y_range = Some(pilot_range(&engine, &sweep, &measure, &plan)?);
             let total = sweep.x.steps as u64;
             let range = part.range(total);
-            let r = engine.run_orbits(&columns(&sweep, range.clone()), &measure, &progress)?;
+            // In chunks that fit the GPU, kept in memory: the shard is the one file.
+            let run = |s: &Sweep, p: &Progress| Ok((engine.run_orbits(s, &measure, p)?, None));
+            let in_memory = Plan {
+                dir: None,
+                ..plan.clone()
+            };
+            let part_sweep = columns(&sweep, range.clone());
+            let r = run_orbits(&engine, &part_sweep, &measure, &progress, &in_memory, &run)?;
             let header = plan.header(part, &range, total, measure.y_range);
-            (header, orbit::encode(&(r, None)))
+            (header, orbit::encode(&r))
         }
         Plot::ChaosMap(spec) => {
             let job = spec.job(scene.model);

@@ -8,6 +8,8 @@
 //! of instances that stopped later are taken back out (`subtract_stopped`).
 
 mod plan;
+
+pub use plan::column_bytes;
 mod run;
 
 use super::kernel::{self, Pipelines, Tuning};

@@ -8,8 +8,11 @@ use crate::error::{Error, Result};
 use crate::gpu::kernel::{
     encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
 };
-use crate::gpu::layout::{Header, Track, MODE_RECORD, R_LEN, R_ONE, R_Y_HI, R_Y_LO, R_Y_SCALE};
+use crate::gpu::layout::{
+    column_len, Header, Track, MODE_RECORD, R_LEN, R_ONE, R_Y_HI, R_Y_LO, R_Y_SCALE,
+};
 use crate::gpu::Context;
+use crate::model::Model;
 use crate::sweep::OrbitMeasure;
 use std::sync::Arc;
 
@@ -26,6 +29,51 @@ const LIMIT_WORDS: (&str, &str) = (
     "sweep",
     "use fewer columns, initial states, bins or tail samples, or --backend cpu",
 );
+
+/// The per-instance buffers of a run of a model with `ns` states under `measure` (with
+/// `--points`: every sample's state): (label, bytes per instance), in the order of
+/// `Batches::buffers`.
+fn strides(
+    precision: Precision,
+    ns: u64,
+    measure: &OrbitMeasure,
+    points: bool,
+) -> [(&'static str, u64); 6] {
+    let real = real_bytes(precision);
+    let s = &measure.strobe;
+    // One state per sample and instance with `--points`, else a placeholder record.
+    let point_stride = ns * real * if points { s.samples as u64 } else { 1 };
+    [
+        ("state", ns * real),
+        ("track", std::mem::size_of::<Track>() as u64),
+        ("extent", 2 * real),
+        ("pilot", measure.pilot().max(1) as u64 * real),
+        ("tail", measure.tail.max(1) as u64 * real),
+        ("points", point_stride),
+    ]
+}
+
+/// GPU memory of one column of a sweep of `model` with `ics` initial states under `measure`:
+/// (the largest share of one binding: the widest per-instance buffer of its instances, its
+/// record or its histogram column; all its buffers together). A run of n columns binds at
+/// most n times the first and allocates n times the second.
+pub fn column_bytes(
+    precision: Precision,
+    model: &Model,
+    measure: &OrbitMeasure,
+    ics: u64,
+    points: bool,
+) -> (u64, u64) {
+    let per_instance = strides(precision, model.n_states() as u64, measure, points);
+    let widest = per_instance.iter().map(|s| s.1).max().unwrap_or(0);
+    let all: u64 = per_instance.iter().map(|s| s.1).sum();
+    let record = column_len(model) as u64 * real_bytes(precision);
+    let hist = measure.bins as u64 * 4;
+    (
+        (widest * ics).max(record).max(hist),
+        all * ics + record + hist,
+    )
+}
 
 /// The buffers shared by every batch.
 pub(super) struct Buffers {
@@ -64,11 +112,8 @@ impl<'a> Run<'a> {
         let points = sweep.points;
         let real = real_bytes(precision);
         let n_inst = sweep.instances() as u64;
-        let pilot = measure.pilot();
         let s = &measure.strobe;
         let ns = sweep.model.n_states() as u64;
-        // One state per sample and instance with `--points`, else a placeholder record.
-        let point_stride = ns * real * if points { s.samples as u64 } else { 1 };
         if points {
             let limit = ctx.summary.max_storage_binding;
             let n_points = n_inst * s.samples as u64;
@@ -105,14 +150,7 @@ impl<'a> Run<'a> {
         };
         ctx.queue
             .write_buffer(&bufs.columns, 0, &encode(precision, records));
-        let strides = [
-            ("state", ns * real),
-            ("track", std::mem::size_of::<Track>() as u64),
-            ("extent", 2 * real),
-            ("pilot", pilot.max(1) as u64 * real),
-            ("tail", measure.tail.max(1) as u64 * real),
-            ("points", point_stride),
-        ];
+        let strides = strides(precision, ns, measure, points);
         let slots = [
             Slot::Header,
             Slot::Whole(&bufs.consts),
@@ -145,7 +183,7 @@ impl<'a> Run<'a> {
             steps_per_period: s.steps_per_period,
             transient_periods: s.transient_periods,
             samples: s.samples,
-            pilot,
+            pilot: measure.pilot(),
             tail: measure.tail,
             bins: measure.bins,
             observable: sweep.observable as u32,

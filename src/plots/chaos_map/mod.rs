@@ -6,7 +6,7 @@
 pub mod cells;
 mod tiles;
 
-pub use tiles::{tile_cells, tiles_line, TILE_BYTES};
+pub use tiles::{tile_cells, tiles_line};
 
 use super::{Rendered, RunContext};
 use crate::analysis::lyapunov::Class;

@@ -9,9 +9,7 @@ use super::cells::{CellJob, CellResult, Instance};
 use crate::engine::Engine;
 use crate::error::Result;
 use crate::model::Params;
-
-/// Working memory of one tile: GPU buffers, or the CPU's parameter sets and results.
-pub const TILE_BYTES: u64 = 256 << 20;
+use crate::shard::TILE_BYTES;
 
 /// Most cells of one tile of a map of `total` cells of `job` on `engine` (at least 1).
 ///
