@@ -2,7 +2,7 @@
 // conventions, the model library (model_rhs_tangent, model_stop), the ModelState helpers
 // with load_/store_rec and load_/store_ring, LANES (prelude); provides: LyapHeader,
 // TangentTrack and the entry point `advance`.
-// Twin of src/analysis/lyapunov.rs (`rk4_step_tangent`, and `tangent_run` with one tangent
+// Twin of src/analysis/tangent.rs (`Tangent::step`, and `run` with one tangent
 // vector: renormalised at the end of every period, log-growths summed over the `samples`
 // periods after the transient) and of src/analysis/period.rs (`detect_period`, streamed as
 // below); host side in src/gpu/lyapunov/.
@@ -82,7 +82,7 @@ struct Pair {
 }
 
 // One RK4 step of the state and the tangent with the Jacobian at the same stage states
-// (rk4_step_tangent in src/analysis/lyapunov.rs; the state part is rk4_increment): the
+// (`Tangent::step` in src/analysis/tangent.rs; the state part is rk4_increment): the
 // state's increment and the new tangent.
 fn rk4_step_tangent(q: ModelInstance, s: ModelState, y: ModelState, t: real, h: real, c: vec4<real>, sn: vec4<real>) -> Pair {
     let half = 0.5 * h;

@@ -9,11 +9,8 @@ use crate::analysis::orbit::{sample_period, trig_table, Strobe};
 use crate::analysis::period::detect_period;
 use crate::analysis::tangent::{self, Lost, Schedule};
 use crate::error::Error;
-use crate::model::{
-    check_range, Evaluator, Excitation, Maglev, Model, State, Stop, STATUS_DIVERGED,
-};
+use crate::model::{check_range, Evaluator, Model, Stop, STATUS_DIVERGED};
 use crate::Result;
-use nalgebra::SMatrix;
 
 /// How one Lyapunov exponent is measured and how the instance is classified.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -291,40 +288,6 @@ fn lyapunov_and_samples(
             (Lyapunov::Bounded(result), run.samples)
         }
     })
-}
-
-/// The hand-written maglev model's state and `C` tangent vectors after one RK4 step (what
-/// `analysis::floquet` still uses until it runs on [`tangent::Tangent`]) of size `h` under the
-/// table forcing
-/// `cosines` (start, middle, end of the step). The state part is exactly
-/// [`rk4_step_table`](crate::integrate::rk4_step_table); the tangent part is RK4 on
-/// Y' = J Y with J taken at the same stage states.
-#[inline]
-pub fn rk4_step_tangent<const C: usize>(
-    m: &Maglev,
-    s: &State,
-    y: &SMatrix<f64, 4, C>,
-    h: f64,
-    cosines: [f64; 3],
-) -> (State, SMatrix<f64, 4, C>) {
-    let e = |c: f64| Excitation::force(m.c.f * c);
-    let (e0, e1, e2) = (e(cosines[0]), e(cosines[1]), e(cosines[2]));
-    let half = 0.5 * h;
-    let k1 = m.deriv(s, &e0);
-    let l1 = m.jacobian(s, &e0) * y;
-    let s2 = s + k1 * half;
-    let k2 = m.deriv(&s2, &e1);
-    let l2 = m.jacobian(&s2, &e1) * (y + l1 * half);
-    let s3 = s + k2 * half;
-    let k3 = m.deriv(&s3, &e1);
-    let l3 = m.jacobian(&s3, &e1) * (y + l2 * half);
-    let s4 = s + k3 * h;
-    let k4 = m.deriv(&s4, &e2);
-    let l4 = m.jacobian(&s4, &e2) * (y + l3 * h);
-    (
-        s + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0),
-        y + (l1 + l2 * 2.0 + l3 * 2.0 + l4) * (h / 6.0),
-    )
 }
 
 #[cfg(test)]
