@@ -10,7 +10,7 @@ use super::compile::{
 use super::definition::{Definition, EventDef, ExprDef, ParamDef, StateDef};
 use crate::error::{Error, Result};
 use crate::expr::wgsl::Float;
-use crate::expr::Tape;
+use crate::expr::{Specialised, Tape};
 use std::sync::OnceLock;
 
 /// Status code of a running integration.
@@ -240,6 +240,7 @@ impl Model {
             model: self,
             regs,
             frequency,
+            rhs_jacobian: None,
         }
     }
 
@@ -268,6 +269,9 @@ pub struct Evaluator<'m> {
     model: &'m Model,
     regs: Vec<f64>,
     frequency: f64,
+    /// The right-hand side with its Jacobian specialised to this point (built on first use:
+    /// the tangent method's inner loop skips the work of terms switched off here).
+    rhs_jacobian: Option<Specialised>,
 }
 
 impl<'m> Evaluator<'m> {
@@ -369,9 +373,13 @@ impl<'m> Evaluator<'m> {
         jac: &mut [f64],
     ) {
         self.load(t, x, trig);
-        self.model.tape.run(G_RHS_JACOBIAN, &mut self.regs);
-        let outputs = &self.model.tape.groups[G_RHS_JACOBIAN].outputs;
-        for (o, &r) in dx.iter_mut().chain(jac.iter_mut()).zip(outputs) {
+        let tape = &self.model.tape;
+        let regs = &mut self.regs;
+        let body = self
+            .rhs_jacobian
+            .get_or_insert_with(|| tape.specialise(G_RHS_JACOBIAN, regs));
+        body.run(regs);
+        for (o, &r) in dx.iter_mut().chain(jac.iter_mut()).zip(&body.outputs) {
             *o = self.regs[r as usize];
         }
     }
