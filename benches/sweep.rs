@@ -4,9 +4,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use maglev_bif::bench::{BenchSize, MapBenchSize};
+use maglev_bif::engine::compute_cells;
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::{Context, Tuning};
-use maglev_bif::plots::chaos_map::cells::compute_cells;
 use maglev_bif::plots::RunContext;
 use maglev_bif::sweep::Progress;
 

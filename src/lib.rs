@@ -15,13 +15,13 @@
 //! - [`backend`]: the backend and precision a user chooses.
 //! - [`sweep`]: parameter sweeps (axis x initial states), orbit measures and results, the
 //!   CPU backend; [`gpu`]: the wgpu context and the WGSL orbit and Lyapunov kernels
-//!   (`shaders/`); [`engine`]: the opened backend that runs a sweep;
+//!   (`shaders/`); [`engine`]: the opened backend that runs a sweep or a map's cells;
 //!   [`bench`](mod@bench): GPU vs CPU throughput.
 //! - [`scene`]: scene files, `--set` overrides, validation, resolved scenes; [`plots`]: one
 //!   builder per scene kind; [`cli`]: the commands.
 //! - [`render`]: a `Figure` (panels, axes, layers) written as one SVG, rasterised to PNG
 //!   (resvg) and converted to PDF (svg2pdf) with the embedded fonts.
-//! - [`output`]: PNG and NumPy encoding, CSV tables, atomic writes of a run's files;
+//! - [`output`]: NumPy encoding, CSV tables, atomic writes of a run's files;
 //!   [`number`]: numbers as people read them.
 
 pub mod analysis;

@@ -175,7 +175,7 @@ fn paper_size_png_has_the_pixels_and_the_dpi() {
     let r = build(&scene, &RunContext::default()).expect("builds");
     let page = scene.image.page();
     let pixels = render::draw(&r.figure, &page).expect("draws");
-    let png = maglev_bif::output::png_bytes(&pixels, Some(page.dpi), &[]);
+    let png = maglev_bif::render::png_bytes(&pixels, Some(page.dpi), &[]);
     let reader = png::Decoder::new(std::io::Cursor::new(png))
         .read_info()
         .expect("PNG");

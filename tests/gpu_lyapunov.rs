@@ -9,10 +9,10 @@ use crate::common::{
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::stability::max_real_eigenvalue;
+use maglev_bif::engine::{compute_cells, CellJob, CellResult};
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::{run_lyapunov, LyapunovRun, TangentInstance, Tuning};
 use maglev_bif::model::{Derived, Maglev, Params, State, Stop, Variant};
-use maglev_bif::plots::chaos_map::cells::{compute_cells, CellJob, CellResult};
 use maglev_bif::plots::RunContext;
 use maglev_bif::sweep::Progress;
 use maglev_bif::Error;

@@ -2,7 +2,7 @@
 //! size with nothing clipped at the image border, data stay inside the plot, and PNGs decode.
 //! Set MAGLEV_RENDER_DEMO=<dir> to also write the demo images there for a visual check.
 
-use maglev_bif::output::png_bytes;
+use maglev_bif::render::png_bytes;
 use maglev_bif::render::{
     self, Axis, Bitmap, Colormap, Figure, Layer, Page, Panel, Raster, Rgb, Scale, Series, Stroke,
 };

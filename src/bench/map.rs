@@ -4,11 +4,11 @@
 use super::Timing;
 use crate::analysis::lyapunov::LyapunovSpec;
 use crate::analysis::orbit::Strobe;
+use crate::engine::{compute_cells, CellJob};
 use crate::engine::{Engine, Precision};
 use crate::error::Result;
 use crate::gpu::{Context, Tuning};
 use crate::model::{check_range, Params, State, Variant};
-use crate::plots::chaos_map::cells::{compute_cells, CellJob};
 use crate::plots::RunContext;
 use std::fmt;
 use std::time::Instant;

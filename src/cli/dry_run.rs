@@ -3,9 +3,9 @@
 
 use super::RenderArgs;
 use crate::budget::{bytes, scene_cost};
+use crate::engine::compute_cells;
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::plots::chaos_map::cells::compute_cells;
 use crate::plots::RunContext;
 use crate::scene::Plot;
 use crate::scene::Scene;

@@ -3,7 +3,7 @@
 
 use crate::engine::Precision;
 use crate::error::Result;
-use crate::gpu::probe::float_of;
+use crate::gpu::shader::float_of;
 use crate::model::compile::{G_JACOBIAN, G_RHS};
 use crate::model::{self, Model, BUNDLED};
 use crate::number::shortest;

@@ -172,7 +172,8 @@ pub fn merge(args: &MergeArgs) -> Result<()> {
     };
     for dir in dirs {
         checkpoint(&ctx.cancel, "scene")?;
-        let (scene, rendered) = crate::shard::merge::merge(&dir)?;
+        let (scene, merged) = crate::shard::merge::merge(&dir)?;
+        let rendered = crate::plots::present_merged(&scene, &merged)?;
         let written = write_rendered(&scene, &rendered, &ctx, &out, args.quiet)?;
         if !args.quiet {
             println!("{}", written.join(", "));
@@ -289,7 +290,7 @@ fn figure_files(
                     ("Software", software),
                     ("maglev-bif.scene", resolved),
                 ];
-                crate::output::png_bytes(&pixels, Some(page.dpi), &text)
+                crate::render::png_bytes(&pixels, Some(page.dpi), &text)
             }
             Format::Svg | Format::Pdf => {
                 let svg =

@@ -4,6 +4,7 @@
 //! adapter.
 
 use super::kernel::{decode, encode, pipelines};
+use super::shader::float_of;
 use super::Context;
 use crate::backend::Precision;
 use crate::error::{Error, Result};
@@ -38,14 +39,6 @@ pub struct ProbeValues {
     pub observables: Vec<f64>,
     /// Stop status (`STATUS_*`).
     pub status: u32,
-}
-
-/// The float type of the generated code for `precision`.
-pub fn float_of(precision: Precision) -> Float {
-    match precision {
-        Precision::F32 => Float::F32,
-        Precision::F64 => Float::F64,
-    }
 }
 
 /// The probe shader: the model library and one entry point that reads `input` records

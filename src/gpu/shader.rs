@@ -5,9 +5,17 @@
 
 use crate::backend::Precision;
 use crate::error::Result;
-use crate::gpu::probe::float_of;
+use crate::expr::wgsl::Float;
 use crate::model::{Model, BUNDLED};
 use std::fmt::Write;
+
+/// The float type of the generated code for `precision`.
+pub fn float_of(precision: Precision) -> Float {
+    match precision {
+        Precision::F32 => Float::F32,
+        Precision::F64 => Float::F64,
+    }
+}
 
 /// The shared shader files in assembly order, with their text.
 pub const LIBRARY: [(&str, &str); 2] = [

@@ -9,13 +9,13 @@ pub mod phase_portrait;
 pub mod stability_map;
 pub mod time_response;
 
-use crate::engine::{Backend, Precision};
+pub use crate::engine::RunContext;
+
 use crate::error::Result;
 use crate::output::{Dataset, Table};
 use crate::render::Figure;
 use crate::scene::{Plot, Scene};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
+use crate::shard::merge::Merged;
 
 /// A built figure with its raw data.
 #[derive(Debug, Clone)]
@@ -53,28 +53,6 @@ impl Rendered {
     }
 }
 
-/// How to run: choices from the command line that are not part of the scene.
-#[derive(Debug, Clone, Default)]
-pub struct RunContext {
-    /// Backend override (`--backend`); `None` uses the scene's.
-    pub backend: Option<Backend>,
-    /// Precision override (`--precision`); `None` uses the scene's.
-    pub precision: Option<Precision>,
-    /// Adapter name filter (`--adapter`).
-    pub adapter: Option<String>,
-    /// Show progress bars.
-    pub progress: bool,
-    /// Also write per-point data where the kind supports it (`--points`).
-    pub points: bool,
-    /// Set by Ctrl-C; long runs stop between chunks with `Error::Interrupted`.
-    pub cancel: Arc<AtomicBool>,
-    /// Keep the completed chunks of long sweeps under this output folder and reuse them when
-    /// the same command runs again (see `shard`); `None`: chunks stay in memory.
-    pub resume: Option<std::path::PathBuf>,
-    /// Instance-steps per chunk of a long sweep (`None`: `shard::DEFAULT_CHUNK_STEPS`).
-    pub chunk_steps: Option<f64>,
-}
-
 /// Builds the figure and data of a validated scene.
 pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
     match &scene.plot {
@@ -84,5 +62,24 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
         Plot::AmplitudeFrequency(spec) => amplitude_frequency::build(scene, spec),
         Plot::ChaosMap(spec) => chaos_map::build(scene, spec, ctx),
         Plot::Bifurcation(spec) => bifurcation::build(scene, spec, ctx),
+    }
+}
+
+/// The figure and data of merged shards ([`crate::shard::merge::merge`]), as a single run of
+/// `scene` builds them.
+///
+/// # Errors
+/// The kind's errors; [`crate::Error::Invalid`] on field `merge` for data of another kind
+/// than the scene's.
+pub fn present_merged(scene: &Scene, merged: &Merged) -> Result<Rendered> {
+    match (&scene.plot, merged) {
+        (Plot::Bifurcation(spec), Merged::Orbits(r, ran)) => {
+            bifurcation::present(scene, spec, r, ran)
+        }
+        (Plot::ChaosMap(spec), Merged::Cells(run)) => chaos_map::present(scene, spec, run),
+        _ => Err(crate::Error::invalid(
+            "merge",
+            "the shards' data is not of their scene's kind",
+        )),
     }
 }

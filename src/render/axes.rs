@@ -1,7 +1,8 @@
 //! A panel's frame, outward ticks with labels, axis labels and title.
 
 use super::font::{HAlign, VAlign};
-use super::layout::{fit, PanelPlan, Style};
+use super::layout::PanelPlan;
+use super::style::{fit, Style};
 use super::svg::Svg;
 
 /// Draws the frame around the plot, the ticks and labels of both axes, and the panel title.

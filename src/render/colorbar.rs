@@ -3,7 +3,7 @@
 
 use super::figure::{Colormap, Raster, Scale};
 use super::font::{HAlign, VAlign};
-use super::layout::{fit, Rect, Style};
+use super::style::{fit, Rect, Style};
 use super::svg::Svg;
 use super::ticks::{format_ticks, format_value, log_ticks, nice_ticks};
 

@@ -5,9 +5,10 @@
 use super::colorbar::repaired;
 use super::figure::{Layer, Raster, Rgb, Stroke};
 use super::font::{HAlign, VAlign};
-use super::layout::{fit, PanelPlan, Rect, Style};
+use super::layout::PanelPlan;
 use super::legend::{dash_pattern, layer_colors, scaled, BAND_ALPHA};
 use super::range::Transform;
+use super::style::{fit, Rect, Style};
 use super::svg::Svg;
 use super::Rasters;
 

@@ -4,8 +4,8 @@
 use super::colormap::palette;
 use super::figure::{Layer, Panel, Raster, Rgb, Scale, Stroke};
 use super::font::{HAlign, VAlign};
-use super::layout::{fit, Rect, Style};
 use super::range::Transform;
+use super::style::{fit, Rect, Style};
 use super::svg::Svg;
 
 /// Opacity of bands, in the plot and in the legend.

@@ -1,11 +1,13 @@
 //! Rendering: a [`Figure`] (what to draw, in data coordinates) becomes one SVG document
 //! ([`svg`]), which is the single description of every output format: [`png`] rasterises it
 //! (resvg, anti-aliased) and [`pdf`] converts it (svg2pdf, text kept as text), both with the
-//! embedded font family only, so every machine draws the same figure.
+//! embedded font family only, so every machine draws the same figure; [`png_bytes`] encodes
+//! the pixels as a PNG file with its resolution and text chunks.
 
 mod axes;
 mod colorbar;
 pub mod colormap;
+mod encode;
 mod export;
 mod figure;
 pub mod font;
@@ -14,9 +16,11 @@ mod layout;
 mod legend;
 pub mod markup;
 mod range;
+mod style;
 mod svg;
 pub mod ticks;
 
+pub use encode::{png_bytes, png_rgba};
 pub use export::{pdf, png, Bitmap};
 pub use figure::*;
 
@@ -91,7 +95,7 @@ pub fn svg(fig: &Figure, page: &Page, rasters: Rasters) -> String {
     let plan = layout::plan(fig, w, h, page.font_px());
     let style = &plan.style;
     if let Some((x, y)) = plan.title_at {
-        let text = layout::fit(&style.title, &fig.title, w as f64 - 2.0 * style.em);
+        let text = style::fit(&style.title, &fig.title, w as f64 - 2.0 * style.em);
         let anchor = (HAlign::Center, VAlign::Middle);
         doc.text(&style.title, &text, x, y, anchor, style.ink);
     }

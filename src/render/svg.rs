@@ -288,7 +288,7 @@ impl Svg {
         if w == 0 || h == 0 || !(width > 0.0 && height > 0.0) {
             return;
         }
-        let png = crate::output::png_rgba(w, h, rgba, None, &[]);
+        let png = super::png_rgba(w, h, rgba, None, &[]);
         let data = base64::engine::general_purpose::STANDARD.encode(png);
         let _ = writeln!(
             self.body,

@@ -2,7 +2,7 @@
 
 use super::store::{Reader, Writer};
 use crate::analysis::lyapunov::Class;
-use crate::plots::chaos_map::cells::CellResult;
+use crate::engine::CellResult;
 
 /// The payload of `cells`: per cell the exponent (1/tau, 1/s), class, attractors, escapes.
 pub fn encode(cells: &[CellResult]) -> Vec<u8> {

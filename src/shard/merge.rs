@@ -1,14 +1,13 @@
 //! `merge`: the shards of one resolved scene, checked complete and intact, joined into the
-//! rendered figure of a single run.
+//! data of a single run (`plots::present_merged` draws it).
 
 use super::store::{self, Header};
 use super::{cells, orbit, Part};
-use crate::engine::Ran;
+use crate::engine::{CellRun, Ran};
 use crate::error::{Error, Result};
-use crate::plots::chaos_map::cells::CellRun;
-use crate::plots::{bifurcation, chaos_map, Rendered};
 use crate::scene::Plot;
 use crate::scene::Scene;
+use crate::sweep::OrbitResult;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -37,13 +36,22 @@ fn name(p: &Path) -> String {
     )
 }
 
+/// The joined data of every shard of a run: what the sweep of a single run returns.
+#[derive(Debug)]
+pub enum Merged {
+    /// The columns of a bifurcation diagram and what ran them.
+    Orbits(Box<OrbitResult>, Ran),
+    /// The cells of a chaos map.
+    Cells(CellRun),
+}
+
 /// Reads every chunk of the shard folder `dir`, checks that they are all the parts of one
-/// run (none missing, corrupt or of another scene) and renders the joined result.
+/// run (none missing, corrupt or of another scene) and joins them.
 ///
 /// # Errors
 /// [`Error::Invalid`] on field `merge` naming every missing, corrupt or foreign part (exit
 /// 2); the scene's errors.
-pub fn merge(dir: &Path) -> Result<(Scene, Rendered)> {
+pub fn merge(dir: &Path) -> Result<(Scene, Merged)> {
     let files = store::list(dir);
     let mut problems = Vec::new();
     let mut good: Vec<(PathBuf, Header, Vec<u8>)> = Vec::new();
@@ -122,30 +130,29 @@ pub fn merge(dir: &Path) -> Result<(Scene, Rendered)> {
     };
     let corrupt =
         |f: &Path, why: String| merge_error(dir, &[format!("{} is corrupt ({why})", name(f))]);
-    let rendered = match &scene.plot {
-        Plot::Bifurcation(spec) => {
+    let merged = match &scene.plot {
+        Plot::Bifurcation(_) => {
             let y = head.y_range.unwrap_or((-1.0, 1.0));
             let mut results = Vec::new();
             for (f, _, payload) in by_part.values() {
                 results.push(orbit::decode(payload, y).map_err(|w| corrupt(f, w))?);
             }
-            bifurcation::present(&scene, spec, &orbit::join(results), &ran)?
+            Merged::Orbits(Box::new(orbit::join(results)), ran)
         }
-        Plot::ChaosMap(spec) => {
+        Plot::ChaosMap(_) => {
             let mut results = Vec::new();
             for (f, _, payload) in by_part.values() {
                 results.extend(cells::decode(payload).map_err(|w| corrupt(f, w))?);
             }
-            let run = CellRun {
+            Merged::Cells(CellRun {
                 results,
                 backend_used: ran.engine.clone(),
                 precision_used: if ran.precision == "f32" { "f32" } else { "f64" },
-            };
-            chaos_map::present(&scene, spec, &run)?
+            })
         }
         _ => return Err(merge_error(dir, &["the shards' scene has no sweep".into()])),
     };
-    Ok((scene, rendered))
+    Ok((scene, merged))
 }
 
 fn merge_error(dir: &Path, problems: &[String]) -> Error {

@@ -4,11 +4,12 @@
 use super::store::{self, Header};
 use super::{cells, key, orbit, resume_dir, shard_dir, Part, DEFAULT_CHUNK_STEPS, PILOT_COLUMNS};
 use crate::analysis::orbit::Strobe;
-use crate::engine::{Backend, Engine, Ran};
+use crate::engine::{
+    compute_cells, tile_cells, Backend, CellJob, CellRun, Engine, Ran, RunContext,
+};
 use crate::error::{Error, Result};
 use crate::model::Params;
-use crate::plots::chaos_map::cells::{compute_cells, CellJob, CellRun};
-use crate::plots::RunContext;
+
 use crate::scene::Plot;
 use crate::scene::{resolved_toml, Scene};
 use crate::sweep::{auto_range, Axis, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
@@ -453,7 +454,7 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             let job = spec.job(scene.model);
             let total = spec.x.steps as u64 * spec.y.steps as u64;
             let range = part.range(total);
-            let tile = crate::plots::chaos_map::tile_cells(&engine, scene.model, total)?;
+            let tile = tile_cells(&engine, scene.model, total)?;
             let run = run_cells(
                 &engine,
                 range.end - range.start,

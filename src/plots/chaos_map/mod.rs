@@ -3,11 +3,10 @@
 //! with a `measure` field, because both measures come out of the same tangent run per cell:
 //! the CSV and `.npy` files always hold both, only the figure differs.
 
-pub mod cells;
-
 use super::{Rendered, RunContext};
 use crate::analysis::lyapunov::Class;
-use crate::engine::Engine;
+use crate::engine::tile_cells;
+use crate::engine::{CellJob, CellResult, CellRun};
 use crate::error::Result;
 use crate::model::{Variant, PARAMS};
 use crate::output::{npy_bytes_f64, Dataset, Table};
@@ -16,7 +15,6 @@ use crate::scene::plot::axis::AxisSpec;
 use crate::scene::plot::chaos_map::{Measure, Spec};
 use crate::scene::Scene;
 use crate::shard;
-use cells::{CellJob, CellResult, CellRun};
 
 impl Spec {
     /// What every cell of this map computes.
@@ -28,34 +26,6 @@ impl Spec {
             attractor_tol: self.attractor_tol,
         }
     }
-}
-
-/// Most cells of one tile on `engine`: on the GPU the most whose parameter buffer fits one
-/// storage binding, otherwise all `total`.
-///
-/// # Errors
-/// When not even one cell fits.
-pub fn tile_cells(engine: &Engine, model: Variant, total: u64) -> Result<u64> {
-    let Engine::Gpu { ctx, precision, .. } = engine else {
-        return Ok(total.max(1));
-    };
-    let model = model.model();
-    let fit = |n: u64| crate::gpu::lyapunov::check_cells_fit(ctx, *precision, model, n as usize);
-    let fits = |n: u64| fit(n).is_ok();
-    fit(1)?;
-    if fits(total) {
-        return Ok(total.max(1));
-    }
-    // The largest n that fits, by bisection (fits(lo), !fits(hi)).
-    let (mut lo, mut hi) = (1u64, total);
-    while hi - lo > 1 {
-        let mid = lo + (hi - lo) / 2;
-        match fits(mid) {
-            true => lo = mid,
-            false => hi = mid,
-        }
-    }
-    Ok(lo)
 }
 
 /// Status codes of the CSV `status` column.

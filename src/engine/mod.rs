@@ -1,6 +1,10 @@
-//! Where sweeps run: the opened backend ([`Engine`]) and the `auto` rule.
+//! Where sweeps run: the opened backend ([`Engine`]), the `auto` rule, the run options
+//! ([`RunContext`]) and the chaos-map cells on either backend ([`compute_cells`]).
+
+mod cells;
 
 pub use crate::backend::{Backend, Precision};
+pub use cells::{compute_cells, tile_cells, CellJob, CellResult, CellRun, Instance};
 
 /// Instance-steps per second of `bench` (its default sweep) on the 2-core development
 /// machine, the measurement `auto` rests on (BENCHMARKS.md, "The automatic backend").
@@ -60,6 +64,8 @@ pub fn auto_choice(
 use crate::error::Result;
 use crate::gpu::{AdapterSummary, Context, Tuning};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// An opened backend that runs sweeps.
 #[derive(Debug, Clone)]
@@ -168,6 +174,28 @@ impl Engine {
             } => crate::gpu::run_orbits(ctx, *precision, tuning, sweep, measure, progress),
         }
     }
+}
+
+/// How to run: choices from the command line that are not part of the scene.
+#[derive(Debug, Clone, Default)]
+pub struct RunContext {
+    /// Backend override (`--backend`); `None` uses the scene's.
+    pub backend: Option<Backend>,
+    /// Precision override (`--precision`); `None` uses the scene's.
+    pub precision: Option<Precision>,
+    /// Adapter name filter (`--adapter`).
+    pub adapter: Option<String>,
+    /// Show progress bars.
+    pub progress: bool,
+    /// Also write per-point data where the kind supports it (`--points`).
+    pub points: bool,
+    /// Set by Ctrl-C; long runs stop between chunks with `Error::Interrupted`.
+    pub cancel: Arc<AtomicBool>,
+    /// Keep the completed chunks of long sweeps under this output folder and reuse them when
+    /// the same command runs again (see `shard`); `None`: chunks stay in memory.
+    pub resume: Option<std::path::PathBuf>,
+    /// Instance-steps per chunk of a long sweep (`None`: `shard::DEFAULT_CHUNK_STEPS`).
+    pub chunk_steps: Option<f64>,
 }
 
 /// What ran a sweep, for provenance and figure text (kept with the chunks of a sharded run,

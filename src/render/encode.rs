@@ -1,6 +1,6 @@
 //! PNG encoding of RGBA pixels with the resolution (pHYs) and text metadata chunks.
 
-use crate::render::{Bitmap, MM_PER_INCH};
+use super::{Bitmap, MM_PER_INCH};
 
 /// The rendered figure as an 8-bit RGBA PNG carrying `dpi` (pHYs, in pixels per metre) and
 /// one text chunk per `(keyword, text)` pair; see [`png_rgba`].

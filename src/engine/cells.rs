@@ -4,12 +4,11 @@
 //! reports one [`Instance`] per (cell, initial state) and [`merge`] turns them into
 //! [`CellResult`]s.
 
+use super::{Engine, Precision, RunContext};
 use crate::analysis::lyapunov::{largest_lyapunov_samples, Class, Lyapunov, LyapunovSpec};
-use crate::engine::{Engine, Precision};
 use crate::error::{Error, Result};
 use crate::gpu::{run_lyapunov, LyapunovRun};
 use crate::model::{Derived, Maglev, Params, State, Variant};
-use crate::plots::RunContext;
 use crate::sweep::Progress;
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
@@ -268,6 +267,34 @@ pub fn same_attractor(a: &Instance, b: &Instance, tol: f64) -> bool {
         (false, false) => (0..4).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k]),
         _ => false,
     }
+}
+
+/// Most cells of one tile on `engine`: on the GPU the most whose parameter buffer fits one
+/// storage binding, otherwise all `total`.
+///
+/// # Errors
+/// When not even one cell fits.
+pub fn tile_cells(engine: &Engine, model: Variant, total: u64) -> Result<u64> {
+    let Engine::Gpu { ctx, precision, .. } = engine else {
+        return Ok(total.max(1));
+    };
+    let model = model.model();
+    let fit = |n: u64| crate::gpu::lyapunov::check_cells_fit(ctx, *precision, model, n as usize);
+    let fits = |n: u64| fit(n).is_ok();
+    fit(1)?;
+    if fits(total) {
+        return Ok(total.max(1));
+    }
+    // The largest n that fits, by bisection (fits(lo), !fits(hi)).
+    let (mut lo, mut hi) = (1u64, total);
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        match fits(mid) {
+            true => lo = mid,
+            false => hi = mid,
+        }
+    }
+    Ok(lo)
 }
 
 #[cfg(test)]
