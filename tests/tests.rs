@@ -31,4 +31,5 @@ mod scale;
 mod scenes;
 mod shaders;
 mod stability;
+mod structure;
 mod sweep;
