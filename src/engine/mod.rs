@@ -4,7 +4,10 @@
 mod cells;
 
 pub use crate::backend::{Backend, Precision};
-pub use cells::{compute_cells, tile_cells, CellJob, CellResult, CellRun, Instance};
+pub use cells::{
+    compute_cells, compute_model_cells, tile_cells, CellJob, CellResult, CellRun, Instance,
+    ModelJob,
+};
 
 /// Instance-steps per second of `bench` (its default sweep) on the 2-core development
 /// machine, the measurement `auto` rests on (BENCHMARKS.md, "The automatic backend").
