@@ -339,34 +339,6 @@ pub fn same_attractor(a: &Instance, b: &Instance, tol: f64) -> bool {
     }
 }
 
-/// Most cells of one tile on `engine`: on the GPU the most whose parameter buffer fits one
-/// storage binding, otherwise all `total`.
-///
-/// # Errors
-/// When not even one cell fits.
-pub fn tile_cells(engine: &Engine, model: Variant, total: u64) -> Result<u64> {
-    let Engine::Gpu { ctx, precision, .. } = engine else {
-        return Ok(total.max(1));
-    };
-    let model = model.model();
-    let fit = |n: u64| crate::gpu::lyapunov::check_cells_fit(ctx, *precision, model, n as usize);
-    let fits = |n: u64| fit(n).is_ok();
-    fit(1)?;
-    if fits(total) {
-        return Ok(total.max(1));
-    }
-    // The largest n that fits, by bisection (fits(lo), !fits(hi)).
-    let (mut lo, mut hi) = (1u64, total);
-    while hi - lo > 1 {
-        let mid = lo + (hi - lo) / 2;
-        match fits(mid) {
-            true => lo = mid,
-            false => hi = mid,
-        }
-    }
-    Ok(lo)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,12 +2,13 @@
 //! ([`RunContext`]) and the chaos-map cells on either backend ([`compute_cells`]).
 
 mod cells;
+mod tiles;
 
 pub use crate::backend::{Backend, Precision};
 pub use cells::{
-    compute_cells, compute_model_cells, tile_cells, CellJob, CellResult, CellRun, Instance,
-    ModelJob,
+    compute_cells, compute_model_cells, CellJob, CellResult, CellRun, Instance, ModelJob,
 };
+pub use tiles::{tile_cells, tiles_line, TILE_BYTES};
 
 /// Instance-steps per second of `bench` (its default sweep) on the 2-core development
 /// machine, the measurement `auto` rests on (BENCHMARKS.md, "The automatic backend").

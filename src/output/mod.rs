@@ -8,7 +8,9 @@ mod npy;
 mod table;
 mod zarr;
 
-pub use atomic::{abandon_pending, sweep_stale, write_set, MAX_FILE_NAME};
+pub use atomic::{
+    abandon_pending, sweep_stale, write_set, write_set_streamed, Content, MAX_FILE_NAME,
+};
 pub use dataset::{scene_attrs, Dataset, Values, Variable};
 pub use npy::{npy_bytes_f64, npy_bytes_u32};
 pub use table::{identifier, Column, Table};

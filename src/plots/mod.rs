@@ -71,10 +71,10 @@ pub fn build(scene: &Scene, ctx: &RunContext) -> Result<Rendered> {
 /// # Errors
 /// The kind's errors; [`crate::Error::Invalid`] on field `merge` for data of another kind
 /// than the scene's.
-pub fn present_merged(scene: &Scene, merged: &Merged) -> Result<Rendered> {
+pub fn present_merged(scene: &Scene, merged: Merged) -> Result<Rendered> {
     match (&scene.plot, merged) {
         (Plot::Bifurcation(spec), Merged::Orbits(r, ran)) => {
-            bifurcation::present(scene, spec, r, ran)
+            bifurcation::present(scene, spec, &r, &ran)
         }
         (Plot::ChaosMap(spec), Merged::Cells(run)) => chaos_map::present(scene, spec, run),
         _ => Err(crate::Error::invalid(
