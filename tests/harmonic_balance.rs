@@ -4,7 +4,7 @@
 use maglev_bif::analysis::continuation::{continue_branch, Branch, ContinuationOptions};
 use maglev_bif::analysis::frequency_sweep::{sweep_up_down, SweepOptions, SweepPoint};
 use maglev_bif::analysis::harmonic_balance::{solve_at, HbOptions};
-use maglev_bif::analysis::orbit::{cos_table, step_cosines, strobe_samples, Strobe};
+use maglev_bif::analysis::orbit::{cos_table, step_trig, strobe_samples, Strobe};
 use maglev_bif::integrate::{rk4_step_table, Outcome};
 use maglev_bif::model::{Derived, Maglev, Params, State, Variant};
 use maglev_bif::Error;
@@ -71,7 +71,7 @@ fn ihb_matches_model_md_and_time_integration_at_omega_3_4() {
     let step = m.c.period() / n as f64;
     let (mut x, mut lo, mut hi) = (samples[0], [f64::MAX; 2], [f64::MIN; 2]);
     for k in 0..n as usize {
-        x = rk4_step_table(&m, &x, step, step_cosines(&table, k));
+        x = rk4_step_table(&m, &x, step, step_trig(&table, k));
         for (d, i) in [0, 2].into_iter().enumerate() {
             lo[d] = lo[d].min(x[i]);
             hi[d] = hi[d].max(x[i]);

@@ -7,7 +7,7 @@
 //! `advance_period` iterates).
 
 use crate::analysis::lyapunov::rk4_step_tangent;
-use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::analysis::orbit::{cos_table, step_trig};
 use crate::error::{Error, Result};
 use crate::model::{Maglev, State, DIVERGENCE_BOUND};
 use nalgebra::{Complex, Matrix4};
@@ -22,7 +22,7 @@ fn flow(m: &Maglev, s0: &State, table: &[f64], h: f64) -> (State, Matrix4<f64>) 
     let mut s = *s0;
     let mut phi = Matrix4::identity();
     for k in 0..table.len() / 2 {
-        (s, phi) = rk4_step_tangent::<4>(m, &s, &phi, h, step_cosines(table, k));
+        (s, phi) = rk4_step_tangent::<4>(m, &s, &phi, h, step_trig(table, k));
     }
     (s, phi)
 }

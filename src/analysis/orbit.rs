@@ -20,32 +20,37 @@ pub struct Strobe {
     pub samples: u32,
 }
 
-/// cos(2 pi m / (2 N)) for m in 0..2N: the forcing at every half step of one period.
-pub fn cos_table(steps_per_period: u32) -> Vec<f64> {
-    let n2 = 2 * steps_per_period as usize;
-    (0..n2)
-        .map(|m| (2.0 * std::f64::consts::PI * m as f64 / n2 as f64).cos())
-        .collect()
+/// The forcing phase 2 pi m / (2 N) of half step `m` of a period of N steps (`n2` = 2N).
+fn phase(m: usize, n2: usize) -> f64 {
+    2.0 * std::f64::consts::PI * m as f64 / n2 as f64
 }
 
-/// cos and sin of the forcing phase 2 pi m / (2 N) for m in 0..2N, the forcing at every
-/// half step of one period (the cosines of [`cos_table`]); 1 and 0 throughout for an
-/// unforced model (what its evaluator sees). Twin of the GPU's forcing table.
+/// cos of the forcing phase at every half step of one period (m in 0..2N).
+pub fn cos_table(steps_per_period: u32) -> Vec<f64> {
+    let n2 = 2 * steps_per_period as usize;
+    (0..n2).map(|m| phase(m, n2).cos()).collect()
+}
+
+/// cos and sin of the forcing phase at every half step of one period (the cosines of
+/// [`cos_table`]); 1 and 0 throughout for an unforced model (what its evaluator sees). The
+/// one forcing table: the CPU paths read it and the GPU uploads it (`gpu::kernel`).
 pub fn trig_table(steps_per_period: u32, forced: bool) -> Vec<[f64; 2]> {
     let n2 = 2 * steps_per_period as usize;
-    cos_table(steps_per_period)
-        .into_iter()
-        .enumerate()
-        .map(|(m, c)| match forced {
-            true => [c, (2.0 * std::f64::consts::PI * m as f64 / n2 as f64).sin()],
+    (0..n2)
+        .map(|m| match forced {
+            true => {
+                let p = phase(m, n2);
+                [p.cos(), p.sin()]
+            }
             false => [1.0, 0.0],
         })
         .collect()
 }
 
-/// The forcing (cos, sin) at the start, middle and end of step `k` of a period.
+/// The entries of a half-step table ([`trig_table`], [`cos_table`]) at the start, middle
+/// and end of step `k` of a period.
 #[inline]
-pub fn step_trig(table: &[[f64; 2]], k: usize) -> [[f64; 2]; 3] {
+pub fn step_trig<T: Copy>(table: &[T], k: usize) -> [T; 3] {
     let n2 = table.len();
     [table[2 * k], table[2 * k + 1], table[(2 * k + 2) % n2]]
 }
@@ -153,13 +158,6 @@ pub fn model_strobe(
     ModelOrbit { samples, x, stop }
 }
 
-/// The three forcing values (start, middle, end) of step `k` of a period.
-#[inline]
-pub fn step_cosines(table: &[f64], k: usize) -> [f64; 3] {
-    let n2 = table.len();
-    [table[2 * k], table[2 * k + 1], table[(2 * k + 2) % n2]]
-}
-
 /// Integrates `periods` forcing periods of `table.len() / 2` RK4 steps from `s` (updated in
 /// place), calling `on_step` after every step and `on_period` after every period. Stops at the
 /// first step whose state meets the model's stop condition (divergence, rail contact) and
@@ -177,7 +175,7 @@ pub fn step_periods(
     let h = m.c.period() / n as f64;
     for p in 0..periods as usize {
         for k in 0..n {
-            let next = rk4_step_table(m, s, h, step_cosines(table, k));
+            let next = rk4_step_table(m, s, h, step_trig(table, k));
             if let Some(stop) = m.stop(&next, 0.0) {
                 return Err((stop, (p * n + k + 1) as f64 * h));
             }

@@ -4,7 +4,7 @@
 //! encoding of `real` values.
 
 use super::Context;
-use crate::analysis::orbit::{cos_table, step_cosines};
+use crate::analysis::orbit::{step_trig, trig_table};
 use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
@@ -181,11 +181,10 @@ pub(crate) fn too_big(
 }
 
 /// The uniform forcing tables for `steps_per_period` (at most `TABLE_LEN`) steps, cosine
-/// and sine: entry k of each holds the function of the forcing phase 2 pi m / (2 N) at the
-/// start (m = 2k), middle and end of step k of a period (the cosines are [`cos_table`]'s,
-/// [`step_cosines`]), uploaded; for an unforced model (`forced` false) cos 1 and sin 0
-/// throughout, as the CPU's evaluator has them. Two tables, so that a model that reads no
-/// sine loads nothing for it.
+/// and sine: entry k of each holds the cosine (sine) column of the CPU's [`trig_table`] at
+/// the start, middle and end of step k of a period ([`step_trig`]), uploaded; for an
+/// unforced model (`forced` false) cos 1 and sin 0 throughout, as the CPU's evaluator has
+/// them. Two tables, so that a model that reads no sine loads nothing for it.
 pub(crate) fn forcing_tables(
     ctx: &Context,
     precision: Precision,
@@ -205,37 +204,25 @@ pub(crate) fn forcing_tables(
             remedy,
         ));
     }
-    let cosines = cos_table(steps_per_period);
-    let n2 = cosines.len();
-    let sines: Vec<f64> = (0..n2).map(|m| sine(m, n2)).collect();
-    let upload = |label: &str, values: &[f64], unforced: f64| -> Result<wgpu::Buffer> {
-        let table = ctx.buffer(
+    let table = trig_table(steps_per_period, forced);
+    // `part` 0: the cosines, 1: the sines.
+    let upload = |label: &str, part: usize| -> Result<wgpu::Buffer> {
+        let buffer = ctx.buffer(
             label,
             bytes,
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         )?;
-        let entries: Vec<f64> = (0..n2 / 2)
-            .flat_map(|k| match forced {
-                true => {
-                    let [a, b, c] = step_cosines(values, k);
-                    [a, b, c, 0.0]
-                }
-                false => [unforced, unforced, unforced, 0.0],
+        let entries: Vec<f64> = (0..table.len() / 2)
+            .flat_map(|k| {
+                let [a, b, c] = step_trig(&table, k);
+                [a[part], b[part], c[part], 0.0]
             })
             .collect();
         ctx.queue
-            .write_buffer(&table, 0, &encode(precision, &entries));
-        Ok(table)
+            .write_buffer(&buffer, 0, &encode(precision, &entries));
+        Ok(buffer)
     };
-    Ok([
-        upload("cos table", &cosines, 1.0)?,
-        upload("sin table", &sines, 0.0)?,
-    ])
-}
-
-/// sin(2 pi m / n2), the argument computed as [`cos_table`] computes it.
-fn sine(m: usize, n2: usize) -> f64 {
-    (2.0 * std::f64::consts::PI * m as f64 / n2 as f64).sin()
+    Ok([upload("cos table", 0)?, upload("sin table", 1)?])
 }
 
 /// What one binding of a kernel's bind group holds, in binding order.
