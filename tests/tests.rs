@@ -2,6 +2,7 @@
 
 mod amplitude_frequency;
 mod backend;
+mod bench_tune;
 mod bifurcation;
 mod chaos_map;
 mod cli;

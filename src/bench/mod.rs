@@ -4,6 +4,7 @@
 mod json;
 mod machine;
 mod map;
+pub mod tune;
 
 pub use json::bench_json;
 pub use machine::{rk4_step_flops, tangent_step_flops, Machine};

@@ -2,7 +2,7 @@
 //! same Lyapunov map timed on the GPU and the CPU backends.
 
 use crate::bench::{
-    bench_json, rk4_step_flops, run_bench, run_map_bench, BenchSize, Machine, MapBenchSize,
+    bench_json, rk4_step_flops, run_bench, run_map_bench, tune, BenchSize, Machine, MapBenchSize,
 };
 use crate::engine::Precision;
 use crate::error::{Error, Result};
@@ -36,6 +36,13 @@ pub struct BenchArgs {
     /// Skip the Lyapunov-map case.
     #[arg(long)]
     pub no_map: bool,
+    /// Instead of the benchmark cases, try the GPU kernel tuning candidates (lanes per
+    /// invocation 1, 2, 4; steps per dispatch default, 1000, the kernel's maximum) on the
+    /// benchmark sweep on the chosen adapter: a table of instance-steps/s per candidate and
+    /// the fastest (with --json, one JSON object). Every candidate must give the default's
+    /// result to the bit, or the command fails.
+    #[arg(long)]
+    pub tune: bool,
     /// Print every figure as one JSON object on stdout instead of the text report: the
     /// adapter, the machine (CPU model, threads, lanes, clock, f64/f32 peak), flops per RK4
     /// step counted from the model's tape, and per case one rate per backend and precision
@@ -64,6 +71,9 @@ pub fn devices() -> Result<()> {
 
 /// Runs the benchmark and prints the report.
 pub fn run(args: &BenchArgs) -> Result<()> {
+    if args.tune {
+        return tune(args);
+    }
     let runs = if args.no_single_thread { 2.0 } else { 3.0 };
     let sweep = runs * args.size as f64 * args.periods as f64 * 200.0;
     let side = args.map_side as f64;
@@ -114,6 +124,28 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     );
     if let Some(map) = map {
         println!("{map}");
+    }
+    Ok(())
+}
+
+/// `bench --tune`: the tuning candidates on the benchmark sweep, the budget checked first.
+fn tune(args: &BenchArgs) -> Result<()> {
+    let ctx = Context::open(args.adapter.as_deref())?;
+    let size = BenchSize {
+        columns: args.size,
+        periods: args.periods,
+    };
+    size.sweep()?;
+    let runs = tune::candidates(&ctx).len() as f64;
+    let cost = crate::budget::Cost {
+        instance_steps: runs * args.size as f64 * args.periods as f64 * 200.0,
+        ..Default::default()
+    };
+    args.budget.budget()?.check("the tuning runs", &cost)?;
+    let report = tune::run_tune(&ctx, args.precision, size)?;
+    match args.json {
+        true => println!("{:#}", report.json()),
+        false => println!("{report}"),
     }
     Ok(())
 }
