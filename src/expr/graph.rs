@@ -520,71 +520,6 @@ impl Graph {
         Ok(id)
     }
 
-    /// Replaces input slots by other nodes: `map(k)` gives the node for slot k (or `None`
-    /// to keep it). Used to inline one expression into another.
-    pub fn substitute(&mut self, id: Id, map: &dyn Fn(u32) -> Option<Id>) -> Id {
-        let mut memo = HashMap::new();
-        self.subst(id, map, &mut memo)
-    }
-
-    fn subst(&mut self, id: Id, map: &dyn Fn(u32) -> Option<Id>, memo: &mut HashMap<Id, Id>) -> Id {
-        if let Some(&r) = memo.get(&id) {
-            return r;
-        }
-        let n = self.node(id);
-        let mut s = |g: &mut Graph, a: Id| g.subst(a, map, memo);
-        let r = match n {
-            Node::Const(_) => id,
-            Node::Input(k) => map(k).unwrap_or(id),
-            Node::Neg(a) => {
-                let a = s(self, a);
-                self.neg(a)
-            }
-            Node::Unary(f, a) => {
-                let a = s(self, a);
-                self.unary(f, a)
-            }
-            Node::Not(a) => {
-                let a = s(self, a);
-                self.not(a)
-            }
-            Node::Select(c, a, b) => {
-                let (c, a, b) = (s(self, c), s(self, a), s(self, b));
-                self.select(c, a, b)
-            }
-            Node::Add(a, b)
-            | Node::Sub(a, b)
-            | Node::Mul(a, b)
-            | Node::Div(a, b)
-            | Node::Pow(a, b)
-            | Node::Min(a, b)
-            | Node::Max(a, b)
-            | Node::Cmp(_, a, b)
-            | Node::And(a, b)
-            | Node::Or(a, b) => {
-                let (a, b) = (s(self, a), s(self, b));
-                self.rebuild2(n, a, b)
-            }
-        };
-        memo.insert(id, r);
-        r
-    }
-
-    fn rebuild2(&mut self, n: Node, a: Id, b: Id) -> Id {
-        match n {
-            Node::Add(..) => self.add(a, b),
-            Node::Sub(..) => self.sub(a, b),
-            Node::Mul(..) => self.mul(a, b),
-            Node::Div(..) => self.div(a, b),
-            Node::Pow(..) => self.pow(a, b),
-            Node::Min(..) => self.min(a, b),
-            Node::Max(..) => self.max(a, b),
-            Node::Cmp(op, ..) => self.cmp(op, a, b),
-            Node::And(..) => self.and(a, b),
-            _ => self.or(a, b),
-        }
-    }
-
     /// The partial derivative of `id` with respect to input slot `k`, exact and symbolic:
     /// piecewise through `if`, `min`, `max` and `abs` (the branch that the value takes; at
     /// a tie `min`/`max` take the second argument's, `abs` at 0 that of `+x`). Memoised.
@@ -691,22 +626,6 @@ impl Graph {
         };
         self.derivatives.insert((id, k), d);
         d
-    }
-
-    /// Whether `id` reads any input slot for which `varying(slot)` holds.
-    pub fn depends_on(&self, id: Id, varying: &dyn Fn(u32) -> bool) -> bool {
-        let mut seen = vec![false; self.nodes.len()];
-        let mut stack = vec![id];
-        while let Some(n) = stack.pop() {
-            if std::mem::replace(&mut seen[n as usize], true) {
-                continue;
-            }
-            match self.node(n) {
-                Node::Input(k) if varying(k) => return true,
-                node => stack.extend(node.args()),
-            }
-        }
-        false
     }
 
     /// Evaluates `id` directly (recursion over the graph, no tape) with inputs `x`.
