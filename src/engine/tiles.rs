@@ -10,7 +10,8 @@ use super::Engine;
 use crate::error::Result;
 use crate::model::Params;
 
-/// Working memory of one tile: GPU buffers, or the CPU's parameter sets and results.
+/// Working memory of one chunk of a sweep: a map's tile ([`tile_cells`]), a diagram's
+/// columns on the GPU (their buffers).
 pub const TILE_BYTES: u64 = 256 << 20;
 
 /// Most cells of one tile of a map of `total` cells of `job` on `engine` (at least 1).
