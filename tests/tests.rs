@@ -2,6 +2,7 @@
 
 mod amplitude_frequency;
 mod backend;
+mod bench_tune;
 mod bifurcation;
 mod chaos_map;
 mod cli;
@@ -34,5 +35,6 @@ mod scene_models;
 mod scenes;
 mod shaders;
 mod stability;
+mod structure;
 mod sweep;
 mod user_model;

@@ -3,9 +3,9 @@
 
 use super::RenderArgs;
 use crate::budget::{bytes, scene_cost};
+use crate::engine::compute_model_cells;
 use crate::engine::Engine;
 use crate::error::Result;
-use crate::plots::chaos_map::cells::compute_model_cells;
 use crate::plots::RunContext;
 use crate::scene::Plot;
 use crate::scene::Scene;
@@ -143,7 +143,7 @@ fn calibrate(scene: &Scene, ctx: &RunContext) -> Result<Option<(Engine, Fit)>> {
                     spec.cells_in(&scene.model, &scene.values, n..n + 1)
                 })
                 .collect();
-            let job = crate::plots::chaos_map::MapJob::new(scene, spec);
+            let job = crate::engine::MapJob::new(scene, spec);
             let run = move |e: &Engine, p: u32| {
                 let mut j = job.clone();
                 j.spec.strobe.transient_periods = 0;

@@ -7,10 +7,10 @@ use super::{
     cells, key, resume_dir, shard_dir, Part, DEFAULT_CHUNK_STEPS, PILOT_COLUMNS, TILE_BYTES,
 };
 use crate::analysis::orbit::Strobe;
-use crate::engine::{Backend, Engine, Ran};
+use crate::engine::{
+    compute_model_cells, tile_cells, Backend, CellRun, Engine, ModelJob, Ran, RunContext,
+};
 use crate::error::{Error, Result};
-use crate::plots::chaos_map::cells::{compute_model_cells, CellRun, ModelJob};
-use crate::plots::RunContext;
 use crate::scene::Plot;
 use crate::scene::{resolved_toml, Scene};
 use crate::sweep::{auto_range, Axis, OrbitMeasure, Progress, Status, Sweep, X0};
@@ -498,10 +498,10 @@ pub fn run_part(scene: &Scene, ctx: &RunContext, part: Part, out: &Path) -> Resu
             (header, orbit::encode(&r))
         }
         Plot::ChaosMap(spec) => {
-            let job = crate::plots::chaos_map::MapJob::new(scene, spec);
+            let job = crate::engine::MapJob::new(scene, spec);
             let total = spec.x.steps as u64 * spec.y.steps as u64;
             let range = part.range(total);
-            let tile = crate::plots::chaos_map::tile_cells(&engine, &job.job(), total)?;
+            let tile = tile_cells(&engine, &job.job(), total)?;
             let run = run_cells(
                 &engine,
                 range.end - range.start,

@@ -3,62 +3,17 @@
 //! with a `measure` field, because both measures come out of the same tangent run per cell:
 //! the CSV and `.npy` files always hold both, only the figure differs.
 
-pub mod cells;
-mod tiles;
-
-pub use tiles::{tile_cells, tiles_line};
-
 use super::{Rendered, RunContext};
-use crate::analysis::lyapunov::{Class, LyapunovSpec};
+use crate::analysis::lyapunov::Class;
+use crate::engine::{tile_cells, tiles_line};
+use crate::engine::{CellResult, CellRun, MapJob};
 use crate::error::Result;
-use crate::model::Model;
 use crate::output::{npy_bytes_f64, Dataset, Table};
 use crate::render::{Axis, Colormap, Figure, Layer, Panel, Raster, Rgb, Scale};
 use crate::scene::plot::axis::AxisSpec;
 use crate::scene::plot::chaos_map::{Measure, Spec};
 use crate::scene::Scene;
 use crate::shard;
-use cells::{CellResult, CellRun, ModelJob};
-use std::sync::Arc;
-
-/// What every cell of a map computes, owned (the borrowed form is [`MapJob::job`]).
-#[derive(Debug, Clone)]
-pub struct MapJob {
-    /// The scene's model.
-    pub model: Arc<Model>,
-    /// The initial states, `model.n_states()` values each.
-    pub x0: Vec<f64>,
-    /// Model time between two samples of an autonomous model (0 for a forced one).
-    pub sample_interval: f64,
-    /// Step, transient, averaging window, period search and dead band.
-    pub spec: LyapunovSpec,
-    /// Tolerance for two periodic attractors to count as one.
-    pub attractor_tol: f64,
-}
-
-impl MapJob {
-    /// What every cell of the map `spec` of `scene` computes.
-    pub fn new(scene: &Scene, spec: &Spec) -> MapJob {
-        MapJob {
-            model: scene.model.clone(),
-            x0: spec.x0.states(scene.model.n_states()).concat(),
-            sample_interval: spec.sample_interval.unwrap_or(0.0),
-            spec: spec.lyapunov_spec(),
-            attractor_tol: spec.attractor_tol,
-        }
-    }
-
-    /// The job as the cell backends take it.
-    pub fn job(&self) -> ModelJob<'_> {
-        ModelJob {
-            model: &self.model,
-            x0: &self.x0,
-            sample_interval: self.sample_interval,
-            spec: &self.spec,
-            attractor_tol: self.attractor_tol,
-        }
-    }
-}
 
 /// Status codes of the CSV `status` column.
 fn status_code(c: Class) -> f64 {

@@ -6,9 +6,12 @@
 //! tiling changes no result.
 
 use super::cells::{CellResult, Instance, ModelJob};
-use crate::engine::Engine;
+use super::Engine;
 use crate::error::Result;
-use crate::shard::TILE_BYTES;
+
+/// Working memory of one chunk of a sweep: a map's tile ([`tile_cells`]), a diagram's
+/// columns on the GPU (their buffers).
+pub const TILE_BYTES: u64 = 256 << 20;
 
 /// Most cells of one tile of a map of `total` cells of `job` on `engine` (at least 1).
 ///

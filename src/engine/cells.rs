@@ -5,15 +5,17 @@
 //! per (cell, initial state) and [`merge`] turns them into [`CellResult`]s. [`compute_cells`]
 //! is the same for a maglev scene's parameter sets.
 
+use super::{Engine, Precision, RunContext};
 use crate::analysis::lyapunov::{largest_lyapunov_samples, Class, Lyapunov, LyapunovSpec};
-use crate::engine::{Engine, Precision};
 use crate::error::{Error, Result};
 use crate::gpu::{run_model_lyapunov, ModelCells};
 use crate::model::{Model, Params, State, Variant};
-use crate::plots::RunContext;
+use crate::scene::plot::chaos_map::Spec;
+use crate::scene::Scene;
 use crate::sweep::Progress;
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
+use std::sync::Arc;
 
 /// What every cell of a maglev map computes; the same for every backend.
 #[derive(Debug, Clone, PartialEq)]
@@ -337,6 +339,45 @@ pub fn same_attractor(a: &Instance, b: &Instance, tol: f64) -> bool {
         }
         (false, false) => (0..a.lo.len()).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k]),
         _ => false,
+    }
+}
+
+/// What every cell of a map computes, owned (the borrowed form is [`MapJob::job`]).
+#[derive(Debug, Clone)]
+pub struct MapJob {
+    /// The scene's model.
+    pub model: Arc<Model>,
+    /// The initial states, `model.n_states()` values each.
+    pub x0: Vec<f64>,
+    /// Model time between two samples of an autonomous model (0 for a forced one).
+    pub sample_interval: f64,
+    /// Step, transient, averaging window, period search and dead band.
+    pub spec: LyapunovSpec,
+    /// Tolerance for two periodic attractors to count as one.
+    pub attractor_tol: f64,
+}
+
+impl MapJob {
+    /// What every cell of the map `spec` of `scene` computes.
+    pub fn new(scene: &Scene, spec: &Spec) -> MapJob {
+        MapJob {
+            model: scene.model.clone(),
+            x0: spec.x0.states(scene.model.n_states()).concat(),
+            sample_interval: spec.sample_interval.unwrap_or(0.0),
+            spec: spec.lyapunov_spec(),
+            attractor_tol: spec.attractor_tol,
+        }
+    }
+
+    /// The job as the cell backends take it.
+    pub fn job(&self) -> ModelJob<'_> {
+        ModelJob {
+            model: &self.model,
+            x0: &self.x0,
+            sample_interval: self.sample_interval,
+            spec: &self.spec,
+            attractor_tol: self.attractor_tol,
+        }
     }
 }
 
