@@ -81,20 +81,7 @@ impl Spec {
             0.0,
             1e6,
         )?;
-        if !self.x0.is_empty() && self.x0.len() != model.n_states() {
-            return Err(Error::invalid(
-                "plot.x0",
-                format!(
-                    "model {} has {} states, got {} values",
-                    model.name(),
-                    model.n_states(),
-                    self.x0.len()
-                ),
-            ));
-        }
-        for (i, v) in self.x0.iter().enumerate() {
-            check_range(&format!("plot.x0[{i}]"), *v, -1e3, 1e3)?;
-        }
+        super::check_initial_state(model, &self.x0, 1e3)?;
         let (x, y) = self.axes(model)?;
         if x.name == y.name {
             return Err(Error::invalid(

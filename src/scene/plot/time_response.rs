@@ -177,20 +177,7 @@ impl Spec {
             ));
         }
         let quantities = self.resolve(model)?;
-        if !self.x0.is_empty() && self.x0.len() != model.n_states() {
-            return Err(Error::invalid(
-                "plot.x0",
-                format!(
-                    "model {} has {} states, got {} values",
-                    model.name(),
-                    model.n_states(),
-                    self.x0.len()
-                ),
-            ));
-        }
-        for (i, v) in self.x0.iter().enumerate() {
-            check_range(&format!("plot.x0[{i}]"), *v, -1e6, 1e6)?;
-        }
+        super::check_initial_state(model, &self.x0, 1e6)?;
         if self.layout != Layout::PerQuantity
             && quantities.iter().any(|q| q.unit != quantities[0].unit)
         {
