@@ -5,6 +5,8 @@
 //! body specialised to the defaults' decided selections and, where it differs, the general
 //! body. At run time a lane group uses a kernel only when its own specialised body is that
 //! kernel's instruction for instruction, so the kernels compute exactly what the tape does.
+//! The same for the right-hand side with its Jacobian (tangent kernels, [`tangent_source`]:
+//! `$OUT_DIR/compiled_tangents.rs`, the kernels of `src/sweep/lanes/tangent/compiled.rs`).
 
 // The included compiler is used here only in part (no WGSL, no evaluation API).
 #![allow(dead_code, unused_imports)]
@@ -80,7 +82,7 @@ mod generic {
     }
 }
 
-use compile::{Slots, G_RHS};
+use compile::{Slots, G_RHS, G_RHS_JACOBIAN};
 use expr::{Instr, Op, Specialised};
 
 fn main() {
@@ -94,28 +96,31 @@ fn main() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
-    let mut kernels = Vec::new();
+    let (mut kernels, mut tangents) = (Vec::new(), Vec::new());
     for path in &files {
-        kernels.extend(model_kernels(path));
+        kernels.extend(model_kernels(path, G_RHS));
+        tangents.extend(model_kernels(path, G_RHS_JACOBIAN));
     }
-    let out = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"))
-        .join("compiled_models.rs");
-    std::fs::write(out, source(&kernels)).expect("OUT_DIR is writable");
+    let out = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).to_path_buf();
+    std::fs::write(out.join("compiled_models.rs"), source(&kernels)).expect("OUT_DIR is writable");
+    std::fs::write(out.join("compiled_tangents.rs"), tangent_source(&tangents))
+        .expect("OUT_DIR is writable");
 }
 
 /// One kernel: the model's name, whether it is the defaults' specialisation, the slots, the
-/// register count and the body.
+/// register count, the body and the tape's constant registers.
 struct Kernel {
     model: String,
     specialised: bool,
     slots: Slots,
     registers: u32,
     body: Specialised,
+    constants: Vec<(u32, f64)>,
 }
 
-/// The kernels of the model file at `path`: specialised at the defaults, and the general
-/// body if that differs.
-fn model_kernels(path: &Path) -> Vec<Kernel> {
+/// The kernels of tape group `group` of the model file at `path`: specialised at the
+/// defaults, and the general body if that differs.
+fn model_kernels(path: &Path, group: usize) -> Vec<Kernel> {
     let text = std::fs::read_to_string(path).expect("model file is readable");
     let name = path.file_stem().unwrap().to_string_lossy().to_string();
     let file = format!("<bundled>/{name}.toml");
@@ -131,10 +136,10 @@ fn model_kernels(path: &Path) -> Vec<Kernel> {
         regs[k] = p.default;
     }
     tape.run_prelude(&mut regs);
-    let spec = tape.specialise(G_RHS, &mut regs);
+    let spec = tape.specialise(group, &mut regs);
     let general = Specialised {
-        body: tape.groups[G_RHS].body.clone(),
-        outputs: tape.groups[G_RHS].outputs.clone(),
+        body: tape.groups[group].body.clone(),
+        outputs: tape.groups[group].outputs.clone(),
     };
     let kernel = |specialised, body| Kernel {
         model: name.clone(),
@@ -142,6 +147,7 @@ fn model_kernels(path: &Path) -> Vec<Kernel> {
         slots: m.slots,
         registers: tape.registers,
         body,
+        constants: tape.constants.clone(),
     };
     let mut out = vec![kernel(true, spec.clone())];
     if general != spec {
@@ -253,5 +259,126 @@ fn source(kernels: &[Kernel]) -> String {
         writeln!(s, "        {n} => v.visit::<K{n}>(),").unwrap();
     }
     s.push_str("        _ => unreachable!(\"no compiled kernel {k}\"),\n    }\n}\n");
+    s
+}
+
+/// Register `r` of tangent kernel `k` as Rust: a literal for a constant of the tape (the
+/// kernel checks at run time that the register file holds it, [`tangent_source`]), else as
+/// [`operand`] writes it.
+fn tangent_operand(k: &Kernel, computed: &[bool], r: u32) -> String {
+    match k.constants.iter().find(|&&(c, _)| c == r) {
+        Some(&(_, v)) if v.is_finite() => format!("V::splat({v:?}_f64)"),
+        Some(&(_, v)) => format!("V::splat(f64::from_bits({:#x}))", v.to_bits()),
+        None => operand(k, computed, r),
+    }
+}
+
+/// The tangent kernels (group `G_RHS_JACOBIAN`: the n derivatives, then the Jacobian
+/// row-major): each writes the derivatives of the state `y[..n]` and the tangent
+/// `J(x) y[n..]`, row i of J y summed over j in order from 0 as `analysis::tangent` does. The
+/// tape's constants are literals (LLVM folds `1 * y` away), listed with their bits so that
+/// `sweep::lanes::tangent::compiled::find` uses a kernel only where the register file holds
+/// them; a term whose Jacobian entry is the constant 0 is left out, which leaves every
+/// finite sum's bits unchanged (the sum starts at +0 and so is never -0, and adding +-0 to
+/// it changes nothing); a tangent that is not finite is lost at the next renormalisation
+/// either way.
+fn tangent_source(kernels: &[Kernel]) -> String {
+    let mut s = String::from(
+        "// Generated by build.rs from models/*.toml: do not edit.\n\n\
+         /// Every compiled tangent kernel: the body it transcribes, its outputs and the\n\
+         /// constants it reads as literals.\n\
+         pub const TANGENT_KERNELS: &[CompiledTangent] = &[\n",
+    );
+    let literal = |k: &Kernel, r: u32| k.constants.iter().find(|&&(c, _)| c == r).copied();
+    for k in kernels {
+        let body: Vec<String> = k.body.body.iter().map(instr_literal).collect();
+        let mut read: Vec<u32> = k.body.body.iter().flat_map(|i| [i.a, i.b, i.c]).collect();
+        read.extend(&k.body.outputs);
+        read.sort_unstable();
+        read.dedup();
+        let literals: Vec<String> = read
+            .iter()
+            .filter_map(|&r| literal(k, r))
+            .map(|(r, v)| format!("({r}, {:#x})", v.to_bits()))
+            .collect();
+        writeln!(
+            s,
+            "    CompiledTangent {{ model: {:?}, specialised: {}, registers: {}, states: {}, \
+             body: &[{}], outputs: &{:?}, literals: &[{}] }},",
+            k.model,
+            k.specialised,
+            k.registers,
+            k.slots.states,
+            body.join(", "),
+            k.body.outputs,
+            literals.join(", ")
+        )
+        .unwrap();
+    }
+    s.push_str("];\n\n");
+    for (m, k) in kernels.iter().enumerate() {
+        let n = k.slots.states as usize;
+        let mut computed = vec![false; k.registers as usize];
+        let what = match k.specialised {
+            true => "specialised to the selections decided at its defaults",
+            false => "in general",
+        };
+        writeln!(
+            s,
+            "/// `{}`'s right-hand side with its tangent, {what}.\npub struct T{m};\n\n\
+             impl TangentKernel for T{m} {{\n    #[inline(always)]\n    \
+             fn tangent<V: Value>(g: &[V], t: V, y: &[V], trig: [f64; 2], dy: &mut [V]) {{\n        \
+             let (g, y, dy) = (&g[..{}], &y[..{}], &mut dy[..{}]);",
+            k.model,
+            k.registers,
+            2 * n,
+            2 * n
+        )
+        .unwrap();
+        s.push_str("        let _ = (t, trig, g);\n");
+        for i in &k.body.body {
+            let a = tangent_operand(k, &computed, i.a);
+            let b = tangent_operand(k, &computed, i.b);
+            let c = tangent_operand(k, &computed, i.c);
+            writeln!(
+                s,
+                "        let r{} = {}.apply({a}, {b}, {c});",
+                i.dst,
+                op_path(i.op)
+            )
+            .unwrap();
+            computed[i.dst as usize] = true;
+        }
+        let out = &k.body.outputs;
+        for (j, &r) in out[..n].iter().enumerate() {
+            writeln!(s, "        dy[{j}] = {};", tangent_operand(k, &computed, r)).unwrap();
+        }
+        for i in 0..n {
+            s.push_str("        let acc = V::splat(0.0);\n");
+            for j in 0..n {
+                let r = out[n + i * n + j];
+                if literal(k, r).is_some_and(|(_, v)| v == 0.0) {
+                    continue;
+                }
+                let jij = tangent_operand(k, &computed, r);
+                writeln!(
+                    s,
+                    "        let acc = Op::Add.apply(acc, Op::Mul.apply({jij}, y[{}], acc), acc);",
+                    n + j
+                )
+                .unwrap();
+            }
+            writeln!(s, "        dy[{}] = acc;", n + i).unwrap();
+        }
+        s.push_str("    }\n}\n\n");
+    }
+    s.push_str(
+        "/// Runs `v` with tangent kernel number `k` of [`TANGENT_KERNELS`].\n\
+         pub fn visit<F: Visitor>(k: usize, v: F) -> F::Output {\n    match k {\n",
+    );
+    for m in 0..kernels.len() {
+        writeln!(s, "        {m} => v.visit::<T{m}>(),").unwrap();
+    }
+    s.push_str("        _ => unreachable!(\"no compiled tangent kernel {k}\"),\n    }\n}\n");
     s
 }

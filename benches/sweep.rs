@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use maglev_bif::bench::{BenchSize, MapBenchSize};
-use maglev_bif::engine::compute_cells;
+use maglev_bif::engine::compute_model_cells;
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::{Context, Tuning};
 use maglev_bif::plots::RunContext;
@@ -58,14 +58,14 @@ fn maps(c: &mut Criterion) {
         side: 16,
         periods: 50,
     };
-    let (cells, job) = size.map().expect("valid benchmark size");
+    let map = size.map().expect("valid benchmark size");
     let mut group = c.benchmark_group("lyapunov_map_16x16x(50+50)x100");
     group.sample_size(10);
-    group.throughput(Throughput::Elements(cells.len() as u64));
+    group.throughput(Throughput::Elements(map.n_cells() as u64));
     for engine in &engines() {
         group.bench_function(engine.describe(), |b| {
             b.iter(|| {
-                compute_cells(&cells, &job, engine, &RunContext::default())
+                compute_model_cells(&map.cells, &map.job(), engine, &RunContext::default())
                     .expect("benchmark map runs")
             })
         });

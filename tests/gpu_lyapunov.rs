@@ -1,6 +1,6 @@
 //! The GPU Lyapunov kernel (lavapipe in CI) against the equilibrium eigenvalues, MODEL.md
 //! §7.3-7.9 and the f64 CPU backend, directly (`gpu::run_lyapunov`) and through the chaos
-//! map's per-cell function (`compute_cells`).
+//! map's per-cell function (`compute_model_cells`).
 
 use crate::common::{
     assert_windows_match_oracle, exact_linear_exponent, gpu, params, two_trajectory_exponent,
@@ -9,7 +9,7 @@ use crate::common::{
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::stability::max_real_eigenvalue;
-use maglev_bif::engine::{compute_cells, CellJob, CellResult};
+use maglev_bif::engine::{compute_model_cells, CellResult, ModelJob};
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::{run_lyapunov, LyapunovRun, TangentInstance, Tuning};
 use maglev_bif::model::{Maglev, Params, State, Stop, Variant};
@@ -233,17 +233,18 @@ fn map_cells() -> Vec<Params> {
         .collect()
 }
 
-fn map_job() -> CellJob {
-    CellJob {
-        model: Variant::Linearized,
-        x0: vec![State::zeros()],
-        spec: spec(100, 200, 200),
+/// The map's cells from rest on the linearised model, each cell at `spec`.
+fn on(engine: &Engine, cells: &[Params], spec: &LyapunovSpec) -> Vec<CellResult> {
+    let model = Variant::Linearized.model();
+    let values: Vec<f64> = cells.iter().flat_map(|p| p.values_for(model)).collect();
+    let job = ModelJob {
+        model,
+        x0: &[0.0; 4],
+        sample_interval: 0.0,
+        spec,
         attractor_tol: 1e-3,
-    }
-}
-
-fn on(engine: &Engine, cells: &[Params], job: &CellJob) -> Vec<CellResult> {
-    compute_cells(cells, job, engine, &RunContext::default())
+    };
+    compute_model_cells(&values, &job, engine, &RunContext::default())
         .unwrap()
         .results
 }
@@ -266,8 +267,8 @@ fn gpu_engine(precision: Precision) -> Engine {
 #[test]
 fn map_agrees_with_the_cpu_in_sign_and_period() {
     let cells = map_cells();
-    let job = map_job();
-    let cpu = on(&Engine::Cpu, &cells, &job);
+    let sp = spec(100, 200, 200);
+    let cpu = on(&Engine::Cpu, &cells, &sp);
     let n = cells.len();
     let chaotic = cpu.iter().filter(|c| c.class == Class::Chaotic).count();
     let periodic = cpu.iter().filter(|c| c.period().is_some()).count();
@@ -275,10 +276,10 @@ fn map_agrees_with_the_cpu_in_sign_and_period() {
         chaotic * 10 >= n && periodic * 10 >= 4 * n,
         "{chaotic} chaotic, {periodic} periodic"
     );
-    let db = job.spec.dead_band;
+    let db = sp.dead_band;
     let sign = |x: f64| (x > db) as i32 - (x < -db) as i32;
     for precision in PRECISIONS {
-        let gpu = on(&gpu_engine(precision), &cells, &job);
+        let gpu = on(&gpu_engine(precision), &cells, &sp);
         let mut signs = 0;
         let (mut periods, mut non_chaotic) = (0, 0);
         for (g, c) in gpu.iter().zip(&cpu) {

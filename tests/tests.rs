@@ -21,6 +21,7 @@ mod histogram;
 mod hopf;
 mod integrate;
 mod lanes;
+mod lanes_tangent;
 mod lyapunov;
 mod model;
 mod model_def;

@@ -7,7 +7,7 @@
 
 use crate::analysis::orbit::{sample_period, trig_table, Strobe};
 use crate::analysis::period::detect_period;
-use crate::analysis::tangent::{self, Lost, Schedule};
+use crate::analysis::tangent::{self, Growth, Lost, Schedule};
 use crate::error::Error;
 use crate::model::{check_range, Evaluator, Model, Stop, STATUS_DIVERGED};
 use crate::Result;
@@ -210,7 +210,6 @@ pub(crate) fn prepare<'m>(
     spec: &LyapunovSpec,
 ) -> Result<(Evaluator<'m>, f64, Vec<[f64; 2]>)> {
     spec.validate()?;
-    model.check(values)?;
     if x0.len() != model.n_states() {
         return Err(Error::invalid(
             "initial state",
@@ -222,10 +221,22 @@ pub(crate) fn prepare<'m>(
             ),
         ));
     }
-    let ev = model.evaluator(values);
-    let period = sample_period(&ev, sample_interval)?;
+    let (ev, period) = checked_instance(model, values, sample_interval)?;
     let table = trig_table(spec.strobe.steps_per_period, model.is_forced());
     Ok((ev, period, table))
+}
+
+/// The evaluator and the sampling period of an instance of `model` at `values`, both
+/// checked (the errors of [`largest_lyapunov`] for them).
+pub(crate) fn checked_instance<'m>(
+    model: &'m Model,
+    values: &[f64],
+    sample_interval: f64,
+) -> Result<(Evaluator<'m>, f64)> {
+    model.check(values)?;
+    let ev = model.evaluator(values);
+    let period = sample_period(&ev, sample_interval)?;
+    Ok((ev, period))
 }
 
 /// The schedule of `spec`'s window (samples `period` model time apart) with
@@ -270,24 +281,45 @@ fn lyapunov_and_samples(
 ) -> Result<(Lyapunov, Vec<f64>)> {
     let (mut ev, period, table) = prepare(model, values, x0, sample_interval, spec)?;
     let plan = schedule(spec, period, &table, interval);
-    Ok(match tangent::run(&mut ev, x0, 1, &plan, true) {
+    let run = tangent::run(&mut ev, x0, 1, &plan, true);
+    Ok(outcome(
+        run,
+        spec,
+        period,
+        model.n_states(),
+        ev.time_scale(),
+    ))
+}
+
+/// The exponent, period and class of a tangent run with one tangent (`run`, with the
+/// window's samples of `n` states each, samples `period` model time apart; `time_scale`
+/// model time units per second), and the samples (empty for a stopped orbit): how
+/// [`largest_lyapunov_samples`] and the lanes of a CPU chaos map
+/// (`sweep::lanes::LaneGroup::run_tangent`) turn a run into a result.
+pub fn outcome(
+    run: std::result::Result<Growth, Lost>,
+    spec: &LyapunovSpec,
+    period: f64,
+    n: usize,
+    time_scale: f64,
+) -> (Lyapunov, Vec<f64>) {
+    match run {
         Err(lost) => {
             let (stop, t) = stop_of(lost);
             (Lyapunov::Stopped { stop, t }, vec![])
         }
         Ok(run) => {
             let lle = run.logs[0] / (spec.strobe.samples as f64 * period);
-            let n = model.n_states();
             let period = detect_period(&run.samples, n, spec.period_tol, spec.max_period);
             let result = LyapunovResult {
                 lle,
-                lle_per_s: lle * ev.time_scale(),
+                lle_per_s: lle * time_scale,
                 period,
                 class: Class::of(period, lle, spec.dead_band),
             };
             (Lyapunov::Bounded(result), run.samples)
         }
-    })
+    }
 }
 
 #[cfg(test)]

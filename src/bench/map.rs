@@ -1,14 +1,13 @@
-//! Throughput benchmark of chaos maps: the same Lyapunov map (`compute_cells`) on the GPU
-//! backend and on the CPU backend, in cells per second.
+//! Throughput benchmark of chaos maps: the same Lyapunov map (`compute_model_cells`) on the
+//! GPU backend and on the CPU backend, in cells per second.
 
 use super::Timing;
 use crate::analysis::lyapunov::LyapunovSpec;
 use crate::analysis::orbit::Strobe;
-use crate::engine::{compute_cells, CellJob};
-use crate::engine::{Engine, Precision};
+use crate::engine::{compute_model_cells, Engine, ModelJob, Precision};
 use crate::error::Result;
 use crate::gpu::{Context, Tuning};
-use crate::model::{check_range, Params, State, Variant};
+use crate::model::{check_range, Model, Variant};
 use crate::plots::RunContext;
 use std::fmt;
 use std::time::Instant;
@@ -36,28 +35,63 @@ impl Default for MapBenchSize {
     }
 }
 
+/// The cells of a map benchmark (parameter values, one set per cell) and what each computes.
+#[derive(Debug, Clone)]
+pub struct MapBench {
+    /// The model (the bundled linearised maglev model).
+    pub model: &'static Model,
+    /// `model.n_params()` values per cell.
+    pub cells: Vec<f64>,
+    /// The one initial state (rest).
+    pub x0: Vec<f64>,
+    /// Step, transient, averaging window, period search and dead band.
+    pub spec: LyapunovSpec,
+}
+
+impl MapBench {
+    /// Cells of the map.
+    pub fn n_cells(&self) -> usize {
+        self.cells.len() / self.model.n_params()
+    }
+
+    /// The job as the cell backends take it.
+    pub fn job(&self) -> ModelJob<'_> {
+        ModelJob {
+            model: self.model,
+            x0: &self.x0,
+            sample_interval: 0.0,
+            spec: &self.spec,
+            attractor_tol: 1e-3,
+        }
+    }
+}
+
 impl MapBenchSize {
-    /// The cells and the per-cell job of this size.
+    /// The cells and the per-cell job of this size: the model's defaults with kp and kd
+    /// on the grid.
     ///
     /// # Errors
     /// [`crate::Error::OutOfRange`] naming `--map-side` or `--map-periods`.
-    pub fn map(&self) -> Result<(Vec<Params>, CellJob)> {
+    pub fn map(&self) -> Result<MapBench> {
         check_range("--map-side", self.side as f64, 1.0, 2000.0)?;
         check_range("--map-periods", self.periods as f64, 2.0, 1e5)?;
+        let model = Variant::Linearized.model();
+        let (kp, kd) = (model.param_index("kp")?, model.param_index("kd")?);
         let n = self.side;
         let at = |lo: f64, hi: f64, i: u32| lo + (hi - lo) * i as f64 / (n.max(2) - 1) as f64;
-        let mut cells = Vec::with_capacity((n * n) as usize);
+        let mut cells = Vec::with_capacity((n * n) as usize * model.n_params());
         for j in 0..n {
             for i in 0..n {
-                let mut p = Params::default();
-                p.set("kp", at(4000.0, 13000.0, i), "kp")?;
-                p.set("kd", at(-2.0, 2.0, j), "kd")?;
-                cells.push(p);
+                let mut v = model.defaults();
+                v[kp] = at(4000.0, 13000.0, i);
+                v[kd] = at(-2.0, 2.0, j);
+                cells.extend(v);
             }
         }
-        let job = CellJob {
-            model: Variant::Linearized,
-            x0: vec![State::zeros()],
+        Ok(MapBench {
+            model,
+            cells,
+            x0: vec![0.0; model.n_states()],
             spec: LyapunovSpec {
                 strobe: Strobe {
                     steps_per_period: STEPS_PER_PERIOD,
@@ -68,9 +102,7 @@ impl MapBenchSize {
                 period_tol: 1e-5,
                 dead_band: 1e-3,
             },
-            attractor_tol: 1e-3,
-        };
-        Ok((cells, job))
+        })
     }
 }
 
@@ -98,9 +130,9 @@ impl MapBenchReport {
     }
 }
 
-fn time(engine: &Engine, cells: &[Params], job: &CellJob, steps: u64) -> Result<Timing> {
+fn time(engine: &Engine, cells: &[f64], job: &ModelJob, steps: u64) -> Result<Timing> {
     let t = Instant::now();
-    compute_cells(cells, job, engine, &RunContext::default())?;
+    compute_model_cells(cells, job, engine, &RunContext::default())?;
     Ok(Timing {
         seconds: t.elapsed().as_secs_f64().max(1e-9),
         steps,
@@ -117,19 +149,21 @@ pub fn run_map_bench(
     precision: Precision,
     size: MapBenchSize,
 ) -> Result<MapBenchReport> {
-    let (cells, job) = size.map()?;
-    let s = job.spec.strobe;
+    let map = size.map()?;
+    let (cells, job) = (&map.cells, map.job());
+    let s = map.spec.strobe;
     let steps =
-        cells.len() as u64 * (s.transient_periods + s.samples) as u64 * s.steps_per_period as u64;
+        map.n_cells() as u64 * (s.transient_periods + s.samples) as u64 * s.steps_per_period as u64;
     let gpu = Engine::Gpu {
         ctx: ctx.clone(),
         precision,
         tuning: Tuning::default(),
     };
     // Warm-up: compiles the pipelines outside the timed run.
-    compute_cells(&cells[..1], &job, &gpu, &RunContext::default())?;
-    let gpu_t = time(&gpu, &cells, &job, steps)?;
-    let cpu_t = time(&Engine::Cpu, &cells, &job, steps)?;
+    let one = &cells[..map.model.n_params()];
+    compute_model_cells(one, &job, &gpu, &RunContext::default())?;
+    let gpu_t = time(&gpu, cells, &job, steps)?;
+    let cpu_t = time(&Engine::Cpu, cells, &job, steps)?;
     Ok(MapBenchReport {
         size,
         adapter: ctx.describe(),

@@ -9,7 +9,7 @@ pub mod tune;
 
 pub use json::bench_json;
 pub use machine::{rk4_step_flops, tangent_step_flops, Machine};
-pub use map::{run_map_bench, MapBenchReport, MapBenchSize};
+pub use map::{run_map_bench, MapBench, MapBenchReport, MapBenchSize};
 
 use crate::analysis::orbit::{sample_period, trig_table, Strobe};
 use crate::engine::{Engine, Precision};

@@ -1,35 +1,24 @@
 //! Per-cell work of a chaos map of any model: the largest exponent, period and class from
 //! every initial state of every cell, merged into one result per cell.
-//! [`compute_model_cells`] is the one entry point; a backend (the CPU's
-//! `largest_lyapunov_samples` or the GPU's `run_model_lyapunov`) reports one [`Instance`]
-//! per (cell, initial state) and [`merge`] turns them into [`CellResult`]s. [`compute_cells`]
-//! is the same for a maglev scene's parameter sets.
+//! [`compute_model_cells`] is the one entry point; a backend (the CPU's lanes,
+//! `LaneGroup::run_tangent`, or the GPU's `run_model_lyapunov`) reports one [`Instance`]
+//! per (cell, initial state) and [`merge`] turns them into [`CellResult`]s.
 
 use super::{Engine, Precision, RunContext};
-use crate::analysis::lyapunov::{largest_lyapunov_samples, Class, Lyapunov, LyapunovSpec};
+use crate::analysis::lyapunov::{
+    checked_instance, outcome, schedule, Class, Lyapunov, LyapunovSpec,
+};
+use crate::analysis::orbit::trig_table;
 use crate::error::{Error, Result};
 use crate::gpu::{run_model_lyapunov, ModelCells};
-use crate::model::{Model, Params, State, Variant};
+use crate::model::Model;
 use crate::scene::plot::chaos_map::Spec;
 use crate::scene::Scene;
+use crate::sweep::lanes::{LaneGroup, LANES};
 use crate::sweep::Progress;
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
 use std::sync::Arc;
-
-/// What every cell of a maglev map computes; the same for every backend.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CellJob {
-    /// Magnet model.
-    pub model: Variant,
-    /// Initial states (normalised), each started at tau = 0.
-    pub x0: Vec<State>,
-    /// Step, transient, averaging window, period search and dead band.
-    pub spec: LyapunovSpec,
-    /// Two periodic attractors of equal period are the same when the bounding boxes of their
-    /// stroboscopic samples agree to `attractor_tol` times the attractor size.
-    pub attractor_tol: f64,
-}
 
 /// What every cell of a map of any model computes; the same for every backend.
 #[derive(Debug, Clone, Copy)]
@@ -99,34 +88,10 @@ pub struct CellRun {
     pub precision_used: &'static str,
 }
 
-/// [`compute_model_cells`] for a maglev map: `cells[i]` is the full parameter set of cell
-/// i, `job.model` the magnet model's file (`Variant::model`).
-///
-/// # Errors
-/// As [`compute_model_cells`].
-pub fn compute_cells(
-    cells: &[Params],
-    job: &CellJob,
-    engine: &Engine,
-    ctx: &RunContext,
-) -> Result<CellRun> {
-    let model = job.model.model();
-    let values: Vec<f64> = cells.iter().flat_map(|p| p.values_for(model)).collect();
-    let x0: Vec<f64> = job.x0.iter().flat_map(|s| s.iter().copied()).collect();
-    let job = ModelJob {
-        model,
-        x0: &x0,
-        sample_interval: 0.0,
-        spec: &job.spec,
-        attractor_tol: job.attractor_tol,
-    };
-    compute_model_cells(&values, &job, engine, ctx)
-}
-
 /// Computes every cell on `engine`: `cells` holds `job.model.n_params()` values per cell.
 ///
-/// The CPU path is f64, rayon over cells, with a progress bar when `ctx.progress` and
-/// `ctx.cancel` checked before every cell. The GPU path runs every instance in the engine's
+/// The CPU path is f64 on SIMD lanes, rayon over groups of [`LANES`] instances, with a
+/// progress bar when `ctx.progress` and `ctx.cancel` checked before every group. The GPU path runs every instance in the engine's
 /// precision (`gpu::run_model_lyapunov`), with a progress bar over instance-steps and
 /// `ctx.cancel` checked between dispatches.
 ///
@@ -177,7 +142,7 @@ pub fn compute_model_cells(
                 .map(|(v, inst)| {
                     let instances: Vec<Instance> = inst
                         .iter()
-                        .map(|i| instance_of(&i.lyapunov, i.lo.clone(), i.hi.clone()))
+                        .map(|i| instance_in(&i.lyapunov, i.lo.clone(), i.hi.clone()))
                         .collect();
                     merge(&instances, time_scale(job.model, v), job.attractor_tol)
                 })
@@ -217,51 +182,79 @@ fn in_plot(e: Error) -> Error {
     }
 }
 
-/// The CPU backend: every instance by [`largest_lyapunov_samples`], cells in parallel.
+/// The CPU backend: every (cell, initial state) instance on the lanes path, [`LANES`] at a
+/// time ([`LaneGroup::run_tangent`]: each lane equals `largest_lyapunov_samples` on its
+/// instance bit for bit), rayon over the lane groups, merged per cell.
 fn cpu_cells(cells: &[f64], job: &ModelJob, ctx: &RunContext) -> Result<Vec<CellResult>> {
     job.spec.validate()?;
+    let model = job.model;
     let s = job.spec.strobe;
-    let (ns, np) = (job.model.n_states(), job.model.n_params());
+    let (ns, np) = (model.n_states(), model.n_params());
     let ics = job.x0.len() / ns;
-    // The state and one tangent vector per initial state, as `budget::scene_cost` counts.
-    let per_cell = 2
-        * ics as u64
-        * s.steps_per_period as u64
-        * (s.transient_periods as u64 + s.samples as u64);
+    let n_cells = cells.len() / np.max(1);
+    let cell = |c: usize| &cells[c * np..(c + 1) * np];
+    // Each cell checked (the errors of `largest_lyapunov`), with its period and time scale.
+    let points = (0..n_cells)
+        .map(|c| {
+            let (ev, period) = checked_instance(model, cell(c), job.sample_interval)?;
+            Ok((period, ev.time_scale()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let table = trig_table(s.steps_per_period, model.is_forced());
+    // The state and one tangent vector per instance, as `budget::scene_cost` counts.
+    let per_instance =
+        2 * s.steps_per_period as u64 * (s.transient_periods as u64 + s.samples as u64);
     let progress = Progress {
         visible: ctx.progress,
         cancel: None,
     };
-    let n_cells = cells.len() / np.max(1);
-    let bar = progress.bar(n_cells as u64 * per_cell, "cpu chaos map");
-    let results = cells
-        .par_chunks(np.max(1))
-        .map(|v| {
+    let total = n_cells * ics;
+    let bar = progress.bar(total as u64 * per_instance, "cpu chaos map");
+    let plan = |c: usize| schedule(job.spec, points[c].0, &table, 1);
+    let groups = (0..total.div_ceil(LANES))
+        .into_par_iter()
+        .map(|k| {
             if ctx.cancel.load(Ordering::SeqCst) {
                 return Err(Error::Interrupted);
             }
-            let instances = job
-                .x0
-                .chunks(ns)
-                .map(|x0| cpu_instance(job, v, x0))
-                .collect::<Result<Vec<_>>>()?;
-            bar.inc(per_cell);
-            Ok(merge(
-                &instances,
-                time_scale(job.model, v),
-                job.attractor_tol,
-            ))
+            let first = k * LANES;
+            let at = |l: usize| (first + l).min(total - 1);
+            let mut group = LaneGroup::<LANES>::new(
+                model,
+                std::array::from_fn(|l| cell(at(l) / ics)),
+                std::array::from_fn(|l| plan(at(l) / ics).h),
+                std::array::from_fn(|l| &job.x0[at(l) % ics * ns..][..ns]),
+            );
+            for l in total - first..LANES {
+                group.freeze(l);
+            }
+            let p = plan(0);
+            let runs = group.run_tangent(&table, (p.transient, p.samples), p.renorm, true);
+            let instances: Vec<Instance> = runs
+                .into_iter()
+                .enumerate()
+                .filter_map(|(l, run)| {
+                    let (period, time_scale) = points[at(l) / ics];
+                    let (run, samples) = outcome(run?, job.spec, period, ns, time_scale);
+                    Some(instance_of(&run, &samples, ns))
+                })
+                .collect();
+            bar.inc(instances.len() as u64 * per_instance);
+            Ok(instances)
         })
         .collect::<Result<Vec<_>>>();
     bar.finish_and_clear();
-    results
+    let instances: Vec<Instance> = groups?.into_iter().flatten().collect();
+    Ok(instances
+        .chunks(ics)
+        .enumerate()
+        .map(|(c, inst)| merge(inst, points[c].1, job.attractor_tol))
+        .collect())
 }
 
-/// One instance on the CPU: exponent, class and the box of its window's samples.
-fn cpu_instance(job: &ModelJob, values: &[f64], x0: &[f64]) -> Result<Instance> {
-    let (model, ns) = (job.model, job.model.n_states());
-    let (run, samples) =
-        largest_lyapunov_samples(model, values, x0, job.sample_interval, job.spec)?;
+/// An instance from its outcome and its window's samples (`ns` states each): the box of
+/// the samples.
+fn instance_of(run: &Lyapunov, samples: &[f64], ns: usize) -> Instance {
     let (mut lo, mut hi) = (vec![f64::INFINITY; ns], vec![f64::NEG_INFINITY; ns]);
     for s in samples.chunks(ns) {
         for (k, &x) in s.iter().enumerate() {
@@ -269,11 +262,11 @@ fn cpu_instance(job: &ModelJob, values: &[f64], x0: &[f64]) -> Result<Instance> 
             hi[k] = hi[k].max(x);
         }
     }
-    Ok(instance_of(&run, lo, hi))
+    instance_in(run, lo, hi)
 }
 
 /// An instance from its outcome and the box [lo, hi] of its window's samples.
-fn instance_of(run: &Lyapunov, lo: Vec<f64>, hi: Vec<f64>) -> Instance {
+fn instance_in(run: &Lyapunov, lo: Vec<f64>, hi: Vec<f64>) -> Instance {
     match *run {
         Lyapunov::Bounded(r) => Instance {
             lle: r.lle,

@@ -1,13 +1,11 @@
 //! Where sweeps run: the opened backend ([`Engine`]), the `auto` rule, the run options
-//! ([`RunContext`]) and the chaos-map cells on either backend ([`compute_cells`]).
+//! ([`RunContext`]) and the chaos-map cells on either backend ([`compute_model_cells`]).
 
 mod cells;
 mod tiles;
 
 pub use crate::backend::{Backend, Precision};
-pub use cells::{
-    compute_cells, compute_model_cells, CellJob, CellResult, CellRun, Instance, MapJob, ModelJob,
-};
+pub use cells::{compute_model_cells, CellResult, CellRun, Instance, MapJob, ModelJob};
 pub use tiles::{tile_cells, tiles_line, TILE_BYTES};
 
 /// Instance-steps per second of `bench` (its default sweep) on the 2-core development

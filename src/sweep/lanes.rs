@@ -10,6 +10,7 @@
 //! contraction).
 
 pub mod compiled;
+pub mod tangent;
 
 use crate::analysis::orbit::{step_trig, ModelOrbit, STAGE_TRIG};
 use crate::expr::{Specialised, Value};
