@@ -61,10 +61,8 @@ struct Column {
     q: ModelInstance,
 }
 
-// Invocations per workgroup (WORKGROUP in src/gpu/kernel.rs).
-const WORKGROUP: u32 = 64u;
-
-// Index of this invocation within the batch; dispatches above 65 535 workgroups fold into y.
+// Index of this invocation within the batch (WORKGROUP, invocations per workgroup, comes
+// from the generated prelude); dispatches above 65 535 workgroups fold into y.
 fn batch_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wid.y * nwg.x + wid.x) * WORKGROUP + lid;
 }

@@ -282,7 +282,7 @@ fn remember_lane(l: Lane, slot: u32) {
 
 // Advances LANES (1, 2 or 4) consecutive instances per invocation side by side, as the orbit
 // kernel does (independent dependency chains for a latency-bound CPU adapter; GPUs use one).
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn advance(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,

@@ -159,7 +159,7 @@ fn store_lane(l: Lane) {
 // overlaps (GPUs hide latency with threads and use one lane). The inner loop holds the RK4
 // steps of one period segment and nothing else; sampling happens between segments (this
 // structure was ~2x faster on lavapipe than sampling inside the step loop).
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn advance(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
@@ -235,7 +235,7 @@ fn advance(
 }
 
 // Bins the pilot samples of every instance still running once the y range is known.
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn bin_pilot(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,

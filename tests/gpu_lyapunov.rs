@@ -342,10 +342,17 @@ fn batches_chunks_and_lanes_do_not_change_results() {
             steps_per_dispatch: Some(97),
             lanes: Some(1),
             workgroups_per_dim: Some(1),
+            workgroup: Some(32),
         },
         Tuning {
             steps_per_dispatch: Some(1000),
             lanes: Some(2),
+            ..Tuning::default()
+        },
+        // Workgroups larger than a batch (64 instances in one 256-invocation group).
+        Tuning {
+            batch: Some(64),
+            workgroup: Some(256),
             ..Tuning::default()
         },
     ] {

@@ -257,9 +257,9 @@ fn histogram_total_is_all_samples_minus_those_of_stopped_instances() {
 }
 
 /// Oracle: the same run split differently. Batches of 64 instances, odd dispatch lengths
-/// (97 steps, not aligned to periods), 1 or 2 lanes per invocation and workgroups folded
-/// into a second dispatch dimension must reproduce the default run bit for bit, including
-/// divergence, the automatic range and the pilot binning.
+/// (97 steps, not aligned to periods), 1 or 2 lanes per invocation, workgroups of 32 to 256
+/// invocations and workgroups folded into a second dispatch dimension must reproduce the
+/// default run bit for bit, including divergence, the automatic range and the pilot binning.
 #[test]
 fn one_batch_equals_many_batches_chunks_and_lanes() {
     let s = boundary_sweep(75);
@@ -289,6 +289,23 @@ fn one_batch_equals_many_batches_chunks_and_lanes() {
         Tuning {
             lanes: Some(1),
             workgroups_per_dim: Some(2),
+            ..Tuning::default()
+        },
+        // 300 instances in 10 workgroups of 32, dispatched as 4 x 3.
+        Tuning {
+            lanes: Some(1),
+            workgroup: Some(32),
+            workgroups_per_dim: Some(4),
+            ..Tuning::default()
+        },
+        // Batches of 64 in workgroups of 256: most invocations past the batch end.
+        Tuning {
+            batch: Some(64),
+            workgroup: Some(256),
+            ..Tuning::default()
+        },
+        Tuning {
+            workgroup: Some(128),
             ..Tuning::default()
         },
     ] {

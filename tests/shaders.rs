@@ -4,6 +4,7 @@
 use maglev_bif::engine::Precision;
 use maglev_bif::gpu::layout::{self, Header, LyapHeader, TangentTrack, Track};
 use maglev_bif::gpu::shader::{all_sources, lyapunov_source, orbit_source};
+use maglev_bif::gpu::Shape;
 use maglev_bif::model::{self, Model, Variant, BUNDLED};
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 
@@ -12,6 +13,14 @@ fn bundled() -> Vec<Model> {
         .iter()
         .map(|(n, _)| model::bundled(n).unwrap())
         .collect()
+}
+
+/// `lanes` instances per invocation in workgroups of 64.
+fn shape(lanes: u32) -> Shape {
+    Shape {
+        lanes,
+        workgroup: 64,
+    }
 }
 
 fn parse(src: &str) -> naga::Module {
@@ -67,8 +76,8 @@ fn float_widths(module: &naga::Module) -> Vec<u8> {
 fn each_precision_uses_only_its_own_float_type() {
     for model in bundled() {
         for source in [orbit_source, lyapunov_source] {
-            let w32 = float_widths(&parse(&source(Precision::F32, &model, 4).unwrap()));
-            let w64 = float_widths(&parse(&source(Precision::F64, &model, 4).unwrap()));
+            let w32 = float_widths(&parse(&source(Precision::F32, &model, shape(4)).unwrap()));
+            let w64 = float_widths(&parse(&source(Precision::F64, &model, shape(4)).unwrap()));
             assert!(
                 !w32.is_empty() && w32.iter().all(|&w| w == 4),
                 "f32 build: {w32:?}"
@@ -122,7 +131,7 @@ fn f64_builds_call_no_transcendental() {
     for model in bundled() {
         for lanes in [1, 4] {
             for source in [orbit_source, lyapunov_source] {
-                let m = parse(&source(Precision::F64, &model, lanes).unwrap());
+                let m = parse(&source(Precision::F64, &model, shape(lanes)).unwrap());
                 assert_eq!(
                     transcendentals(&m),
                     vec![],
@@ -156,7 +165,8 @@ fn struct_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>)
 /// Oracle: naga's layout of the WGSL structs against `#[repr(C)]` Rust (size, order, offsets).
 #[test]
 fn header_and_track_layouts_match_rust() {
-    let module = parse(&orbit_source(Precision::F32, Variant::Linearized.model(), 1).unwrap());
+    let module =
+        parse(&orbit_source(Precision::F32, Variant::Linearized.model(), shape(1)).unwrap());
     let (span, members) = struct_layout(&module, "Header");
     assert_eq!(span as usize, std::mem::size_of::<Header>());
     let rust: Vec<(&str, usize)> = vec![
@@ -209,7 +219,7 @@ fn header_and_track_layouts_match_rust() {
 #[test]
 fn lyapunov_records_match_rust() {
     let full = Variant::Full.model();
-    let module = parse(&lyapunov_source(Precision::F64, full, 4).unwrap());
+    let module = parse(&lyapunov_source(Precision::F64, full, shape(4)).unwrap());
     let names = |members: Vec<(String, u32)>| -> Vec<(String, usize)> {
         members.into_iter().map(|(n, o)| (n, o as usize)).collect()
     };
@@ -279,7 +289,7 @@ fn constant(module: &naga::Module, name: &str) -> naga::Literal {
 #[test]
 fn shared_constants_match_rust() {
     for m in bundled() {
-        let module = parse(&orbit_source(Precision::F64, &m, 2).unwrap());
+        let module = parse(&orbit_source(Precision::F64, &m, shape(2)).unwrap());
         let u = |name: &str| match constant(&module, name) {
             naga::Literal::U32(v) => v as usize,
             l => panic!("{name}: {l:?}"),

@@ -5,8 +5,7 @@
 use super::{BenchSize, Timing};
 use crate::engine::{Engine, Precision};
 use crate::error::{Error, Result};
-use crate::gpu::shader::LANES;
-use crate::gpu::{Context, Tuning, MAX_STEPS_PER_DISPATCH};
+use crate::gpu::{Context, Shape, Tuning, LANES, MAX_STEPS_PER_DISPATCH, WORKGROUPS};
 use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep};
 use std::fmt;
 use std::time::Instant;
@@ -17,7 +16,8 @@ const STEPS_PER_DISPATCH: [u32; 2] = [1000, MAX_STEPS_PER_DISPATCH];
 
 /// The candidates on `ctx`: the adapter type's default first, then every lane count with
 /// the default and each of [`STEPS_PER_DISPATCH`] steps per dispatch, less the one that is
-/// the default again (workgroups stay the kernels' 64 invocations).
+/// the default again, then every other workgroup size of [`WORKGROUPS`] the adapter allows
+/// with the default lanes and dispatch length.
 pub fn candidates(ctx: &Context) -> Vec<Tuning> {
     let default = Tuning::default();
     let mut out = vec![default];
@@ -29,6 +29,14 @@ pub fn candidates(ctx: &Context) -> Vec<Tuning> {
             out.push(Tuning {
                 lanes: Some(lanes),
                 steps_per_dispatch: steps,
+                ..default
+            });
+        }
+    }
+    for workgroup in WORKGROUPS {
+        if workgroup != default.workgroup() && workgroup <= ctx.summary.max_invocations {
+            out.push(Tuning {
+                workgroup: Some(workgroup),
                 ..default
             });
         }
@@ -52,8 +60,8 @@ fn timed(engine: &Engine, sweep: &Sweep, measure: &OrbitMeasure) -> Result<(Timi
 pub struct TuneRow {
     /// The knobs as given (`None`: the adapter type's default).
     pub tuning: Tuning,
-    /// Lanes per invocation this adapter ran with.
-    pub lanes: u32,
+    /// The kernel shape this adapter ran with (lanes per invocation, workgroup size).
+    pub shape: Shape,
     /// Wall time and work of the benchmark sweep.
     pub timing: Timing,
 }
@@ -105,13 +113,13 @@ pub fn run_tune(ctx: &Context, precision: Precision, size: BenchSize) -> Result<
             Some(_) => {
                 return Err(Error::Gpu(format!(
                     "tuning {} changed the result of the benchmark sweep (it must not)",
-                    label(&tuning, tuning.lanes(ctx))
+                    label(&tuning, tuning.shape(ctx))
                 )))
             }
         }
         rows.push(TuneRow {
             tuning,
-            lanes: tuning.lanes(ctx),
+            shape: tuning.shape(ctx),
             timing,
         });
     }
@@ -128,14 +136,20 @@ pub fn run_tune(ctx: &Context, precision: Precision, size: BenchSize) -> Result<
     })
 }
 
-/// "lanes 4 (default), steps/dispatch 1000": the lanes run with (`lanes`), and "default"
-/// for knobs left to the adapter type.
-fn label(t: &Tuning, lanes: u32) -> String {
-    let default = if t.lanes.is_none() { " (default)" } else { "" };
+/// "lanes 4 (default), workgroup 64 (default), steps/dispatch 1000": the shape run with,
+/// and "default" for knobs left to the adapter type.
+fn label(t: &Tuning, shape: Shape) -> String {
+    let default = |set: bool| if set { "" } else { " (default)" };
     let steps = t
         .steps_per_dispatch
         .map_or("default".to_string(), |v| v.to_string());
-    format!("lanes {lanes}{default}, steps/dispatch {steps}")
+    format!(
+        "lanes {}{}, workgroup {}{}, steps/dispatch {steps}",
+        shape.lanes,
+        default(t.lanes.is_some()),
+        shape.workgroup,
+        default(t.workgroup.is_some())
+    )
 }
 
 impl TuneReport {
@@ -149,8 +163,10 @@ impl TuneReport {
             .map(|r| {
                 serde_json::json!({
                     "lanes": r.tuning.lanes,
+                    "workgroup": r.tuning.workgroup,
                     "steps_per_dispatch": r.tuning.steps_per_dispatch,
-                    "lanes_used": r.lanes,
+                    "lanes_used": r.shape.lanes,
+                    "workgroup_used": r.shape.workgroup,
                     "seconds": r.timing.seconds,
                     "instance_steps": r.timing.steps,
                     "instance_steps_per_s": r.timing.rate(),
@@ -192,15 +208,15 @@ impl fmt::Display for TuneReport {
         )?;
         writeln!(
             f,
-            "  {:<40} {:>18} {:>9}",
+            "  {:<62} {:>18} {:>9}",
             "candidate", "instance-steps/s", "seconds"
         )?;
         for (i, r) in self.rows.iter().enumerate() {
             let mark = if i == self.best { '*' } else { ' ' };
             writeln!(
                 f,
-                "{mark} {:<40} {:>18.3e} {:>9.3}",
-                label(&r.tuning, r.lanes),
+                "{mark} {:<62} {:>18.3e} {:>9.3}",
+                label(&r.tuning, r.shape),
                 r.timing.rate(),
                 r.timing.seconds
             )?;
@@ -210,7 +226,7 @@ impl fmt::Display for TuneReport {
             f,
             "best: {}: {:.3e} instance-steps/s, {:.2}x the default; every candidate gave the \
              default's result to the bit",
-            label(&best.tuning, best.lanes),
+            label(&best.tuning, best.shape),
             best.timing.rate(),
             best.timing.rate() / default.timing.rate()
         )

@@ -37,8 +37,8 @@ pub struct BenchArgs {
     #[arg(long)]
     pub no_map: bool,
     /// Instead of the benchmark cases, try the GPU kernel tuning candidates (lanes per
-    /// invocation 1, 2, 4; steps per dispatch default, 1000, the kernel's maximum) on the
-    /// benchmark sweep on the chosen adapter: a table of instance-steps/s per candidate and
+    /// invocation 1, 2, 4; steps per dispatch default, 1000, the kernel's maximum;
+    /// workgroups of 32, 128, 256 invocations besides the default 64) on the benchmark sweep on the chosen adapter: a table of instance-steps/s per candidate and
     /// the fastest (with --json, one JSON object). Every candidate must give the default's
     /// result to the bit, or the command fails.
     #[arg(long)]

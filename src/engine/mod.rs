@@ -72,6 +72,9 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 /// An opened backend that runs sweeps.
+// One engine per run, passed by reference: the GPU variant's 200 bytes cost nothing that
+// boxing would save.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Engine {
     /// The f64 CPU reference path.

@@ -12,8 +12,43 @@ use crate::sweep::Progress;
 use std::num::NonZeroU64;
 use std::sync::Arc;
 
-/// Invocations per workgroup (`@workgroup_size` of every kernel).
-pub(crate) const WORKGROUP: u32 = 64;
+/// Instances per invocation the kernels support.
+pub const LANES: [u32; 3] = [1, 2, 4];
+
+/// Invocations per workgroup the kernels support (`@workgroup_size`; the default is 64 on
+/// every adapter type).
+pub const WORKGROUPS: [u32; 4] = [32, 64, 128, 256];
+
+/// Batches are multiples of this many instances, so that their offsets into the
+/// per-instance buffers meet the binding alignment whatever the workgroup size.
+const BATCH_QUANTUM: u64 = 64;
+
+/// What a compiled kernel is built for: instances per invocation and invocations per
+/// workgroup (both fixed in the shader source).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shape {
+    /// Instances per invocation, one of [`LANES`].
+    pub lanes: u32,
+    /// Invocations per workgroup, one of [`WORKGROUPS`].
+    pub workgroup: u32,
+}
+
+impl Shape {
+    /// Every supported shape.
+    pub fn all() -> impl Iterator<Item = Shape> {
+        LANES.into_iter().flat_map(|lanes| {
+            WORKGROUPS
+                .into_iter()
+                .map(move |workgroup| Shape { lanes, workgroup })
+        })
+    }
+}
+
+impl std::fmt::Display for Shape {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "lanes {} workgroup {}", self.lanes, self.workgroup)
+    }
+}
 
 /// Knobs of a GPU run that do not change its results (tests prove it).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -27,6 +62,8 @@ pub struct Tuning {
     pub steps_per_dispatch: Option<u32>,
     /// Instances per invocation, 1, 2 or 4 (default: 4 on CPU adapters, 1 on GPUs).
     pub lanes: Option<u32>,
+    /// Invocations per workgroup, 32, 64, 128 or 256 within the adapter's limit (default 64).
+    pub workgroup: Option<u32>,
     /// Workgroups per dispatch dimension before folding into the second (default and
     /// maximum: the adapter's limit, 65 535 on lavapipe).
     pub workgroups_per_dim: Option<u32>,
@@ -42,8 +79,22 @@ impl Tuning {
         })
     }
 
-    /// Checks `steps_per_dispatch` against `max` and the lane count; returns the lanes.
-    pub(crate) fn check(&self, ctx: &Context, max_steps: u32) -> Result<u32> {
+    /// Invocations per workgroup on `ctx`.
+    pub(crate) fn workgroup(&self) -> u32 {
+        self.workgroup.unwrap_or(64)
+    }
+
+    /// The kernel shape on `ctx`.
+    pub(crate) fn shape(&self, ctx: &Context) -> Shape {
+        Shape {
+            lanes: self.lanes(ctx),
+            workgroup: self.workgroup(),
+        }
+    }
+
+    /// Checks `steps_per_dispatch` against `max`, the lane count and the workgroup size
+    /// (against [`WORKGROUPS`] and the adapter's limit); returns the shape.
+    pub(crate) fn check(&self, ctx: &Context, max_steps: u32) -> Result<Shape> {
         if let Some(s) = self.steps_per_dispatch {
             crate::model::check_range(
                 "tuning.steps_per_dispatch",
@@ -52,15 +103,23 @@ impl Tuning {
                 max_steps as f64,
             )?;
         }
-        let lanes = self.lanes(ctx);
-        if !super::shader::LANES.contains(&lanes) {
+        let shape = self.shape(ctx);
+        if !LANES.contains(&shape.lanes) {
             return Err(Error::OutOfRange {
                 field: "tuning.lanes".into(),
-                value: lanes.to_string(),
+                value: shape.lanes.to_string(),
                 allowed: "1, 2 or 4".into(),
             });
         }
-        Ok(lanes)
+        let max = ctx.summary.max_invocations;
+        if !WORKGROUPS.contains(&shape.workgroup) || shape.workgroup > max {
+            return Err(Error::OutOfRange {
+                field: "tuning.workgroup".into(),
+                value: shape.workgroup.to_string(),
+                allowed: format!("32, 64, 128 or 256, at most {max} on this adapter"),
+            });
+        }
+        Ok(shape)
     }
 
     /// Steps per dispatch: the tuning's, else about `budget` instance-steps per dispatch,
@@ -277,7 +336,7 @@ impl Batches {
         (run, remedy): (&str, &str),
     ) -> Result<Batches> {
         let limits = &ctx.summary;
-        let wg = WORKGROUP as u64;
+        let wg = BATCH_QUANTUM;
         let widest = strides.iter().map(|s| s.1).max().unwrap_or(16);
         // One batch when the whole run fits a binding, else multiples of a workgroup (their
         // offsets then meet the binding alignment).
@@ -403,21 +462,21 @@ impl Batches {
         ctx.read(&b.buffer, 0, b.stride * self.instances)
     }
 
-    /// One dispatch of `pipeline` over every batch (`lanes` instances per invocation), each
+    /// One dispatch of `pipeline`, a kernel of `shape`, over every batch, each
     /// with the header `header(batch)`; workgroups beyond the per-dimension limit fold into
     /// the second dimension.
     pub(crate) fn dispatch<H: bytemuck::Pod>(
         &self,
         ctx: &Context,
         pipeline: &wgpu::ComputePipeline,
-        lanes: u32,
+        shape: Shape,
         header: impl Fn(&Batch) -> H,
     ) -> Result<()> {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         for b in &self.list {
             ctx.queue
                 .write_buffer(&b.header, 0, bytemuck::bytes_of(&header(b)));
-            let groups = b.count.div_ceil(lanes).div_ceil(WORKGROUP);
+            let groups = b.count.div_ceil(shape.lanes).div_ceil(shape.workgroup);
             let y = groups.div_ceil(self.max_dim);
             let x = groups.div_ceil(y);
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -437,7 +496,7 @@ impl Batches {
         &self,
         ctx: &Context,
         pipeline: &wgpu::ComputePipeline,
-        lanes: u32,
+        shape: Shape,
         (a, b): (u32, u32),
         chunk: u32,
         progress: &Progress,
@@ -448,7 +507,7 @@ impl Batches {
         while g < b {
             progress.check()?;
             let stop = b.min(g.saturating_add(chunk.max(1)));
-            self.dispatch(ctx, pipeline, lanes, |batch| header(batch, g, stop))?;
+            self.dispatch(ctx, pipeline, shape, |batch| header(batch, g, stop))?;
             if let Some(bar) = bar {
                 bar.inc(self.instances * (stop - g) as u64);
             }

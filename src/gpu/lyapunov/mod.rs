@@ -8,7 +8,7 @@ mod run;
 
 pub use run::{cell_bytes, check_cells_fit};
 
-use super::kernel::{self, Pipelines, Tuning};
+use super::kernel::{self, Pipelines, Shape, Tuning};
 use super::shader::{cache_key, lyapunov_source};
 use super::Context;
 use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
@@ -118,7 +118,7 @@ fn pipelines(
     ctx: &Context,
     precision: Precision,
     model: &Model,
-    lanes: u32,
+    shape: Shape,
 ) -> Result<Arc<Pipelines>> {
     use wgpu::BufferBindingType::{Storage, Uniform};
     let mut bindings = vec![
@@ -128,10 +128,10 @@ fn pipelines(
     ];
     bindings.extend([Storage { read_only: false }; 4]);
     bindings.extend([Uniform; 2]);
-    let source = lyapunov_source(precision, model, lanes)?;
+    let source = lyapunov_source(precision, model, shape)?;
     kernel::pipelines(
         ctx,
-        &cache_key("lyapunov", precision, model, lanes)?,
+        &cache_key("lyapunov", precision, model, shape)?,
         &format!(
             "lyapunov.wgsl (with common, rk4 and model {})",
             model.name()
@@ -274,7 +274,7 @@ pub fn run_model_lyapunov(
         )));
     }
     let max_steps = max_steps_per_dispatch(ring(spec), s.steps_per_period);
-    let lanes = tuning.check(ctx, max_steps)?;
+    let shape = tuning.check(ctx, max_steps)?;
     if n == 0 {
         return Ok(Vec::new());
     }
@@ -283,6 +283,6 @@ pub fn run_model_lyapunov(
         model: folded.as_ref().unwrap_or(job.model),
         ..*job
     };
-    let pipes = pipelines(ctx, precision, job.model, lanes)?;
-    run::Run::new(ctx, precision, tuning, job, pipes, lanes, max_steps)?.execute(progress)
+    let pipes = pipelines(ctx, precision, job.model, shape)?;
+    run::Run::new(ctx, precision, tuning, job, pipes, shape, max_steps)?.execute(progress)
 }

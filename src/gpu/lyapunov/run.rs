@@ -7,7 +7,7 @@ use crate::analysis::orbit::sample_period;
 use crate::backend::Precision;
 use crate::error::Result;
 use crate::gpu::kernel::{
-    decode, encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
+    decode, encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Shape, Slot, Tuning,
 };
 use crate::gpu::layout::{
     column_len, rec_len, LyapHeader, TangentTrack, R_LEN, R_ONE, STATUS_DIVERGED, STATUS_RUNNING,
@@ -91,7 +91,7 @@ pub(super) struct Run<'a> {
     batches: Batches,
     header: LyapHeader,
     chunk: u32,
-    lanes: u32,
+    shape: Shape,
 }
 
 impl<'a> Run<'a> {
@@ -103,7 +103,7 @@ impl<'a> Run<'a> {
         tuning: &Tuning,
         job: &'a ModelCells<'a>,
         pipes: Arc<Pipelines>,
-        lanes: u32,
+        shape: Shape,
         max_steps: u32,
     ) -> Result<Run<'a>> {
         let real = real_bytes(precision);
@@ -165,7 +165,7 @@ impl<'a> Run<'a> {
             batches,
             header,
             chunk: tuning.chunk(n_inst, 1 << 26, max_steps),
-            lanes,
+            shape,
         };
         run.upload_records();
         Ok(run)
@@ -208,7 +208,7 @@ impl<'a> Run<'a> {
         self.batches.advance(
             self.ctx,
             &self.pipes.entries[0],
-            self.lanes,
+            self.shape,
             (0, end),
             self.chunk,
             progress,

@@ -12,7 +12,7 @@ mod plan;
 pub use plan::column_bytes;
 mod run;
 
-use super::kernel::{self, Pipelines, Tuning};
+use super::kernel::{self, Pipelines, Shape, Tuning};
 use super::layout::column_len;
 use super::shader::{cache_key, orbit_source};
 use super::Context;
@@ -126,7 +126,7 @@ fn pipelines(
     ctx: &Context,
     precision: Precision,
     model: &Model,
-    lanes: u32,
+    shape: Shape,
 ) -> Result<Arc<Pipelines>> {
     use wgpu::BufferBindingType::{Storage, Uniform};
     let mut bindings = vec![
@@ -136,10 +136,10 @@ fn pipelines(
     ];
     bindings.extend([Storage { read_only: false }; 6]);
     bindings.extend([Uniform, Uniform, Storage { read_only: false }]);
-    let source = orbit_source(precision, model, lanes)?;
+    let source = orbit_source(precision, model, shape)?;
     kernel::pipelines(
         ctx,
-        &cache_key("orbit", precision, model, lanes)?,
+        &cache_key("orbit", precision, model, shape)?,
         &format!("orbit.wgsl (with common, rk4 and model {})", model.name()),
         move || source,
         &bindings,
@@ -289,7 +289,7 @@ pub fn run_model_orbits(
         measure.strobe.steps_per_period,
         sweep.sample_interval,
     )?;
-    let lanes = tuning.check(ctx, MAX_STEPS_PER_DISPATCH)?;
-    let pipes = pipelines(ctx, precision, sweep.model, lanes)?;
+    let shape = tuning.check(ctx, MAX_STEPS_PER_DISPATCH)?;
+    let pipes = pipelines(ctx, precision, sweep.model, shape)?;
     plan::Run::new(ctx, precision, tuning, sweep, &records, measure, pipes)?.execute(progress)
 }

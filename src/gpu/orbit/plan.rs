@@ -6,7 +6,7 @@ use super::{ModelSweep, MAX_STEPS_PER_DISPATCH};
 use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::kernel::{
-    encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Slot, Tuning,
+    encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Shape, Slot, Tuning,
 };
 use crate::gpu::layout::{
     column_len, Header, Track, MODE_RECORD, R_LEN, R_ONE, R_Y_HI, R_Y_LO, R_Y_SCALE,
@@ -93,7 +93,7 @@ pub(super) struct Run<'a> {
     pub(super) batches: Batches,
     pub(super) header: Header,
     pub(super) chunk: u32,
-    pub(super) lanes: u32,
+    pub(super) shape: Shape,
     pub(super) real: u64,
     /// Whether every sample's state is recorded (`--points`).
     pub(super) points: bool,
@@ -203,7 +203,7 @@ impl<'a> Run<'a> {
             batches,
             header,
             chunk: tuning.chunk(n_inst, 1 << 27, MAX_STEPS_PER_DISPATCH),
-            lanes: tuning.lanes(ctx),
+            shape: tuning.shape(ctx),
             real,
             points,
         })

@@ -4,24 +4,24 @@
 use super::plan::{Run, EXTENT, POINTS, STATE, TAIL, TRACK};
 use super::{ADVANCE, BIN_PILOT};
 use crate::error::Result;
-use crate::gpu::kernel::{decode, Batch};
+use crate::gpu::kernel::{decode, Batch, Shape};
 use crate::gpu::layout::{
     Header, Track, MODE_SUBTRACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
 };
 use crate::sweep::{auto_range, OrbitResult, Progress, Status};
 
 impl Run<'_> {
-    /// One dispatch of `pipeline` (`lanes` instances per invocation) with `header` over every
+    /// One dispatch of `pipeline` (a kernel of `shape`) with `header` over every
     /// batch for global steps [begin, end).
     fn dispatch(
         &self,
         pipeline: &wgpu::ComputePipeline,
-        lanes: u32,
+        shape: Shape,
         header: Header,
         begin: u32,
         end: u32,
     ) -> Result<()> {
-        self.batches.dispatch(self.ctx, pipeline, lanes, |b| {
+        self.batches.dispatch(self.ctx, pipeline, shape, |b| {
             with_batch(header, b, begin, end)
         })
     }
@@ -56,7 +56,11 @@ impl Run<'_> {
             if i == 1 {
                 range = self.pilot_range()?;
                 self.write_range(range);
-                self.dispatch(&self.pipes.entries[BIN_PILOT], 1, self.header, 0, 0)?;
+                let one = Shape {
+                    lanes: 1,
+                    ..self.shape
+                };
+                self.dispatch(&self.pipes.entries[BIN_PILOT], one, self.header, 0, 0)?;
             }
             self.advance(self.header, a, b, progress, Some(&bar))?;
         }
@@ -96,7 +100,7 @@ impl Run<'_> {
         self.batches.advance(
             self.ctx,
             &self.pipes.entries[ADVANCE],
-            self.lanes,
+            self.shape,
             (a, b),
             self.chunk,
             progress,
