@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Real-GPU readiness check (issue 12): builds, runs the GPU-vs-CPU parity tests and a
-# parity check of the binary's own --points, `bench --json`, a 1 000 000-column kp diagram
-# (1000 + 256 periods) and a 1024 x 1024 Lyapunov map, and prints one summary table.
+# parity check of the binary's own --points, `bench --json`, `bench --tune` (the kernel
+# tuning candidates, the fastest named), a 1 000 000-column kp diagram (1000 + 256
+# periods) and a 1024 x 1024 Lyapunov map, and prints one summary table.
 #
 #   scripts/gpu-check.sh [--small] [--no-build] [--out DIR]
 #
@@ -43,6 +44,7 @@ fi
 # Sizes: full, or small (the same protocol, shrunk).
 if [ "$small" = 1 ]; then
     bench_args=(--size 256 --periods 17 --map-side 4 --map-periods 10 --no-single-thread)
+    tune_args=(--size 256 --periods 17)
     diagram_set=(--set plot.x.steps=2000 --set plot.transient_periods=20
         --set plot.samples=16 --set plot.steps_per_period=100)
     map_set=(--set plot.x.steps=16 --set plot.y.steps=16 --set plot.transient_periods=20
@@ -50,6 +52,7 @@ if [ "$small" = 1 ]; then
     parity_set=(--set plot.transient_periods=200 --set plot.samples=8)
 else
     bench_args=(--size 65536 --periods 100 --no-single-thread --map-side 256)
+    tune_args=(--size 65536 --periods 100)
     diagram_set=()
     map_set=()
     parity_set=()
@@ -150,7 +153,23 @@ for p in f32 f64; do
     fi
 done
 
-# 4. The kp diagram and 5. the Lyapunov map.
+# 4. bench --tune in f32 (tune-f32.json): every candidate, the fastest and its gain.
+t=$(now)
+if "$bin" bench --tune --json --precision f32 "${tune_args[@]}" "${budget[@]}" \
+    >"$out/tune-f32.json" 2>"$out/tune-f32.log"; then
+    best="$(python3 -c 'import json, sys
+j = json.load(open(sys.argv[1])); b = j["candidates"][j["best"]]; d = j["candidates"][0]
+print("best: lanes %d, workgroup %d, steps/dispatch %s: %.3e steps/s, %.2fx the default" % (
+    b["lanes_used"], b["workgroup_used"], b["steps_per_dispatch"] or "default",
+    b["instance_steps_per_s"], b["instance_steps_per_s"] / d["instance_steps_per_s"]))' \
+        "$out/tune-f32.json" 2>>"$out/tune-f32.log" || echo "see $out/tune-f32.json")"
+    row tune-f32 "${tune_args[*]}" ok "$(since "$t")" "$best"
+else
+    row tune-f32 "${tune_args[*]}" FAIL "$(since "$t")" "see $out/tune-f32.log"
+    failed=1
+fi
+
+# 5. The kp diagram and 6. the Lyapunov map.
 # The detail of a scene's row: its work and wall rate (diagram) or its cell counts (map).
 scene_detail() {
     local log="$1" seconds="$2" work

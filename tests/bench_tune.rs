@@ -103,3 +103,62 @@ fn bench_tune_prints_a_table_and_the_best() {
     assert!(rows.iter().all(|r| r.contains("lanes ")), "{text}");
     assert!(lines[lines.len() - 1].starts_with("best: "), "{text}");
 }
+
+/// Oracle: the documented `MAGLEV_TUNING` form: what `spec` writes `parse` reads back, and
+/// bad input names the variable and what is allowed.
+#[test]
+fn tuning_env_form_round_trips_and_rejects_bad_input() {
+    use maglev_bif::gpu::Tuning;
+    let t = Tuning::parse("lanes=2, workgroup=128,steps_per_dispatch=1000").unwrap();
+    assert_eq!(
+        t,
+        Tuning {
+            lanes: Some(2),
+            workgroup: Some(128),
+            steps_per_dispatch: Some(1000),
+            ..Tuning::default()
+        }
+    );
+    assert_eq!(Tuning::parse(&t.spec()).unwrap(), t);
+    assert_eq!(Tuning::parse("").unwrap(), Tuning::default());
+    for (bad, says) in [
+        ("lanes=0", "positive integer for lanes"),
+        ("lanes", "key=value"),
+        ("threads=4", "keys lanes, workgroup"),
+        ("workgroup=x", "positive integer for workgroup"),
+    ] {
+        let e = Tuning::parse(bad).unwrap_err().to_string();
+        assert!(
+            e.contains("MAGLEV_TUNING") && e.contains(says),
+            "{bad}: {e}"
+        );
+    }
+}
+
+/// Oracle: the kernels' supported workgroup sizes; a run with `MAGLEV_TUNING` outside them
+/// stops with exit 2 naming the knob and the allowed values, a valid one runs.
+#[test]
+fn tuning_env_is_applied_and_checked() {
+    crate::common::gpu();
+    let bench = |tuning: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
+            .args(["bench", "--size", "64", "--periods", "17", "--no-map"])
+            .arg("--no-single-thread")
+            .env("MAGLEV_TUNING", tuning)
+            .output()
+            .unwrap()
+    };
+    let bad = bench("workgroup=512");
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("tuning.workgroup") && err.contains("32, 64, 128 or 256"),
+        "{err}"
+    );
+    let good = bench("workgroup=32,lanes=1");
+    assert!(
+        good.status.success(),
+        "{}",
+        String::from_utf8_lossy(&good.stderr)
+    );
+}

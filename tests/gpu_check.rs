@@ -38,6 +38,7 @@ fn gpu_check_small_is_green_on_the_software_adapter() {
         "parity-points",
         "bench-f32",
         "bench-f64",
+        "tune-f32",
         "kp-diagram",
         "lyapunov-map",
     ] {
@@ -50,6 +51,11 @@ fn gpu_check_small_is_green_on_the_software_adapter() {
         let j: serde_json::Value = serde_json::from_str(&json).unwrap();
         assert_eq!(j["sweep"]["rates"][0]["precision"], p);
     }
+    let tune = std::fs::read_to_string(out.join("tune-f32.json")).unwrap();
+    let j: serde_json::Value = serde_json::from_str(&tune).unwrap();
+    assert_eq!(j["identical_results"], true);
+    let line = table.lines().find(|l| l.starts_with("tune-f32")).unwrap();
+    assert!(line.contains("best: lanes "), "{table}");
     std::fs::remove_dir_all(&out).unwrap();
 }
 

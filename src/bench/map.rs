@@ -124,7 +124,7 @@ pub fn run_map_bench(
     let gpu = Engine::Gpu {
         ctx: ctx.clone(),
         precision,
-        tuning: Tuning::default(),
+        tuning: Tuning::from_env()?,
     };
     // Warm-up: compiles the pipelines outside the timed run.
     compute_cells(&cells[..1], &job, &gpu, &RunContext::default())?;

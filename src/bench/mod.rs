@@ -163,7 +163,7 @@ pub fn run_bench(
     let gpu = Engine::Gpu {
         ctx: ctx.clone(),
         precision,
-        tuning: Tuning::default(),
+        tuning: Tuning::from_env()?,
     };
     // Warm-up: compiles the pipelines outside the timed run.
     let (small, small_measure) = BenchSize {

@@ -184,6 +184,7 @@ impl TuneReport {
             },
             "candidates": rows,
             "best": self.best,
+            "best_tuning": self.rows[self.best].tuning.spec(),
             "identical_results": true,
         })
     }
@@ -222,10 +223,14 @@ impl fmt::Display for TuneReport {
             )?;
         }
         let (best, default) = (&self.rows[self.best], &self.rows[0]);
+        let apply = match best.tuning.spec() {
+            s if s.is_empty() => String::new(),
+            s => format!("; use it with {}={s}", crate::gpu::TUNING_ENV),
+        };
         write!(
             f,
             "best: {}: {:.3e} instance-steps/s, {:.2}x the default; every candidate gave the \
-             default's result to the bit",
+             default's result to the bit{apply}",
             label(&best.tuning, best.shape),
             best.timing.rate(),
             best.timing.rate() / default.timing.rate()

@@ -40,7 +40,8 @@ pub struct BenchArgs {
     /// invocation 1, 2, 4; steps per dispatch default, 1000, the kernel's maximum;
     /// workgroups of 32, 128, 256 invocations besides the default 64) on the benchmark sweep on the chosen adapter: a table of instance-steps/s per candidate and
     /// the fastest (with --json, one JSON object). Every candidate must give the default's
-    /// result to the bit, or the command fails.
+    /// result to the bit, or the command fails. Apply the fastest to every GPU run with the
+    /// environment variable it prints, e.g. MAGLEV_TUNING=lanes=4,workgroup=128.
     #[arg(long)]
     pub tune: bool,
     /// Print every figure as one JSON object on stdout instead of the text report: the

@@ -143,7 +143,7 @@ impl Engine {
         Ok(Engine::Gpu {
             ctx,
             precision,
-            tuning: Tuning::default(),
+            tuning: Tuning::from_env()?,
         })
     }
 
@@ -151,12 +151,19 @@ impl Engine {
     pub fn describe(&self) -> String {
         match self {
             Engine::Cpu => "cpu (f64, rayon)".to_string(),
-            Engine::Gpu { ctx, precision, .. } => {
+            Engine::Gpu {
+                ctx,
+                precision,
+                tuning,
+            } => {
                 let p = match precision {
                     Precision::F32 => "f32",
                     Precision::F64 => "f64",
                 };
-                format!("gpu {} ({p})", ctx.describe())
+                match tuning.spec() {
+                    s if s.is_empty() => format!("gpu {} ({p})", ctx.describe()),
+                    s => format!("gpu {} ({p}, tuning {s})", ctx.describe()),
+                }
             }
         }
     }

@@ -69,7 +69,76 @@ pub struct Tuning {
     pub workgroups_per_dim: Option<u32>,
 }
 
+/// The environment variable that sets the GPU [`Tuning`] of every run, e.g.
+/// `lanes=4,workgroup=128,steps_per_dispatch=1000` (what `bench --tune` found fastest).
+pub const TUNING_ENV: &str = "MAGLEV_TUNING";
+
 impl Tuning {
+    /// The tuning `$MAGLEV_TUNING` sets (the default where it is unset or empty): comma-
+    /// separated `key=value` pairs with keys `lanes`, `workgroup`, `steps_per_dispatch`,
+    /// `batch` and `workgroups_per_dim` (values are checked against the adapter when a
+    /// kernel runs).
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] naming the variable for an unknown key or a value that is not
+    /// a positive integer.
+    pub fn from_env() -> Result<Tuning> {
+        match std::env::var(TUNING_ENV) {
+            Ok(s) if !s.trim().is_empty() => Tuning::parse(&s),
+            _ => Ok(Tuning::default()),
+        }
+    }
+
+    /// Parses the `key=value,...` form of [`Tuning::from_env`].
+    ///
+    /// # Errors
+    /// As [`Tuning::from_env`].
+    pub fn parse(text: &str) -> Result<Tuning> {
+        let keys = "lanes, workgroup, steps_per_dispatch, batch, workgroups_per_dim";
+        let mut t = Tuning::default();
+        for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let bad = |allowed: String| Error::OutOfRange {
+                field: format!("${TUNING_ENV} ({item})"),
+                value: text.to_string(),
+                allowed,
+            };
+            let (key, value) = item
+                .split_once('=')
+                .ok_or_else(|| bad(format!("key=value pairs with keys {keys}")))?;
+            let v: u32 = value
+                .trim()
+                .parse()
+                .ok()
+                .filter(|&v| v > 0)
+                .ok_or_else(|| bad(format!("a positive integer for {}", key.trim())))?;
+            let slot = match key.trim() {
+                "lanes" => &mut t.lanes,
+                "workgroup" => &mut t.workgroup,
+                "steps_per_dispatch" => &mut t.steps_per_dispatch,
+                "batch" => &mut t.batch,
+                "workgroups_per_dim" => &mut t.workgroups_per_dim,
+                _ => return Err(bad(format!("keys {keys}"))),
+            };
+            *slot = Some(v);
+        }
+        Ok(t)
+    }
+
+    /// The `key=value,...` form of the knobs that are set ([`Tuning::parse`] reads it back).
+    pub fn spec(&self) -> String {
+        [
+            ("lanes", self.lanes),
+            ("workgroup", self.workgroup),
+            ("steps_per_dispatch", self.steps_per_dispatch),
+            ("batch", self.batch),
+            ("workgroups_per_dim", self.workgroups_per_dim),
+        ]
+        .iter()
+        .filter_map(|(k, v)| v.map(|v| format!("{k}={v}")))
+        .collect::<Vec<_>>()
+        .join(",")
+    }
+
     /// Instances per invocation on `ctx`.
     pub(crate) fn lanes(&self, ctx: &Context) -> u32 {
         self.lanes.unwrap_or(if ctx.summary.device_type == "Cpu" {

@@ -11,7 +11,7 @@ pub mod probe;
 pub mod shader;
 
 pub use context::{list_adapters, AdapterSummary, Context, ADAPTER_ENV};
-pub use kernel::{Shape, Tuning, LANES, WORKGROUPS};
+pub use kernel::{Shape, Tuning, LANES, TUNING_ENV, WORKGROUPS};
 pub use lyapunov::{
     run_lyapunov, run_model_lyapunov, LyapunovRun, ModelCells, ModelTangent, TangentInstance,
 };
