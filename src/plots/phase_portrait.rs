@@ -1,6 +1,7 @@
-//! `kind = "phase_portrait"`: after a transient, the trajectory in a pair of state variables
-//! as a thin line with the stroboscopic Poincare points overlaid as dots; optionally a second
-//! panel with the Poincare section alone over many more periods (paper figures 14-16).
+//! `kind = "phase_portrait"`: after a transient, the trajectory of any model in a pair of
+//! its states or observables as a thin line with the stroboscopic Poincare points overlaid
+//! as dots; optionally a second panel with the Poincare section alone over many more periods
+//! (paper figures 14-16). An autonomous model samples every `sample_interval` of model time.
 //!
 //! Samples follow the one stroboscopic convention of every kind ([`STROBOSCOPIC`]): the
 //! Poincare point `n` is the state at the end of period `transient_periods + n + 1`, the same
@@ -10,7 +11,7 @@ use super::Rendered;
 use crate::analysis::orbit::{model_steps, sample_period, trig_table};
 use crate::analysis::period::{detect_period, MAX_PERIOD};
 use crate::error::{Error, Result};
-use crate::model::Evaluator;
+use crate::model::{Evaluator, Model};
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
 use crate::scene::plot::phase_portrait::Spec;
@@ -19,12 +20,11 @@ use crate::scene::Scene;
 
 /// Integrates and builds the figure, the trajectory table and the Poincare points file.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let model = scene.maglev().model();
-    let values = scene.params.values_for(model);
+    let model: &Model = &scene.model;
     let (qx, qy) = spec.axes(model)?;
-    let mut ev = model.evaluator(&values);
+    let mut ev = model.evaluator(&scene.values);
     let ts = ev.time_scale();
-    let t_period = sample_period(&ev, 0.0)?;
+    let t_period = sample_period(&ev, spec.sample_interval.unwrap_or(0.0))?;
     let n = spec.steps_per_period;
     let h = t_period / n as f64;
     let table = trig_table(n, model.is_forced());

@@ -57,10 +57,10 @@ fn cell(model: &Model, values: &[f64]) -> (f64, f64) {
 
 /// Computes the map and builds the figure and table.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let model = scene.maglev().model();
+    let model: &Model = &scene.model;
     let plane = Plane {
         model,
-        base: scene.params.values_for(model),
+        base: scene.values.clone(),
         x: (&spec.x, model.param_index(&spec.x.param)?),
         y: (&spec.y, model.param_index(&spec.y.param)?),
     };

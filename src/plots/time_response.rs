@@ -1,12 +1,13 @@
-//! `kind = "time_response"`: chosen observables or states of the model against time in
-//! seconds, integrated with RK4 on the CPU from a given initial state, with every input of
-//! the model (forcing, shock, bump: whatever its right-hand side has). An optional `vary`
-//! draws one series per value of a parameter.
+//! `kind = "time_response"`: chosen observables or states of any model against time (in
+//! seconds for a model with a time scale, else in model time), integrated with RK4 on the
+//! CPU from a given initial state, with every input of the model (forcing, shock, bump:
+//! whatever its right-hand side has). An optional `vary` draws one series per value of a
+//! parameter.
 
 use super::Rendered;
 use crate::error::Result;
 use crate::integrate::{integrate_rk4_flow, Outcome};
-use crate::model::{Model, Params};
+use crate::model::Model;
 use crate::output::Table;
 use crate::render::{Axis, Figure, Layer, Panel, Rgb, Series};
 use crate::scene::plot::time_response::{Layout, Quantity, Spec};
@@ -62,15 +63,19 @@ fn integrate(spec: &Spec, quantities: &[Quantity], model: &Model, values: &[f64]
 
 /// Integrates every series and builds the figure and table.
 pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
-    let model = scene.maglev().model();
+    let model: &Model = &scene.model;
     let quantities = spec.resolve(model)?;
-    let sets = family(spec.vary.as_ref(), &scene.params)?;
+    let sets = family(spec.vary.as_ref(), model, &scene.values)?;
     let runs: Vec<Run> = sets
         .iter()
-        .map(|(p, _): &(Params, _)| integrate(spec, &quantities, model, &p.values_for(model)))
+        .map(|(values, _)| integrate(spec, &quantities, model, values))
         .collect();
     let longest = runs.iter().max_by_key(|r| r.t.len()).expect("one run");
-    let mut table = Table::default().with("t", "s", longest.t.clone());
+    let (time_unit, t_label) = match model.definition().time {
+        Some(_) => ("s", "time $t$ [s]"),
+        None => ("-", "time $t$ [-]"),
+    };
+    let mut table = Table::default().with("t", time_unit, longest.t.clone());
     let mut summary = vec![];
     let mut marks = vec![];
     for ((_, label), run) in sets.iter().zip(&runs) {
@@ -86,8 +91,12 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         if let Outcome::Stopped { stop, t } = run.outcome {
             let what = model.status_says(stop).to_string();
             let who = label.clone().unwrap_or_else(|| "the trajectory".into());
+            let unit = match time_unit {
+                "s" => " s",
+                _ => "",
+            };
             summary.push(format!(
-                "{who} {what} at t = {t:.4} s; drawn up to that time"
+                "{who} {what} at t = {t:.4}{unit}; drawn up to that time"
             ));
             marks.push(Layer::VLine {
                 x: t,
@@ -104,10 +113,11 @@ pub fn build(scene: &Scene, spec: &Spec) -> Result<Rendered> {
         .iter()
         .map(|(_, l)| {
             let v = spec.vary.as_ref();
-            l.as_ref().map(|l| v.map_or(l.clone(), |v| v.legend(l)))
+            l.as_ref()
+                .map(|l| v.map_or(l.clone(), |v| v.legend(model, l)))
         })
         .collect();
-    let time_axis = || Axis::fixed("time $t$ [s]", spec.t_start, spec.t_end);
+    let time_axis = || Axis::fixed(t_label, spec.t_start, spec.t_end);
     let series = |run: &Run, qi: usize, label: Option<String>| {
         Layer::Line(Series::new(label, run.t.clone(), run.values[qi].clone()))
     };

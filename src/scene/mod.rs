@@ -42,8 +42,8 @@ pub struct Scene {
     pub model_source: String,
     /// The model's parameter values (defaults plus `[params]`), in its order.
     pub values: Vec<f64>,
-    /// The maglev magnet model when `model` is a bundled maglev model; the kinds that read
-    /// `variant` and `params` refuse other models at validation.
+    /// The maglev magnet model when `model` is a bundled maglev model (its physical
+    /// constraints are checked at validation and its paper figures keep their own words).
     pub variant: Option<Variant>,
     /// Sweep backend.
     pub backend: Backend,
@@ -120,11 +120,5 @@ impl Scene {
     /// Parses and validates scene text; `origin` names it in errors.
     pub fn from_text(origin: &str, text: &str, overrides: &[String]) -> Result<Scene> {
         validate::validate(parse(origin, text, overrides)?, origin)
-    }
-
-    /// The maglev magnet model of a kind that only the maglev models support (validated:
-    /// such a scene has one).
-    pub fn maglev(&self) -> Variant {
-        self.variant.unwrap_or_default()
     }
 }

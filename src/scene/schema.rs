@@ -55,7 +55,7 @@ pub const KINDS: [&str; 6] = [
 pub const COMMON: &[Field] = &[
     f("title", "string", "required", "not empty", "figure title"),
     f("output", "string", "required", "letters, digits, _ - . (not leading .)", "file stem of <output>.png, .csv, .zarr, .scene.toml in --out"),
-    f("model", "\"linearized\" | \"full\" | NAME | \"path/model.toml\"", "\"linearized\"", "a bundled model (`maglev-bif models`) or a model file (docs/models.md), relative to the scene file", "the model: maglev linearised (seed eq. 7) or full (inverse-square magnet with current clamp and rail contact), another bundled model, or your own; kinds other than bifurcation run the maglev models only"),
+    f("model", "\"linearized\" | \"full\" | NAME | \"path/model.toml\"", "\"linearized\"", "a bundled model (`maglev-bif models`) or a model file (docs/models.md), relative to the scene file", "the model: maglev linearised (seed eq. 7) or full (inverse-square magnet with current clamp and rail contact), another bundled model, or your own; every kind runs any model (amplitude_frequency needs a periodic forcing whose frequency is a parameter)"),
     f("backend", "\"auto\" | \"gpu\" | \"cpu\"", "\"auto\"", "-", "where parameter sweeps run (bifurcation, chaos_map): auto takes a hardware GPU, else the faster of the software adapter and the CPU (BENCHMARKS.md), and says which; cpu is the f64 reference"),
     f("precision", "\"f32\" | \"f64\"", "\"f32\"", "-", "GPU arithmetic; f64 needs an adapter with SHADER_F64"),
     f("params.NAME", "float", "see `maglev-bif model show MODEL`", "see `maglev-bif model show MODEL`", "any parameter of the scene's model by name; maglev also omega [rad/s] instead of Omega, i0 [A] for the equilibrium current"),
@@ -80,7 +80,7 @@ const AXIS_X: [Field; 3] = [
         "plot.x.param",
         "string",
         "required",
-        "a parameter of `maglev-bif params`",
+        "a parameter of the model (`maglev-bif model show NAME`)",
         "swept parameter on the horizontal axis",
     ),
     f(
@@ -135,7 +135,7 @@ const VARY: [Field; 3] = [
         "plot.vary.param",
         "string",
         "required in vary",
-        "a parameter of `maglev-bif params`",
+        "a parameter of the model (`maglev-bif model show NAME`)",
         "the varied parameter",
     ),
     f(
@@ -167,8 +167,8 @@ const TIME_RESPONSE: &[Field] = &[
         "plot.dt",
         "float [s]",
         "0.0001",
-        "1e-7..=1e-2, t_end/dt <= 2e8",
-        "RK4 step",
+        "1e-7..=1e-2 (1e-7..=1 for a model without a time scale), t_end/dt <= 2e8",
+        "RK4 step (model time for a model without a time scale, as t_end and t_start)",
     ),
     f(
         "plot.quantities",
@@ -247,6 +247,13 @@ const PHASE_PORTRAIT: &[Field] = &[
         "each -1e3..=1e3",
         "initial state in the model's state units (maglev: u, u', v, v', normalised)",
     ),
+    f(
+        "plot.sample_interval",
+        "float",
+        "required for an autonomous model, refused for a forced one",
+        "1e-9..=1e6",
+        "model time between two Poincare points of a model without forcing (the 'periods' of the other fields)",
+    ),
 ];
 
 const STABILITY_MAP: &[Field] = &[
@@ -254,7 +261,7 @@ const STABILITY_MAP: &[Field] = &[
         "plot.x.param",
         "string",
         "\"kd\"",
-        "a parameter of `maglev-bif params`",
+        "a parameter of the model (`maglev-bif model show NAME`)",
         "parameter on the horizontal axis",
     ),
     f(
@@ -300,7 +307,7 @@ const AMPLITUDE_FREQUENCY: &[Field] = &[
         "[float, float]",
         "[0.2, 8.0]",
         "0.05 <= start < end <= 100",
-        "normalised frequency range of the continuation",
+        "frequency range of the continuation, normalised (maglev: Omega = omega/w0) or in model time (the forcing-frequency parameter of another model)",
     ),
     f(
         "plot.harmonics",
@@ -334,7 +341,7 @@ const AMPLITUDE_FREQUENCY: &[Field] = &[
         "plot.frequency_unit",
         "\"normalised\" | \"rad_per_s\" | \"hz\"",
         "\"normalised\"",
-        "-",
+        "rad_per_s and hz need a model with a time scale",
         "unit of the frequency axis",
     ),
     VARY[0],

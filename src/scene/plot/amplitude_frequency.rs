@@ -1,9 +1,9 @@
 //! The `[plot]` table of `kind = "amplitude_frequency"` and its validation.
 
 use super::vary::Vary;
-use crate::analysis::harmonic_balance::HbOptions;
+use crate::analysis::harmonic_balance::{frequency_parameter, HbOptions};
 use crate::error::{Error, Result};
-use crate::model::{check_range, Params, Variant};
+use crate::model::{check_range, Model, Params, Variant};
 use crate::render::colormap::CATEGORICAL;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -132,9 +132,35 @@ impl Default for Spec {
 }
 
 impl Spec {
-    /// Checks ranges; errors name `plot.<field>`.
-    pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
-        super::reject_pulse_inputs(params, "amplitude_frequency")?;
+    /// Checks ranges and that `model` can be balanced (a periodic forcing whose frequency is
+    /// a parameter) at values `values` (`maglev`: the maglev parameters, whose shock and bump
+    /// inputs must be off); errors name `plot.<field>` or `model`.
+    pub fn validate(
+        self,
+        model: &Model,
+        values: &[f64],
+        maglev: Option<(&Params, Variant)>,
+    ) -> Result<Spec> {
+        if let Some((params, _)) = maglev {
+            super::reject_pulse_inputs(params, "amplitude_frequency")?;
+        }
+        let freq = frequency_parameter(model).map_err(|e| match e {
+            Error::Invalid { field, message } => Error::invalid(
+                field,
+                format!("kind = \"amplitude_frequency\" cannot balance this model: {message}"),
+            ),
+            e => e,
+        })?;
+        if model.definition().time.is_none() && self.frequency_unit != FrequencyUnit::Normalised {
+            return Err(Error::invalid(
+                "plot.frequency_unit",
+                format!(
+                    "model {} has no time scale (its time is dimensionless), so its frequency \
+                     has no unit in rad/s or Hz; allowed: \"normalised\" (model time)",
+                    model.name()
+                ),
+            ));
+        }
         let [lo, hi] = self.omega_range;
         check_range("plot.omega_range[0]", lo, OMEGA_MIN, OMEGA_MAX)?;
         check_range("plot.omega_range[1]", hi, OMEGA_MIN, OMEGA_MAX)?;
@@ -159,14 +185,18 @@ impl Spec {
         check_range("plot.ds_max", self.ds_max, 1e-4, 10.0)?;
         check_range("plot.max_points", self.max_points as f64, 10.0, 1e6)?;
         if let Some(v) = &self.vary {
-            if v.param == "Omega" {
+            let name = &model.params()[freq].name.name;
+            if &v.param == name {
                 return Err(Error::invalid(
                     "plot.vary.param",
-                    "\"Omega\" is the horizontal axis; allowed: any other parameter (see \
-                     `maglev-bif params`)",
+                    format!(
+                        "\"{name}\" is the horizontal axis; allowed: any other parameter (see \
+                         `maglev-bif model show {}`)",
+                        model.name()
+                    ),
                 ));
             }
-            v.validate("plot.vary", params, variant, CATEGORICAL.len())?;
+            v.validate("plot.vary", model, values, maglev, CATEGORICAL.len())?;
         }
         if let Some(s) = &self.sweep {
             check_range("plot.sweep.points", s.points as f64, 2.0, 2000.0)?;

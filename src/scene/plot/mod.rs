@@ -75,38 +75,22 @@ impl Plot {
     }
 
     /// Checks every field of the spec against `model` at parameter values `values`
-    /// (`maglev`: the maglev parameters and variant when it is a bundled maglev model);
-    /// errors name `plot.<field>`. The kinds other than bifurcation run the maglev models
-    /// only so far and refuse other models, naming `model`.
+    /// (`maglev`: the maglev parameters and variant when it is a bundled maglev model, whose
+    /// physical constraints are checked too); errors name `plot.<field>` (or `model` for a
+    /// model the kind cannot run, e.g. harmonic balance of an autonomous model).
     pub fn validate(
         self,
         model: &std::sync::Arc<Model>,
         values: &[f64],
         maglev: Option<(&Params, Variant)>,
     ) -> Result<Plot> {
-        match self {
-            Plot::Bifurcation(s) => {
-                return Ok(Plot::Bifurcation(s.validate(model, values, maglev)?))
-            }
-            Plot::ChaosMap(s) => return Ok(Plot::ChaosMap(s.validate(model, values, maglev)?)),
-            _ => {}
-        }
-        let Some((params, variant)) = maglev else {
-            return Err(Error::invalid(
-                "model",
-                format!(
-                    "kind = \"{}\" runs the maglev models only (\"linearized\", \"full\"); \
-                     model {} can draw kind = \"bifurcation\" and \"chaos_map\"",
-                    self.kind(),
-                    model.name()
-                ),
-            ));
-        };
         Ok(match self {
-            Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(params, variant)?),
-            Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(params, variant)?),
-            Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(params, variant)?),
-            Plot::AmplitudeFrequency(s) => Plot::AmplitudeFrequency(s.validate(params, variant)?),
+            Plot::TimeResponse(s) => Plot::TimeResponse(s.validate(model, values, maglev)?),
+            Plot::PhasePortrait(s) => Plot::PhasePortrait(s.validate(model, maglev)?),
+            Plot::StabilityMap(s) => Plot::StabilityMap(s.validate(model)?),
+            Plot::AmplitudeFrequency(s) => {
+                Plot::AmplitudeFrequency(s.validate(model, values, maglev)?)
+            }
             Plot::ChaosMap(s) => Plot::ChaosMap(s.validate(model, values, maglev)?),
             Plot::Bifurcation(s) => Plot::Bifurcation(s.validate(model, values, maglev)?),
         })

@@ -3,18 +3,18 @@
 
 use super::time_response::Quantity;
 use crate::error::{Error, Result};
-use crate::model::{check_range, Params, Variant};
+use crate::model::{check_range, Model, Params, Variant};
 use serde::{Deserialize, Serialize};
 
 /// The `[plot]` table of a phase portrait.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Spec {
-    /// Forcing periods integrated and discarded first (0..=1e6).
+    /// Forcing periods (or `sample_interval`s) integrated and discarded first (0..=1e6).
     pub transient_periods: u32,
     /// Periods of trajectory drawn (1..=10000).
     pub periods: u32,
-    /// RK4 steps per forcing period (16..=10000).
+    /// RK4 steps per forcing period or `sample_interval` (16..=10000).
     pub steps_per_period: u32,
     /// Horizontal variable: an observable or a state of the model, by name.
     pub x: String,
@@ -24,6 +24,11 @@ pub struct Spec {
     pub poincare_periods: u32,
     /// Initial state in the model's state units (empty: the model's equilibrium guess).
     pub x0: Vec<f64>,
+    /// Model time between two Poincare points of an autonomous model (one without forcing;
+    /// required there, refused for a forced model, which samples once per forcing period).
+    /// The "periods" of the other fields are then these intervals.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_interval: Option<f64>,
 }
 
 impl Default for Spec {
@@ -36,6 +41,7 @@ impl Default for Spec {
             y: String::new(),
             poincare_periods: 3000,
             x0: vec![],
+            sample_interval: None,
         }
     }
 }
@@ -46,7 +52,7 @@ impl Spec {
     ///
     /// # Errors
     /// A name that is neither an observable nor a state, naming `plot.x` or `plot.y`.
-    pub fn axes(&self, model: &crate::model::Model) -> Result<(Quantity, Quantity)> {
+    pub fn axes(&self, model: &Model) -> Result<(Quantity, Quantity)> {
         let pick = |name: &str, k: usize, field: &str| {
             let states = model.states();
             let name = match name.is_empty() {
@@ -58,10 +64,13 @@ impl Spec {
         Ok((pick(&self.x, 0, "plot.x")?, pick(&self.y, 1, "plot.y")?))
     }
 
-    /// Checks ranges and names against `variant`'s model; errors name `plot.<field>`.
-    pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
-        let model = variant.model();
-        super::reject_pulse_inputs(params, "phase_portrait")?;
+    /// Checks ranges and names against `model` (`maglev`: the maglev parameters, whose
+    /// shock and bump inputs must be off); errors name `plot.<field>`.
+    pub fn validate(self, model: &Model, maglev: Option<(&Params, Variant)>) -> Result<Spec> {
+        if let Some((params, _)) = maglev {
+            super::reject_pulse_inputs(params, "phase_portrait")?;
+        }
+        super::check_sample_interval(model, self.sample_interval)?;
         check_range(
             "plot.transient_periods",
             self.transient_periods as f64,

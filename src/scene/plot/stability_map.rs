@@ -1,15 +1,16 @@
-//! The `[plot]` table of `kind = "stability_map"`: the two gain axes, and its validation.
+//! The `[plot]` table of `kind = "stability_map"`: the two parameter axes (default: the
+//! maglev gains kd and kp), and its validation.
 
 use super::axis::AxisSpec;
 use crate::error::{Error, Result};
-use crate::model::{Params, Variant};
+use crate::model::Model;
 use serde::{Deserialize, Serialize};
 
 /// The `[plot]` table of a stability map.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Spec {
-    /// Horizontal parameter axis (1..=2000 steps).
+    /// Horizontal parameter axis, any parameter of the model (1..=2000 steps).
     pub x: AxisSpec,
     /// Vertical parameter axis (1..=2000 steps).
     pub y: AxisSpec,
@@ -33,10 +34,11 @@ impl Default for Spec {
 }
 
 impl Spec {
-    /// Checks both axes; errors name `plot.x...` / `plot.y...`.
-    pub fn validate(self, _params: &Params, variant: Variant) -> Result<Spec> {
-        self.x.validate("plot.x", variant.model(), 1, 2000)?;
-        self.y.validate("plot.y", variant.model(), 1, 2000)?;
+    /// Checks both axes against the parameters of `model`; errors name `plot.x...` /
+    /// `plot.y...`.
+    pub fn validate(self, model: &Model) -> Result<Spec> {
+        self.x.validate("plot.x", model, 1, 2000)?;
+        self.y.validate("plot.y", model, 1, 2000)?;
         if self.x.param == self.y.param {
             return Err(Error::invalid(
                 "plot.y.param",

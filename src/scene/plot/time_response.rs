@@ -5,6 +5,7 @@ use super::vary::Vary;
 use crate::error::{Error, Result};
 use crate::model::{check_range, Model, Params, Variant};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A quantity of the time response: an observable of the model, or a state (in the
 /// model's units).
@@ -99,11 +100,11 @@ pub enum Layout {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Spec {
-    /// End time, s (0 < t_end <= 1e4).
+    /// End time, s (model time for a model without a time scale; 0 < t_end <= 1e4).
     pub t_end: f64,
     /// First time drawn, s (earlier times are integrated but not drawn).
     pub t_start: f64,
-    /// RK4 step, s (1e-7..=1e-2).
+    /// RK4 step, s (1e-7..=1e-2; in model time 1e-7..=1 for a model without a time scale).
     pub dt: f64,
     /// Observables or states of the model to draw, by name (empty: every state).
     pub quantities: Vec<String>,
@@ -156,12 +157,23 @@ impl Spec {
         }
     }
 
-    /// Checks ranges and names against `variant`'s model; errors name `plot.<field>`.
-    pub fn validate(self, params: &Params, variant: Variant) -> Result<Spec> {
-        let model = variant.model();
+    /// Checks ranges and names against `model` at parameter values `values` (`maglev`: the
+    /// maglev parameters and variant, whose family members must be valid suspensions);
+    /// errors name `plot.<field>`. Times are in seconds for a model with a time scale, else
+    /// in model time (where the step may reach 1).
+    pub fn validate(
+        self,
+        model: &Arc<Model>,
+        values: &[f64],
+        maglev: Option<(&Params, Variant)>,
+    ) -> Result<Spec> {
+        let max_dt = match model.definition().time {
+            Some(_) => 1e-2,
+            None => 1.0,
+        };
         check_range("plot.t_end", self.t_end, 1e-6, 1e4)?;
         check_range("plot.t_start", self.t_start, 0.0, self.t_end * (1.0 - 1e-9))?;
-        check_range("plot.dt", self.dt, 1e-7, 1e-2)?;
+        check_range("plot.dt", self.dt, 1e-7, max_dt)?;
         if self.t_end / self.dt > 2e8 {
             return Err(Error::invalid(
                 "plot.dt",
@@ -187,7 +199,7 @@ impl Spec {
             ));
         }
         if let Some(v) = &self.vary {
-            v.validate("plot.vary", params, variant, 12)?;
+            v.validate("plot.vary", model, values, maglev, 12)?;
         }
         Ok(self)
     }

@@ -1,22 +1,23 @@
 //! `vary`: one curve or series per value of a model parameter, shared by the kinds that draw
 //! families (time responses, amplitude-frequency curves).
 
-use super::axis::symbol;
-use crate::analysis::stability::kd_crit;
+use super::axis::{param_at, symbol};
+use crate::analysis::hopf::hopf;
 use crate::error::{Error, Result};
-use crate::model::{check_model, check_range, param_index, Params, Variant, PARAMS};
+use crate::model::{check_model, check_range, param_index, Model, Params, Variant};
 use serde::{Deserialize, Serialize};
 
 /// One series per value of a parameter: `vary = { param = "kd", values = [...] }`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Vary {
-    /// Parameter name (see `maglev-bif params`).
+    /// Parameter name (see `maglev-bif model show NAME`).
     pub param: String,
     /// Values, in the parameter's unit (offsets when `relative_to` is set).
     pub values: Vec<f64>,
     /// `"kd_crit"`: the values are offsets from the critical velocity gain computed by the
-    /// stability analysis (MODEL.md §5) for the scene's other parameters (needs param = "kd").
+    /// stability analysis (the generic Hopf finder, MODEL.md §5) for the scene's other
+    /// parameters (needs param = "kd").
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relative_to: Option<Reference>,
 }
@@ -29,19 +30,22 @@ pub enum Reference {
     KdCrit,
 }
 
+/// The parameter sets of a family with their legend labels (`None` for a lone set).
+pub type Family = Vec<(Vec<f64>, Option<String>)>;
+
 impl Vary {
-    /// Checks the name, the number of values (1..=`max`) and each resolved value against the
-    /// parameter's range and the model's constraints; errors name `{field}.param`,
-    /// `{field}.values[k]`.
-    pub fn validate(&self, field: &str, base: &Params, variant: Variant, max: usize) -> Result<()> {
-        // The maglev parameter table (the families set `Params`, whose i0 is not swept).
-        let i = param_index(&self.param).map_err(|e| match e {
-            Error::UnknownParam { known, .. } => Error::UnknownParam {
-                name: format!("{field}.param = {}", self.param),
-                known,
-            },
-            e => e,
-        })?;
+    /// Checks the name against `model`, the number of values (1..=`max`) and each resolved
+    /// value against the parameter's range (`maglev`: also the suspension's constraints);
+    /// errors name `{field}.param`, `{field}.values[k]`.
+    pub fn validate(
+        &self,
+        field: &str,
+        model: &Model,
+        base: &[f64],
+        maglev: Option<(&Params, Variant)>,
+        max: usize,
+    ) -> Result<()> {
+        let i = param_at(field, model, &self.param)?;
         if self.relative_to == Some(Reference::KdCrit) && self.param != "kd" {
             return Err(Error::invalid(
                 format!("{field}.relative_to"),
@@ -54,8 +58,8 @@ impl Vary {
             1.0,
             max as f64,
         )?;
-        let spec = &PARAMS[i];
-        for (k, (x, _)) in self.resolved(base)?.into_iter().enumerate() {
+        let spec = &model.params()[i];
+        for (k, (x, _)) in self.resolved(model, base)?.into_iter().enumerate() {
             let at = format!("{field}.values[{k}]");
             check_range(
                 &format!("{at} ({} = {x})", self.param),
@@ -63,13 +67,16 @@ impl Vary {
                 spec.min,
                 spec.max,
             )?;
-            check_model(&base.with(i, x), variant, &at)?;
+            if let (Some((params, variant)), Ok(j)) = (maglev, param_index(&self.param)) {
+                check_model(&params.with(j, x), variant, &at)?;
+            }
         }
         Ok(())
     }
 
-    /// The absolute parameter values with their legend labels.
-    pub fn resolved(&self, base: &Params) -> Result<Vec<(f64, String)>> {
+    /// The absolute parameter values with their legend labels (`base`: the values of
+    /// `model` that the family starts from).
+    pub fn resolved(&self, model: &Model, base: &[f64]) -> Result<Vec<(f64, String)>> {
         let p = &self.param;
         let Some(Reference::KdCrit) = self.relative_to else {
             return Ok(self
@@ -78,12 +85,16 @@ impl Vary {
                 .map(|&v| (v, format!("{p} = {}", short(v))))
                 .collect());
         };
-        let origin = kd_crit(base).ok_or_else(|| {
-            Error::invalid(
-                "plot.vary.relative_to",
-                "these parameters have no kd_crit (see `maglev-bif stability`)",
-            )
-        })?;
+        let origin = hopf(model, base, model.param_index("kd")?)
+            .ok()
+            .flatten()
+            .map(|h| h.value)
+            .ok_or_else(|| {
+                Error::invalid(
+                    "plot.vary.relative_to",
+                    "these parameters have no kd_crit (see `maglev-bif stability`)",
+                )
+            })?;
         Ok(self
             .values
             .iter()
@@ -99,9 +110,11 @@ impl Vary {
     }
 
     /// The figure text of a label of [`resolved`](Self::resolved): the parameter as its
-    /// math symbol and the value with its unit ("kd = 20" -> "$k_d$ = 20 A s/m").
-    pub fn legend(&self, label: &str) -> String {
-        let unit = param_index(&self.param).map_or("", |i| PARAMS[i].unit);
+    /// math symbol and the value with its unit in `model` ("kd = 20" -> "$k_d$ = 20 A s/m").
+    pub fn legend(&self, model: &Model, label: &str) -> String {
+        let unit = model
+            .param_index(&self.param)
+            .map_or("", |i| model.params()[i].unit.as_str());
         let body = label
             .strip_prefix(&format!("{} = ", self.param))
             .unwrap_or(label)
@@ -114,22 +127,26 @@ impl Vary {
         format!("{} = {body}{unit}", symbol(&self.param))
     }
 
-    /// The parameter sets of the family with their legend labels.
-    pub fn params(&self, base: &Params) -> Result<Vec<(Params, Option<String>)>> {
-        let i = param_index(&self.param)?;
+    /// The parameter values of the family with their legend labels.
+    pub fn sets(&self, model: &Model, base: &[f64]) -> Result<Family> {
+        let i = model.param_index(&self.param)?;
         Ok(self
-            .resolved(base)?
+            .resolved(model, base)?
             .into_iter()
-            .map(|(x, l)| (base.with(i, x), Some(l)))
+            .map(|(x, l)| {
+                let mut v = base.to_vec();
+                v[i] = x;
+                (v, Some(l))
+            })
             .collect())
     }
 }
 
-/// The family of `vary`, or the base set alone.
-pub fn family(vary: Option<&Vary>, base: &Params) -> Result<Vec<(Params, Option<String>)>> {
+/// The family of `vary` over `model` from values `base`, or the base set alone.
+pub fn family(vary: Option<&Vary>, model: &Model, base: &[f64]) -> Result<Family> {
     match vary {
-        None => Ok(vec![(base.clone(), None)]),
-        Some(v) => v.params(base),
+        None => Ok(vec![(base.to_vec(), None)]),
+        Some(v) => v.sets(model, base),
     }
 }
 
@@ -145,29 +162,35 @@ mod tests {
     /// Oracle: kd_crit = -3.150358 A s/m for the default set (MODEL.md §7.1) and labels by hand.
     #[test]
     fn resolves_offsets_from_kd_crit_and_names_bad_fields() {
-        let base = Params::default();
+        let params = Params::default();
+        let model = Variant::Linearized.model();
+        let base = params.values_for(model);
+        let maglev = Some((&params, Variant::Linearized));
         let v = Vary {
             param: "kd".into(),
             values: vec![-0.5, 0.0],
             relative_to: Some(Reference::KdCrit),
         };
-        let r = v.resolved(&base).unwrap();
+        let r = v.resolved(model, &base).unwrap();
         assert!((r[0].0 - (-3.650358)).abs() < 1e-5, "{}", r[0].0);
         assert_eq!(r[1].1, "kd = kd_crit = -3.1504");
-        assert_eq!(v.legend(&r[1].1), "$k_d$ = $k_{d,crit}$ = -3.1504 A s/m");
+        assert_eq!(
+            v.legend(model, &r[1].1),
+            "$k_d$ = $k_{d,crit}$ = -3.1504 A s/m"
+        );
         let k1 = Vary {
             param: "k1".into(),
             values: vec![1.5e6],
             relative_to: None,
         };
-        assert_eq!(k1.resolved(&base).unwrap()[0].1, "k1 = 1.5e6");
+        assert_eq!(k1.resolved(model, &base).unwrap()[0].1, "k1 = 1.5e6");
         let bad = Vary {
             param: "kq".into(),
             values: vec![1.0],
             relative_to: None,
         };
         let e = bad
-            .validate("plot.vary", &base, Variant::Linearized, 4)
+            .validate("plot.vary", model, &base, maglev, 4)
             .unwrap_err();
         assert!(e.to_string().contains("plot.vary.param = kq"), "{e}");
         let bad = Vary {
@@ -176,7 +199,7 @@ mod tests {
             relative_to: None,
         };
         let e = bad
-            .validate("plot.vary", &base, Variant::Linearized, 4)
+            .validate("plot.vary", model, &base, maglev, 4)
             .unwrap_err();
         assert!(e.to_string().contains("plot.vary.values[1]"), "{e}");
         let bad = Vary {
@@ -185,7 +208,7 @@ mod tests {
             relative_to: None,
         };
         let e = bad
-            .validate("plot.vary", &base, Variant::Linearized, 4)
+            .validate("plot.vary", model, &base, maglev, 4)
             .unwrap_err();
         assert!(e.to_string().contains("plot.vary.values[0]"), "{e}");
     }
