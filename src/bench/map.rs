@@ -157,7 +157,7 @@ pub fn run_map_bench(
     let gpu = Engine::Gpu {
         ctx: ctx.clone(),
         precision,
-        tuning: Tuning::default(),
+        tuning: Tuning::from_env()?,
     };
     // Warm-up: compiles the pipelines outside the timed run.
     let one = &cells[..map.model.n_params()];

@@ -70,6 +70,9 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 /// An opened backend that runs sweeps.
+// One engine per run, passed by reference: the GPU variant's 200 bytes cost nothing that
+// boxing would save.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Engine {
     /// The f64 CPU reference path.
@@ -138,7 +141,7 @@ impl Engine {
         Ok(Engine::Gpu {
             ctx,
             precision,
-            tuning: Tuning::default(),
+            tuning: Tuning::from_env()?,
         })
     }
 
@@ -146,12 +149,19 @@ impl Engine {
     pub fn describe(&self) -> String {
         match self {
             Engine::Cpu => "cpu (f64, rayon)".to_string(),
-            Engine::Gpu { ctx, precision, .. } => {
+            Engine::Gpu {
+                ctx,
+                precision,
+                tuning,
+            } => {
                 let p = match precision {
                     Precision::F32 => "f32",
                     Precision::F64 => "f64",
                 };
-                format!("gpu {} ({p})", ctx.describe())
+                match tuning.spec() {
+                    s if s.is_empty() => format!("gpu {} ({p})", ctx.describe()),
+                    s => format!("gpu {} ({p}, tuning {s})", ctx.describe()),
+                }
             }
         }
     }
