@@ -1,8 +1,8 @@
 // requires: common.wgsl, rk4.wgsl, the model library (model_stop, model_observables,
 // STATUS_*), the ModelState helpers with load_state/store_state, LANES (prelude); provides
-// the entry points `advance` and `bin_pilot`; twin of the CPU sweep (`strobe_samples`:
-// dt = T / N, one sample per period at forcing phase 0) and of the binning in src/sweep/
-// (`bin_index`).
+// the entry points `advance` and `bin_pilot`; twin of the CPU sweep (`model_steps` in
+// src/analysis/orbit.rs: dt = T / N, one sample per period at forcing phase 0) and of the
+// binning in src/sweep/ (`bin_index`).
 //
 // Instance i of the run is column i / ics, initial state i % ics. Each dispatch advances
 // global steps [step_begin, step_end): step g is step k = g % N of period p = g / N, from

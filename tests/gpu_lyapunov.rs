@@ -2,6 +2,7 @@
 //! §7.3-7.9 and the f64 CPU backend, directly (`gpu::run_lyapunov`) and through the chaos
 //! map's per-cell function (`compute_cells`).
 
+use crate::common::maglev_oracle::Maglev;
 use crate::common::{
     assert_windows_match_oracle, exact_linear_exponent, gpu, params, two_trajectory_exponent,
     window_starts, KD_CRIT,
@@ -12,7 +13,7 @@ use maglev_bif::analysis::stability::max_real_eigenvalue;
 use maglev_bif::engine::{compute_cells, CellJob, CellResult};
 use maglev_bif::engine::{Engine, Precision};
 use maglev_bif::gpu::{run_lyapunov, LyapunovRun, TangentInstance, Tuning};
-use maglev_bif::model::{Maglev, Params, State, Stop, Variant};
+use maglev_bif::model::{Params, State, Stop, Variant};
 use maglev_bif::plots::RunContext;
 use maglev_bif::sweep::Progress;
 use maglev_bif::Error;

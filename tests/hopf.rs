@@ -4,10 +4,11 @@
 //! model.
 
 use crate::common::cli_json;
+use crate::common::maglev_oracle::MU0;
 use maglev_bif::analysis::equilibrium::{equilibrium, equilibrium_from};
 use maglev_bif::analysis::hopf::{hopf, Hopf};
 use maglev_bif::analysis::stability::linearise;
-use maglev_bif::model::{bundled, Model, Params, Variant, BUNDLED, MU0};
+use maglev_bif::model::{bundled, Model, Params, Variant, BUNDLED};
 use nalgebra::Complex;
 
 fn with(m: &Model, set: &[(&str, f64)]) -> Vec<f64> {

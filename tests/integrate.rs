@@ -1,12 +1,11 @@
 //! RK4 and Dormand-Prince 5(4) against closed forms, each other and a known blow-up time.
 
 use crate::common::linear_system;
-use maglev_bif::integrate::{
-    integrate_rk4, integrate_rk4_flow, Dopri5, Driven, Outcome, System, Tolerances,
-};
-use maglev_bif::model::{Maglev, Params, State, Stop, Variant};
+use crate::common::maglev_oracle::{Maglev, State};
+use maglev_bif::integrate::{integrate_rk4_flow, Dopri5, Flow, Outcome, Tolerances};
+use maglev_bif::model::{Evaluator, Params, Stop, Variant};
 use maglev_bif::Error;
-use nalgebra::{Complex, Matrix4, SVector, Vector4};
+use nalgebra::{Complex, Matrix4, Vector4};
 
 /// Parameters of the linear test problem: the default set with k3 = 0 (no cubic spring) and
 /// a moderate sinusoidal force F0 = 2 MN (f = 100), so the linearised model is exactly linear.
@@ -50,18 +49,31 @@ fn max_abs(v: &State) -> f64 {
     v.amax()
 }
 
+/// The bundled linearised maglev model at `p`, through its evaluator.
+fn linearized(p: &Params) -> Evaluator<'static> {
+    let m = Variant::Linearized.model();
+    m.evaluator(&p.values_for(m))
+}
+
+/// `steps` RK4 steps of `h` of the flow `f` from `(0, s0)`: the final state and outcome.
+fn rk4<F: Flow>(f: &mut F, s0: State, h: f64, steps: usize) -> (State, Outcome<F::Stop>) {
+    let mut s = s0;
+    let out = integrate_rk4_flow(f, 0.0, s.as_mut_slice(), h, steps, |_, _| {});
+    (s, out)
+}
+
 /// Oracle: closed form (above). RK4's global error at tau = 20 falls by ~2^4 = 16 per halving
 /// of h; 13..19 allows for the not-quite-asymptotic range (omega h = 0.17 .. 0.04 for the
 /// frame mode at 4.2 rad per unit tau).
 #[test]
 fn rk4_error_shrinks_16x_when_step_halves() {
     let p = linear_params();
-    let m = Maglev::new(Variant::Linearized, &p);
+    let mut ev = linearized(&p);
     let exact = ClosedForm::new(&p, x0()).at(20.0);
     let errors: Vec<f64> = [500usize, 1000, 2000]
         .iter()
         .map(|&n| {
-            let (s, out) = integrate_rk4(&Driven(&m), 0.0, x0(), 20.0 / n as f64, n, |_, _| {});
+            let (s, out) = rk4(&mut ev, x0(), 20.0 / n as f64, n);
             assert_eq!(out, Outcome::Completed);
             max_abs(&(s - exact))
         })
@@ -84,7 +96,7 @@ fn rk4_error_shrinks_16x_when_step_halves() {
 #[test]
 fn dopri5_meets_tolerance_and_costs_fewer_steps_when_looser() {
     let p = linear_params();
-    let m = Maglev::new(Variant::Linearized, &p);
+    let mut ev = linearized(&p);
     let exact = ClosedForm::new(&p, x0());
     let times: Vec<f64> = (0..=40).map(|k| 0.5 * k as f64).collect();
     let scale = times
@@ -98,10 +110,11 @@ fn dopri5_meets_tolerance_and_costs_fewer_steps_when_looser() {
         });
         let mut seen = Vec::new();
         let mut err = 0.0f64;
-        let (_, out, stats) = d
-            .integrate(&Driven(&m), 0.0, x0(), 20.0, &times, |t, s| {
+        let mut s = x0();
+        let (out, stats) = d
+            .integrate_flow(&mut ev, 0.0, s.as_mut_slice(), 20.0, &times, |t, s| {
                 seen.push(t);
-                err = err.max(max_abs(&(s - exact.at(t))));
+                err = err.max(max_abs(&(State::from_column_slice(s) - exact.at(t))));
             })
             .unwrap();
         assert_eq!(out, Outcome::Completed);
@@ -125,26 +138,20 @@ fn dopri5_meets_tolerance_and_costs_fewer_steps_when_looser() {
 fn rk4_and_dopri5_agree_on_nonlinear_periodic_orbit() {
     let mut p = Params::default();
     p.set("kp", 9000.0, "kp").unwrap();
-    let m = Maglev::new(Variant::Linearized, &p);
-    let period = m.c.period();
+    let mut ev = linearized(&p);
+    let period = 2.0 * std::f64::consts::PI / ev.frequency();
     let periods = 300;
     let h = period / 400.0;
-    let (rk, out) = integrate_rk4(
-        &Driven(&m),
-        0.0,
-        State::zeros(),
-        h,
-        400 * periods,
-        |_, _| {},
-    );
+    let (rk, out) = rk4(&mut ev, State::zeros(), h, 400 * periods);
     assert_eq!(out, Outcome::Completed);
     let d = Dopri5::new(Tolerances {
         rtol: 1e-10,
         atol: 1e-12,
     });
     let t1 = periods as f64 * period;
-    let (dp, out, stats) = d
-        .integrate(&Driven(&m), 0.0, State::zeros(), t1, &[], |_, _| {})
+    let mut dp = State::zeros();
+    let (out, stats) = d
+        .integrate_flow(&mut ev, 0.0, dp.as_mut_slice(), t1, &[], |_, _| {})
         .unwrap();
     assert_eq!(out, Outcome::Completed);
     let scale = max_abs(&dp);
@@ -161,14 +168,20 @@ struct Blowup {
     bound: Option<f64>,
 }
 
-impl System<1> for Blowup {
-    fn deriv(&self, _t: f64, s: &SVector<f64, 1>) -> SVector<f64, 1> {
-        SVector::from([s[0] * s[0]])
+impl Flow for Blowup {
+    type Stop = Stop;
+
+    fn dim(&self) -> usize {
+        1
     }
 
-    fn stop(&self, _t: f64, s: &SVector<f64, 1>) -> Option<Stop> {
+    fn deriv(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) {
+        dx[0] = x[0] * x[0];
+    }
+
+    fn stop(&mut self, _t: f64, x: &[f64]) -> Option<Stop> {
         let bound = self.bound?;
-        (!s[0].is_finite() || s[0].abs() > bound).then_some(Stop::Diverged)
+        (!x[0].is_finite() || x[0].abs() > bound).then_some(Stop::Diverged)
     }
 }
 
@@ -180,10 +193,10 @@ impl System<1> for Blowup {
 /// condition DOPRI5 fails with a step-size underflow located at the singularity.
 #[test]
 fn blow_up_is_reported_with_its_time() {
-    let sys = Blowup { bound: Some(1e6) };
-    let s0 = SVector::from([1.0]);
+    let mut sys = Blowup { bound: Some(1e6) };
     let t_hit = 1.0 - 1e-6;
-    let (s, out) = integrate_rk4(&sys, 0.0, s0, 1e-5, 200_000, |_, _| {});
+    let mut s = [1.0];
+    let out = integrate_rk4_flow(&mut sys, 0.0, &mut s, 1e-5, 200_000, |_, _| {});
     match out {
         Outcome::Stopped { stop, t } => {
             assert_eq!(stop, Stop::Diverged);
@@ -196,7 +209,10 @@ fn blow_up_is_reported_with_its_time() {
         rtol: 1e-8,
         atol: 1e-8,
     });
-    let (s, out, stats) = d.integrate(&sys, 0.0, s0, 2.0, &[], |_, _| {}).unwrap();
+    let mut s = [1.0];
+    let (out, stats) = d
+        .integrate_flow(&mut sys, 0.0, &mut s, 2.0, &[], |_, _| {})
+        .unwrap();
     match out {
         Outcome::Stopped { stop, t } => {
             assert_eq!(stop, Stop::Diverged);
@@ -208,7 +224,14 @@ fn blow_up_is_reported_with_its_time() {
         Outcome::Completed => panic!("dopri5 did not stop"),
     }
     assert!(s[0].is_finite() && s[0] <= 1e6);
-    match d.integrate(&Blowup { bound: None }, 0.0, s0, 2.0, &[], |_, _| {}) {
+    match d.integrate_flow(
+        &mut Blowup { bound: None },
+        0.0,
+        &mut [1.0],
+        2.0,
+        &[],
+        |_, _| {},
+    ) {
         Err(Error::IntegrationFailed { t, .. }) => assert!((t - 1.0).abs() < 1e-6, "t = {t}"),
         other => panic!("expected a step-size underflow, got {other:?}"),
     }
@@ -218,9 +241,10 @@ fn blow_up_is_reported_with_its_time() {
 /// spent step budget is an error with the time reached.
 #[test]
 fn dopri5_rejects_bad_settings() {
-    let sys = Blowup { bound: None };
-    let s0 = SVector::from([0.1]);
-    let run = |d: Dopri5, t1: f64, times: &[f64]| d.integrate(&sys, 0.0, s0, t1, times, |_, _| {});
+    let run = |d: Dopri5, t1: f64, times: &[f64]| {
+        let mut sys = Blowup { bound: None };
+        d.integrate_flow(&mut sys, 0.0, &mut [0.1], t1, times, |_, _| {})
+    };
     let tol = Tolerances {
         rtol: 1e-6,
         atol: 1e-9,
@@ -249,7 +273,7 @@ fn dopri5_rejects_bad_settings() {
         max_step: 0.01,
         ..d
     };
-    let (_, _, stats) = run(capped, 1.0, &[]).unwrap();
+    let (_, stats) = run(capped, 1.0, &[]).unwrap();
     assert!(stats.accepted >= 100, "max_step ignored: {stats}");
     let short = Dopri5 { max_steps: 2, ..d };
     match run(short, 9.0, &[]) {
@@ -372,9 +396,9 @@ fn a_model_flow_stops_with_its_status_code() {
     ));
 }
 
-/// Oracle: the hand-written maglev right-hand side (`Driven`, an independent formulation of
-/// the same equations). RK4 on the bundled model file through its evaluator follows it over
-/// 1000 steps (tau = 10, forced with F0 = 30 kN so that the full model stays off the rail)
+/// Oracle: the hand-written maglev model (tests/common/maglev_oracle.rs, an independent
+/// formulation of the same equations with its own RK4). RK4 on the bundled model file
+/// through its evaluator follows it over 1000 steps (tau = 10, forced with F0 = 30 kN so that the full model stays off the rail)
 /// to 1e-12 of the orbit's size: the two differ only in rounding.
 #[test]
 fn rk4_on_the_maglev_model_file_follows_the_hand_written_model() {
@@ -386,8 +410,8 @@ fn rk4_on_the_maglev_model_file_follows_the_hand_written_model() {
         let mut ev = model.evaluator(&p.values_for(model));
         let s0 = State::new(0.05, 0.0, -0.02, 0.0);
         let (h, steps) = (0.01, 1000);
-        let (want, out) = integrate_rk4(&Driven(&hand), 0.0, s0, h, steps, |_, _| {});
-        assert_eq!(out, Outcome::Completed);
+        let (want, stop) = hand.integrate(s0, h, steps, |_, _| {});
+        assert_eq!(stop, None);
         let mut x = [s0[0], s0[1], s0[2], s0[3]];
         let out = integrate_rk4_flow(&mut ev, 0.0, &mut x, h, steps, |_, _| {});
         assert_eq!(out, Outcome::Completed);

@@ -1,6 +1,7 @@
 //! Lyapunov exponents and spectra (CPU, f64) against independent oracles: equilibrium
 //! eigenvalues, the divergence of the field, Floquet multipliers, MODEL.md §7.3-7.9.
 
+use crate::common::maglev_oracle::{Derived, Maglev, State};
 use crate::common::{
     assert_windows_match_oracle, exact_linear_exponent, params, two_trajectory_exponent,
     window_starts, KD_CRIT,
@@ -8,9 +9,9 @@ use crate::common::{
 use maglev_bif::analysis::lyapunov::{
     largest_lyapunov, largest_lyapunov_every, Class, Lyapunov, LyapunovSpec,
 };
-use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
+use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::spectrum::lyapunov_spectrum;
-use maglev_bif::model::{Derived, Maglev, Model, Params, State, Stop, Variant};
+use maglev_bif::model::{Model, Params, Stop, Variant};
 use nalgebra::{Complex, Matrix4};
 
 fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
@@ -41,7 +42,8 @@ fn bounded(p: &Params, variant: Variant, s0: State, spec: &LyapunovSpec) -> (f64
 }
 
 /// Largest real part (1/s) of the eigenvalues of the dimensional equilibrium Jacobian A of
-/// MODEL.md §5 (x1 = x, x2 = x', x3 = y, x4 = y'), computed here with nalgebra.
+/// MODEL.md §5 (x1 = x, x2 = x', x3 = y, x4 = y'), computed here with nalgebra from the
+/// hand-written oracle's derived quantities.
 fn max_real_eigenvalue_si(p: &Params) -> f64 {
     let d = Derived::new(p);
     let (me, de, ke) = (d.me, d.de, d.ke);
@@ -187,11 +189,15 @@ fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
 #[test]
 fn spectrum_sum_equals_the_divergence_of_the_field() {
     let p = params(&[("kp", 4500.0)]);
-    let m = Maglev::new(Variant::Linearized, &p);
-    let c = &m.c;
+    let c = Maglev::new(Variant::Linearized, &p).c;
     let div = -(c.dl + c.ze) / c.gam - c.ze / c.mu;
-    assert!((div - m.divergence_linearized()).abs() < 1e-12 * div.abs());
     let (model, v) = model(Variant::Linearized, &p);
+    let mut jac = [0.0; 16];
+    model
+        .evaluator(&v)
+        .jacobian(0.3, &[6.2, 1.9, -6.4, -1.1], &mut jac);
+    let trace = jac[0] + jac[5] + jac[10] + jac[15];
+    assert!((div - trace).abs() < 1e-12 * div.abs(), "{trace} vs {div}");
     let s = lyapunov_spectrum(model, &v, &[0.0; 4], 0.0, &spec(400, 200, 500)).unwrap();
     let sum: f64 = s.exponents.iter().sum();
     assert!((sum - div).abs() < 1e-4 * div.abs(), "sum {sum} vs {div}");
@@ -227,17 +233,17 @@ fn kaplan_yorke_by_definition(sorted: &[f64]) -> f64 {
 
 /// Oracle: at the P1 point kp = 12000 (MODEL.md §7.9) the exponents are log|rho_i| / T of
 /// the Floquet multipliers rho_i, here the eigenvalues of a monodromy matrix from central
-/// differences of the one-period map `advance_period` (no tangent code involved).
+/// differences of the hand-written oracle's one-period map `Maglev::advance_period` (no
+/// tangent code involved).
 #[test]
 fn p1_exponents_equal_log_floquet_multipliers_over_the_period() {
     let p = params(&[("kp", 12000.0)]);
     let m = Maglev::new(Variant::Linearized, &p);
-    let table = cos_table(400);
     let mut x = State::zeros();
     for _ in 0..1000 {
-        x = advance_period(&m, &x, &table).unwrap();
+        x = m.advance_period(&x, 400).unwrap();
     }
-    let fixed = advance_period(&m, &x, &table).unwrap();
+    let fixed = m.advance_period(&x, 400).unwrap();
     assert!(
         (fixed - x).amax() < 1e-9 * x.amax(),
         "not at the fixed point"
@@ -248,9 +254,8 @@ fn p1_exponents_equal_log_floquet_multipliers_over_the_period() {
         let (mut xp, mut xm) = (x, x);
         xp[k] += d;
         xm[k] -= d;
-        let col = (advance_period(&m, &xp, &table).unwrap()
-            - advance_period(&m, &xm, &table).unwrap())
-            / (2.0 * d);
+        let col =
+            (m.advance_period(&xp, 400).unwrap() - m.advance_period(&xm, 400).unwrap()) / (2.0 * d);
         mono.set_column(k, &col);
     }
     let period = m.c.period();
@@ -352,7 +357,7 @@ fn divergent_and_rail_touching_instances_report_their_status() {
 }
 
 /// Oracle: MODEL.md §7.3 (kp = 4500 bounded and chaotic, kp = 3000 divergent), the divergence
-/// of the field (the trace of MODEL.md §3's Jacobian, written out in tests/common.rs), w0 =
+/// of the field (the trace of MODEL.md §3's Jacobian, written out in tests/common/mod.rs), w0 =
 /// sqrt(k1/m1) = 18.25742 1/s (§6), the Kaplan-Yorke definition, and the command's stated
 /// ranges: `maglev-bif lyapunov --json` reports four sorted exponents whose sum is the
 /// divergence, per second as well, the class and the dimension; a divergent point is a

@@ -14,8 +14,14 @@
 //! numbers hold for either sign.
 
 use crate::common::{params, KD_CRIT};
-use maglev_bif::integrate::{integrate_rk4, Driven, Outcome};
-use maglev_bif::model::{bump, Derived, Maglev, Params, State, Stop, Variant};
+use maglev_bif::integrate::{integrate_rk4_flow, Outcome};
+use maglev_bif::model::{Params, Variant};
+
+/// A normalised state (u, u', v, v').
+type State = [f64; 4];
+
+/// The full model's rail-contact status code (its one event, `[events.contact]`).
+const CONTACT: u32 = 2;
 
 /// One time response in SI units: times in s, lengths in mm.
 struct Response {
@@ -23,16 +29,21 @@ struct Response {
     x: Vec<f64>,
     body: Vec<f64>,
     gap: Vec<f64>,
-    outcome: Outcome,
+    outcome: Outcome<u32>,
 }
 
 impl Response {
-    /// Simulates `variant` of `p` from `s0` at tau = 0 for `t_end` seconds with RK4,
-    /// h = 1e-3 in tau (tau = w0 t, x = c0 u, body z2 = x + y).
+    /// Simulates the bundled model file of `variant` at `p` from `s0` at tau = 0 for `t_end`
+    /// seconds with RK4, h = 1e-3 in tau (tau = w0 t), reading its observables `frame`
+    /// (x = c0 u), `body` (z2 = x + y) and `air_gap` (c0 + r - x), all in mm.
     fn simulate(variant: Variant, p: &Params, s0: State, t_end: f64) -> Response {
-        let m = Maglev::new(variant, p);
-        let w0 = Derived::new(p).w0;
-        let mm = p.get("c0").unwrap() * 1e3;
+        let m = variant.model();
+        let mut ev = m.evaluator(&p.values_for(m));
+        let w0 = ev.time_scale();
+        let [frame, body, gap] =
+            ["frame", "body", "air_gap"].map(|n| m.observable_index(n).unwrap());
+        let mut o = vec![0.0; m.observables().len()];
+        let mut obs = ev.clone();
         let h = 1e-3;
         let steps = (t_end * w0 / h).ceil() as usize;
         let mut r = Response {
@@ -42,13 +53,14 @@ impl Response {
             gap: Vec::with_capacity(steps + 1),
             outcome: Outcome::Completed,
         };
-        let (_, outcome) = integrate_rk4(&Driven(&m), 0.0, s0, h, steps, |tau, s| {
+        let mut x = s0;
+        r.outcome = integrate_rk4_flow(&mut ev, 0.0, &mut x, h, steps, |tau, s| {
+            obs.observe(tau, s, &mut o);
             r.t.push(tau / w0);
-            r.x.push(mm * s[0]);
-            r.body.push(mm * (s[0] + s[2]));
-            r.gap.push(mm * (1.0 + bump(&m.c, tau).0 - s[0]));
+            r.x.push(o[frame]);
+            r.body.push(o[body]);
+            r.gap.push(o[gap]);
         });
-        r.outcome = outcome;
         r
     }
 
@@ -69,7 +81,7 @@ impl Response {
 
 /// Frame displaced by `x0_mm` with the spring unstretched (y = 0) and at rest.
 fn displaced(p: &Params, x0_mm: f64) -> State {
-    State::new(x0_mm * 1e-3 / p.get("c0").unwrap(), 0.0, 0.0, 0.0)
+    [x0_mm * 1e-3 / p.get("c0").unwrap(), 0.0, 0.0, 0.0]
 }
 
 /// Asserts |got - want| <= half a unit of the table's last digit (`unit`) + 0.2 % of `want`.
@@ -127,8 +139,8 @@ fn forced_responses_match_table_7_6_and_full_model_touches_rail_at_200_kn() {
         (1e5, 3.33, 3.21, 0.01),
     ] {
         let p = params(&[("F0", f0)]);
-        let f = Response::simulate(Variant::Full, &p, State::zeros(), 12.0);
-        let l = Response::simulate(Variant::Linearized, &p, State::zeros(), 12.0);
+        let f = Response::simulate(Variant::Full, &p, [0.0; 4], 12.0);
+        let l = Response::simulate(Variant::Linearized, &p, [0.0; 4], 12.0);
         assert_eq!(f.outcome, Outcome::Completed, "full model at {f0} N");
         let (af, al) = (f.max_abs_x(10.0, 12.0), l.max_abs_x(10.0, 12.0));
         assert_table(&format!("full, {f0} N"), af, full, unit);
@@ -141,20 +153,14 @@ fn forced_responses_match_table_7_6_and_full_model_touches_rail_at_200_kn() {
         }
     }
     let p = params(&[("F0", 2e5)]);
-    let f = Response::simulate(Variant::Full, &p, State::zeros(), 12.0);
+    let f = Response::simulate(Variant::Full, &p, [0.0; 4], 12.0);
     assert!(
-        matches!(
-            f.outcome,
-            Outcome::Stopped {
-                stop: Stop::Contact,
-                ..
-            }
-        ),
+        matches!(f.outcome, Outcome::Stopped { stop: CONTACT, .. }),
         "full model at 200 kN: {:?}",
         f.outcome
     );
     assert!(f.x.iter().all(|x| x.is_finite() && *x < 10.0));
-    let l = Response::simulate(Variant::Linearized, &p, State::zeros(), 12.0);
+    let l = Response::simulate(Variant::Linearized, &p, [0.0; 4], 12.0);
     assert_eq!(l.outcome, Outcome::Completed);
     assert_table("linear, 200 kN", l.max_abs_x(10.0, 12.0), 6.4, 0.1);
 }
@@ -238,23 +244,17 @@ fn shock_peaks_match_table_7_7() {
             ("shock_force", -1e6),
             ("shock_duration", duration),
         ]);
-        let l = Response::simulate(Variant::Linearized, &p, State::zeros(), 3.0);
-        let f = Response::simulate(Variant::Full, &p, State::zeros(), 3.0);
+        let l = Response::simulate(Variant::Linearized, &p, [0.0; 4], 3.0);
+        let f = Response::simulate(Variant::Full, &p, [0.0; 4], 3.0);
         assert_eq!(f.outcome, Outcome::Completed, "kd {kd}, {duration} s");
         let what = format!("kd {kd}, {duration} s");
         rounds_to(format!("linear, {what}"), l.max_abs_x(0.0, 3.0), linear);
         rounds_to(format!("full, {what}"), f.max_abs_x(0.0, 3.0), full);
     }
     let p = params(&[("F0", 0.0), ("shock_force", 1e6), ("shock_duration", 0.010)]);
-    let f = Response::simulate(Variant::Full, &p, State::zeros(), 3.0);
+    let f = Response::simulate(Variant::Full, &p, [0.0; 4], 3.0);
     assert!(
-        matches!(
-            f.outcome,
-            Outcome::Stopped {
-                stop: Stop::Contact,
-                ..
-            }
-        ),
+        matches!(f.outcome, Outcome::Stopped { stop: CONTACT, .. }),
         "shock toward the rail: {:?}",
         f.outcome
     );
@@ -267,8 +267,8 @@ fn shock_peaks_match_table_7_7() {
 #[test]
 fn bump_response_matches_table_7_7() {
     let p = params(&[("kd", 20.0), ("F0", 0.0), ("bump_amplitude", 0.002)]);
-    let l = Response::simulate(Variant::Linearized, &p, State::zeros(), 6.0);
-    let f = Response::simulate(Variant::Full, &p, State::zeros(), 6.0);
+    let l = Response::simulate(Variant::Linearized, &p, [0.0; 4], 6.0);
+    let f = Response::simulate(Variant::Full, &p, [0.0; 4], 6.0);
     for r in [&l, &f] {
         assert_eq!(r.outcome, Outcome::Completed);
         let (x_lo, x_hi) = r.range(&r.x, 0.0, 6.0);

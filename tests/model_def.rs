@@ -1,11 +1,10 @@
-//! Models as data: the bundled maglev model files against the hand-written maglev code
-//! (`Coeffs::new`, `Maglev::deriv`, `Maglev::jacobian`, `excitation`, `stop`), and the
-//! compiler's error positions.
+//! Models as data: the bundled maglev model files against the hand-written maglev oracle
+//! (tests/common/maglev_oracle.rs: `Coeffs::new`, `Maglev::deriv`, `Maglev::jacobian`,
+//! `excitation`, `stop`) and MODEL.md's derived values, and the compiler's error positions.
 
-use crate::common::Rng;
-use maglev_bif::model::{
-    self, excitation, Coeffs, Derived, Maglev, Params, State, Stop, Variant, PARAMS,
-};
+use crate::common::maglev_oracle::{excitation, Coeffs, Derived, Maglev, State, Stop};
+use crate::common::{maglev_oracle as oracle, Rng};
+use maglev_bif::model::{self, Params, Variant, PARAMS};
 
 /// A random parameter set around the defaults, with shock and bump switched on and, every
 /// third time, an explicit equilibrium current.
@@ -71,7 +70,7 @@ fn derived_by_name(m: &model::Model, ev: &model::Evaluator, name: &str) -> f64 {
     ev.derived()[k]
 }
 
-/// Oracle: `Derived::new` and `Coeffs::new` (src/model/derived.rs) at 200 random
+/// Oracle: `Derived::new` and `Coeffs::new` (the hand-written oracle) at 200 random
 /// parameter points, for both model files, to 1e-13 relative.
 #[test]
 fn generic_maglev_derived_quantities_equal_coeffs_new() {
@@ -125,6 +124,103 @@ fn generic_maglev_derived_quantities_equal_coeffs_new() {
             assert!(rel(ev.time_scale(), d.w0, 0.0) < 1e-15);
         }
     }
+}
+
+/// Oracle: the derived values printed in MODEL.md §6 (independent computation), read from
+/// the bundled model files' `[derived]` groups at the default parameters.
+#[test]
+fn default_derived_values_match_model_md() {
+    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+    for variant in [Variant::Linearized, Variant::Full] {
+        let m = variant.model();
+        let ev = m.evaluator(&Params::default().values_for(m));
+        let d = |n: &str| derived_by_name(m, &ev, n);
+        assert!(rel(d("W"), 294300.0) < 1e-9);
+        assert!(rel(d("Km"), 0.0325720) < 1e-5);
+        assert!(rel(d("ieq"), 30.0589) < 1e-5);
+        assert!(rel(d("ki"), 19581.6) < 1e-5);
+        assert!(rel(d("kc"), 5.88600e7) < 1e-5);
+        assert!(rel(d("Me"), 15790.8) < 1e-5);
+        assert!(rel(d("De"), -17623.4) < 1e-5);
+        assert!(rel(d("Ke"), 8.99599e7) < 1e-5);
+        assert!(rel(d("w0"), 18.25742) < 1e-6);
+        assert!(rel(ev.frequency() * ev.time_scale(), 62.0752) < 1e-5);
+        let c0 = Params::default().get("c0").unwrap();
+        let balance = d("Km") * d("ieq") * d("ieq") / (c0 * c0) / d("W");
+        assert!((balance - 1.0).abs() < 1e-12);
+        assert!(rel(d("gam"), 2.63180) < 1e-5);
+        assert!(rel(d("mu"), 4.0) < 1e-12);
+        assert!(rel(d("dl"), -0.160879) < 1e-5);
+        assert!(rel(d("ze"), 0.547723) < 1e-5);
+        assert!(rel(d("kap"), 44.9800) < 1e-5);
+        assert!(rel(d("al"), 0.0125) < 1e-12);
+        assert!(rel(d("f"), 550.0) < 1e-12);
+        if variant == Variant::Full {
+            assert!(rel(d("wm"), d("wn")) < 1e-12);
+        }
+    }
+}
+
+/// Oracle: central differences of the generic `deriv` (for the symbolic linearised
+/// Jacobian), a directional difference with another step (full model), the linearised
+/// Jacobian at and near rest (where the full model's must equal it, MODEL.md §2.6), and the
+/// oracle's constant divergence -(dl + ze)/gam - ze/mu as the trace.
+#[test]
+fn generic_jacobians_match_finite_differences_and_each_other_at_rest() {
+    // Unforced (F0 = 0), and forced with F0 = 60 kN: the normalised force f = F0/(k1 c0) = 3
+    // at t = 0 (forcing phase 0).
+    let (mut unforced, mut forced) = (Params::default(), Params::default());
+    unforced.set("F0", 0.0, "F0").unwrap();
+    forced.set("F0", 6e4, "F0").unwrap();
+    let (lm, fm) = (Variant::Linearized.model(), Variant::Full.model());
+    let mut lin = lm.evaluator(&unforced.values_for(lm));
+    let mut full = fm.evaluator(&unforced.values_for(fm));
+    let mut lin3 = lm.evaluator(&forced.values_for(lm));
+    let mut full3 = fm.evaluator(&forced.values_for(fm));
+    let jac = |ev: &mut model::Evaluator, s: &State| {
+        let mut j = [0.0; 16];
+        ev.jacobian(0.0, s.as_slice(), &mut j);
+        nalgebra::Matrix4::from_row_slice(&j)
+    };
+    let deriv = |ev: &mut model::Evaluator, s: &State| {
+        let mut d = State::zeros();
+        ev.deriv(0.0, s.as_slice(), d.as_mut_slice());
+        d
+    };
+    let s = State::new(0.3, -1.2, 2.5, 0.7);
+    let ja = jac(&mut lin3, &s);
+    let mut jfd = nalgebra::Matrix4::zeros();
+    for k in 0..4 {
+        let h = 1e-6;
+        let (mut sp, mut sm) = (s, s);
+        sp[k] += h;
+        sm[k] -= h;
+        jfd.set_column(
+            k,
+            &((deriv(&mut lin3, &sp) - deriv(&mut lin3, &sm)) / (2.0 * h)),
+        );
+    }
+    assert!((ja - jfd).amax() < 1e-6 * ja.amax());
+    let s_full = State::new(0.2, -0.8, 1.5, 0.4);
+    let jf = jac(&mut full3, &s_full);
+    let d = State::new(0.3, -0.7, 0.2, 0.5);
+    let h = 1e-4;
+    let dq =
+        (deriv(&mut full3, &(s_full + d * h)) - deriv(&mut full3, &(s_full - d * h))) / (2.0 * h);
+    assert!(
+        (jf * d - dq).amax() < 1e-5 * dq.amax(),
+        "{:?} vs {:?}",
+        jf * d,
+        dq
+    );
+    let tiny = s_full * 1e-5;
+    let near = (jac(&mut full, &tiny) - jac(&mut lin, &tiny)).amax();
+    assert!(near < 1e-3 * jac(&mut lin, &tiny).amax(), "near {near}");
+    let rest = State::zeros();
+    let diff = (jac(&mut full, &rest) - jac(&mut lin, &rest)).amax();
+    assert!(diff < 1e-5 * jac(&mut lin, &rest).amax(), "diff {diff}");
+    let div = Maglev::new(Variant::Linearized, &forced).divergence_linearized();
+    assert!((ja.trace() - div).abs() < 1e-12);
 }
 
 /// Random state, and a time that often falls inside the shock or the bump window.
@@ -199,7 +295,7 @@ fn generic_maglev_right_hand_sides_equal_the_hand_written_ones() {
                 for (j, ob) in names.iter().enumerate() {
                     assert!(rel(o[obs[j]], want[j], 0.0) < 1e-14, "{name} {ob}");
                 }
-                let current = hand.accel(&s, &e).current;
+                let current = hand.accel(&s, &e).1;
                 assert!(
                     rel(o[obs[7]], current, 1.0) < 1e-12,
                     "{name} current {} vs {current}",
@@ -283,7 +379,7 @@ fn generic_maglev_jacobians_equal_the_hand_written_ones() {
     }
 }
 
-/// Oracle: `Maglev::stop` with the bump's rho (`model::bump`), at random, huge and
+/// Oracle: `Maglev::stop` with the bump's rho (`maglev_oracle::bump`), at random, huge and
 /// non-finite states, and for the full model at gaps around the contact margin.
 #[test]
 fn generic_maglev_stop_conditions_equal_the_hand_written_ones() {
@@ -300,7 +396,7 @@ fn generic_maglev_stop_conditions_equal_the_hand_written_ones() {
             let mut ev = m.evaluator(&generic_values(&m, &p));
             for n in 0..60 {
                 let (t, mut s) = random_point(&mut r, &hand.c);
-                let rho = model::bump(&hand.c, t).0;
+                let rho = oracle::bump(&hand.c, t).0;
                 match n % 6 {
                     0 => s[n % 4] = f64::NAN,
                     1 => s[0] = r.uniform(-2e4, 2e4),

@@ -1,22 +1,32 @@
 //! The model against the independent double-precision reference values of MODEL.md §7.9.
 
-use maglev_bif::analysis::orbit::{strobe_samples, Strobe};
+use maglev_bif::analysis::orbit::{model_periods, trig_table};
 use maglev_bif::analysis::period::detect_period;
-use maglev_bif::model::{Maglev, Params, State, Variant};
+use maglev_bif::model::{Params, Variant};
 
+/// A normalised state (u, u', v, v').
+type State = [f64; 4];
+
+/// 64 stroboscopic states of the bundled linearised model after 1000 transient periods
+/// from rest, 400 RK4 steps per forcing period (its scalar reference path).
 fn strobe(kp: f64, f0: f64, kd: f64) -> Vec<State> {
     let mut p = Params::default();
     p.set("kp", kp, "kp").unwrap();
     p.set("F0", f0, "F0").unwrap();
     p.set("kd", kd, "kd").unwrap();
-    let m = Maglev::new(Variant::Linearized, &p);
-    let spec = Strobe {
-        steps_per_period: 400,
-        transient_periods: 1000,
-        samples: 64,
-    };
-    let (samples, outcome) = strobe_samples(&m, State::zeros(), &spec);
-    assert_eq!(outcome, maglev_bif::integrate::Outcome::Completed);
+    let m = Variant::Linearized.model();
+    let mut ev = m.evaluator(&p.values_for(m));
+    let h = 2.0 * std::f64::consts::PI / ev.frequency() / 400.0;
+    let mut samples = Vec::new();
+    let (_, stop) = model_periods(
+        &mut ev,
+        &[0.0; 4],
+        h,
+        &trig_table(400, true),
+        (0, 1000, 64),
+        |_, _, x| samples.push([x[0], x[1], x[2], x[3]]),
+    );
+    assert_eq!(stop, None);
     samples
 }
 

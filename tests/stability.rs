@@ -1,12 +1,13 @@
 //! The maglev stability report (MODEL.md §5), computed by the generic path (Newton, exact
 //! Jacobian, Hessenberg characteristic polynomial, Hopf finder), against the published values
-//! of MODEL.md §7.1, closed forms and the normalised Jacobian written out in tests/common.rs.
+//! of MODEL.md §7.1, closed forms and the normalised Jacobian written out in tests/common/mod.rs.
 
+use crate::common::maglev_oracle::Derived;
 use crate::common::{linear_system, params};
 use maglev_bif::analysis::stability::{
     analyze, coefficients, hurwitz, kd_crit, max_real_eigenvalue, StabilityReport,
 };
-use maglev_bif::model::{param_index, Derived, Params};
+use maglev_bif::model::{param_index, Params};
 use maglev_bif::Error;
 use nalgebra::Complex;
 
@@ -336,7 +337,7 @@ fn bad_input_names_the_field() {
 }
 
 /// Largest real part (1/s) of the eigenvalues of the normalised equilibrium Jacobian of
-/// MODEL.md §3 written out in tests/common.rs (`linear_system`), times w0 = sqrt(k1/m1).
+/// MODEL.md §3 written out in tests/common/mod.rs (`linear_system`), times w0 = sqrt(k1/m1).
 fn max_re_oracle(p: &Params) -> f64 {
     let w0 = (p.get("k1").unwrap() / p.get("m1").unwrap()).sqrt();
     let a = linear_system(p).0;
@@ -348,7 +349,7 @@ fn max_re_oracle(p: &Params) -> f64 {
     w0 * eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// Oracle: the equilibrium Jacobian of MODEL.md §3 written out in tests/common.rs (no model
+/// Oracle: the equilibrium Jacobian of MODEL.md §3 written out in tests/common/mod.rs (no model
 /// file, no Newton, no Hopf finder): a 12 x 10 stability map of the kd x kp scene, through
 /// the generic equilibrium and eigenvalues of the model file, has every cell's largest real
 /// part to 1e-9 relative (1e-12 1/s absolute) and its verdict, and the drawn boundary

@@ -1,9 +1,10 @@
 //! Sweep definitions and the CPU backend: axis and grid formulas, validation, the y range
 //! protocol and continuation.
 
-use maglev_bif::analysis::orbit::{advance_period, cos_table, Strobe};
+use crate::common::maglev_oracle::{Maglev, State};
+use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::engine::Engine;
-use maglev_bif::model::{param_index, Maglev, Params, State, Variant};
+use maglev_bif::model::{param_index, Params, Variant};
 use maglev_bif::sweep::{Axis, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use maglev_bif::Error;
 
@@ -137,15 +138,15 @@ fn y_range_automatic_or_given_and_outside_samples_counted() {
 }
 
 /// The observable u after each of the last `tail` periods of a column run from `x0` by the
-/// one-period map (`advance_period`), and the state after the run's last period.
+/// hand-written oracle's one-period map (`Maglev::advance_period`), and the state after the
+/// run's last period.
 fn column_by_hand(kp: f64, x0: State, m: &OrbitMeasure) -> (Vec<f64>, State) {
     let model = Maglev::new(Variant::Linearized, &crate::common::params(&[("kp", kp)]));
-    let table = cos_table(m.strobe.steps_per_period);
     let total = m.strobe.transient_periods + m.strobe.samples;
     let mut x = x0;
     let mut tail = Vec::new();
     for p in 0..total {
-        x = advance_period(&model, &x, &table).unwrap();
+        x = model.advance_period(&x, m.strobe.steps_per_period).unwrap();
         if p >= total - m.tail {
             tail.push(x[0]);
         }

@@ -1,10 +1,12 @@
 //! `maglev-bif params`: the parameter table with defaults, units, ranges and provenance.
 
 use crate::error::{Error, Result};
-use crate::model::{Derived, Model, Params, PARAMS};
+use crate::model::{Model, Params, Variant, PARAMS};
 use crate::number::shortest;
 
-/// The table as text, followed by the derived quantities of the default set.
+/// The table as text, followed by the dimensional derived quantities of the default set
+/// (those of the model files' `[derived]` group that carry a unit) and the forcing
+/// frequency in rad/s.
 pub fn table() -> String {
     let mut out = format!(
         "{:<15} {:>12} {:<8} {:>18}  {:<4} {}\n",
@@ -29,13 +31,23 @@ pub fn table() -> String {
         "also: omega [rad/s] instead of Omega; i0 [A] overrides the derived equilibrium current\n\
          provenance: [P] seed paper, [D] derived, [A] assumption (docs/maglev.md)\n\n",
     );
-    let d = Derived::new(&Params::default());
-    out.push_str(&format!(
-        "derived (defaults) [D]: W = {:.1} N, Km = {:.7} N m^2/A^2, i0 = {:.4} A, ki = {:.1} N/A, \
-         kc = {:.5e} N/m,\n  Me = {:.1} kg, De = {:.1} N s/m, Ke = {:.5e} N/m, w0 = {:.5} 1/s, \
-         omega = {:.4} rad/s\n",
-        d.w, d.km, d.i0, d.ki, d.kc, d.me, d.de, d.ke, d.w0, d.omega
-    ));
+    let model = Variant::Full.model();
+    let ev = model.evaluator(&Params::default().values_for(model));
+    let mut items: Vec<String> = model
+        .derived()
+        .iter()
+        .zip(ev.derived())
+        .filter(|(d, _)| !d.unit.is_empty())
+        .map(|(d, v)| format!("{} = {} {}", d.name.name, six_digits(v), d.unit))
+        .collect();
+    let omega = ev.frequency() * ev.time_scale();
+    items.push(format!("omega = {} rad/s", six_digits(omega)));
+    out.push_str("derived (defaults) [D]:");
+    for (k, item) in items.iter().enumerate() {
+        out.push_str(if k % 5 == 0 { "\n  " } else { ", " });
+        out.push_str(item);
+    }
+    out.push('\n');
     out
 }
 
@@ -58,4 +70,15 @@ pub(super) fn model_values(m: &Model, sets: &[String]) -> Result<Vec<f64>> {
     }
     m.check(&v)?;
     Ok(v)
+}
+
+/// `v` to six significant digits, in plain notation between 1e-3 and 1e6.
+fn six_digits(v: f64) -> String {
+    let a = v.abs();
+    if (1e-3..1e6).contains(&a) {
+        let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.5e}")
+    }
 }

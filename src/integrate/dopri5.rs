@@ -1,9 +1,8 @@
 //! Adaptive Dormand-Prince 5(4) with FSAL, a PI step-size controller and exact output times.
 
-use super::{axpy, Fixed, Flow, Outcome, System, MAX_DIM};
+use super::{axpy, Flow, Outcome, MAX_DIM};
 use crate::error::{Error, Result};
 use crate::model::check_range;
-use nalgebra::SVector;
 use std::fmt;
 
 /// Error tolerances of an adaptive step: component j is scaled by `atol + rtol * |s_j|`.
@@ -122,33 +121,6 @@ impl Dopri5 {
             max_step: f64::INFINITY,
             max_steps: 1_000_000,
         }
-    }
-
-    /// Integrates `sys` from `(t0, s0)` to `t1 >= t0` on nalgebra vectors
-    /// ([`Dopri5::integrate_flow`]); returns the final state, the outcome and the work
-    /// counters.
-    ///
-    /// # Errors
-    /// As [`Dopri5::integrate_flow`].
-    pub fn integrate<S: System<N>, const N: usize>(
-        &self,
-        sys: &S,
-        t0: f64,
-        s0: SVector<f64, N>,
-        t1: f64,
-        output_times: &[f64],
-        mut observe: impl FnMut(f64, &SVector<f64, N>),
-    ) -> Result<(SVector<f64, N>, Outcome, Dopri5Stats)> {
-        let mut s = s0;
-        let (outcome, stats) = self.integrate_flow(
-            &mut Fixed::<S, N>(sys),
-            t0,
-            s.as_mut_slice(),
-            t1,
-            output_times,
-            |t, x| observe(t, &SVector::from_column_slice(x)),
-        )?;
-        Ok((s, outcome, stats))
     }
 
     /// Integrates `f` from `(t0, x)` to `t1 >= t0`, with `x` updated in place, calling

@@ -3,8 +3,7 @@
 //!
 //! Both run on a [`Flow`]: an ODE of any dimension (1 to [`MAX_DIM`]) on slices, such as a
 //! compiled model's [`Evaluator`]; they keep their stage vectors on the stack, so nothing
-//! allocates per step. The nalgebra form ([`System`] on `SVector<f64, N>`, used by the
-//! hand-written maglev model) runs through the same code via [`Fixed`].
+//! allocates per step.
 //!
 //! Integrations end early with a typed [`Outcome`] when the system reports a stop
 //! (divergence, rail contact, a model's event): a result is never silently NaN.
@@ -13,12 +12,9 @@ pub mod dopri5;
 mod rk4;
 
 pub use dopri5::{Dopri5, Dopri5Stats, Tolerances};
-pub use rk4::{
-    integrate_rk4, integrate_rk4_flow, rk4_stages, rk4_step, rk4_step_flow, rk4_step_table,
-};
+pub use rk4::{integrate_rk4_flow, rk4_stages, rk4_step_flow};
 
-use crate::model::{excitation, Evaluator, Maglev, State, Stop};
-use nalgebra::SVector;
+use crate::model::{Evaluator, Stop};
 
 /// Largest dimension of a [`Flow`] (the most state variables a model file may declare).
 pub const MAX_DIM: usize = crate::model::compile::MAX_STATES;
@@ -70,40 +66,8 @@ fn axpy(out: &mut [f64], x: &[f64], k: &[f64], a: f64) {
     }
 }
 
-/// An ODE x' = f(t, x) on nalgebra vectors with an optional stop condition.
-pub trait System<const N: usize> {
-    /// The time derivative at `(t, s)`.
-    fn deriv(&self, t: f64, s: &SVector<f64, N>) -> SVector<f64, N>;
-
-    /// Whether the state ends the integration (checked after each accepted step).
-    fn stop(&self, _t: f64, _s: &SVector<f64, N>) -> Option<Stop> {
-        None
-    }
-}
-
-/// A [`System`] seen as a [`Flow`] of dimension N.
-pub struct Fixed<'a, S, const N: usize>(pub &'a S);
-
-impl<S: System<N>, const N: usize> Flow for Fixed<'_, S, N> {
-    type Stop = Stop;
-
-    fn dim(&self) -> usize {
-        N
-    }
-
-    #[inline]
-    fn deriv(&mut self, t: f64, x: &[f64], dx: &mut [f64]) {
-        dx.copy_from_slice(self.0.deriv(t, &SVector::from_column_slice(x)).as_slice());
-    }
-
-    #[inline]
-    fn stop(&mut self, t: f64, x: &[f64]) -> Option<Stop> {
-        self.0.stop(t, &SVector::from_column_slice(x))
-    }
-}
-
-/// How an integration ended; `S` is why it stopped ([`Stop`] for the hand-written maglev
-/// model, a status code for compiled models).
+/// How an integration ended; `S` is why it stopped (a compiled model's status code, or
+/// a [`Flow`]'s own stop type such as [`Stop`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Outcome<S = Stop> {
     /// It reached the end time.
@@ -115,19 +79,4 @@ pub enum Outcome<S = Stop> {
         /// Time of the first step that met the stop condition.
         t: f64,
     },
-}
-
-/// The maglev model driven by all its inputs ([`excitation`]) as a [`System`].
-pub struct Driven<'a>(pub &'a Maglev);
-
-impl System<4> for Driven<'_> {
-    #[inline]
-    fn deriv(&self, t: f64, s: &State) -> State {
-        self.0.deriv(s, &excitation(&self.0.c, t))
-    }
-
-    fn stop(&self, t: f64, s: &State) -> Option<Stop> {
-        let rho = crate::model::bump(&self.0.c, t).0;
-        self.0.stop(s, rho)
-    }
 }

@@ -317,6 +317,17 @@ impl<'m> Evaluator<'m> {
             .collect()
     }
 
+    /// The derived quantity `name` (`None` when the model declares none of that name).
+    pub fn derived_value(&self, name: &str) -> Option<f64> {
+        let k = self
+            .model
+            .def
+            .derived
+            .iter()
+            .position(|d| d.name.name == name)?;
+        Some(self.out(G_DERIVED, k))
+    }
+
     /// The forcing's angular frequency in model time (0 when unforced).
     pub fn frequency(&self) -> f64 {
         self.frequency

@@ -1,70 +1,28 @@
-//! Models. The hand-written 2-DOF EMS maglev suspension (SI parameters, derived
-//! quantities, normalised right-hand side and inputs, docs/maglev.md) that the analyses use
-//! today, and models as data: the model file format ([`definition`]), its compiler
-//! ([`compile`]) to a [`Model`] with a CPU [`Evaluator`] and generated WGSL, and the bundled
-//! model files (`models/*.toml`).
+//! Models as data: the model file format ([`definition`]), its compiler ([`compile`]) to a
+//! [`Model`] with a CPU [`Evaluator`] and generated WGSL, and the bundled model files
+//! (`models/*.toml`); the maglev SI parameter table ([`Params`], docs/maglev.md) and the
+//! bundled maglev models by magnet model ([`Variant`]).
 
 mod bundled;
 pub mod compile;
 mod constraints;
 pub mod definition;
-mod derived;
 mod generic;
-mod input;
-mod jacobian;
-mod maglev;
 mod params;
+mod variant;
 mod wgsl;
 
 pub use bundled::{bundled, from_toml, load, BUNDLED};
 pub use compile::specialize;
 pub use constraints::check_model;
 pub use generic::{Evaluator, Model, STATUS_DIVERGED, STATUS_RUNNING};
+pub use variant::{Stop, Variant};
 pub use wgsl::instance_values;
 
-pub use derived::{Coeffs, Derived, MU0};
-
-pub use input::{bump, excitation};
-pub use maglev::{Accel, Excitation, Maglev, Stop, Variant, DIVERGENCE_BOUND};
 pub use params::{check_range, param_index, ParamSpec, Params, Provenance, NP, PARAMS};
 
 /// State vector (u, u', v, v') of the normalised model.
 pub type State = nalgebra::SVector<f64, 4>;
-
-impl Maglev {
-    /// The model of parameter set `p` with magnet model `variant`.
-    pub fn new(variant: Variant, p: &Params) -> Maglev {
-        Maglev {
-            variant,
-            c: Coeffs::new(p),
-        }
-    }
-}
-
-impl Variant {
-    /// The bundled model file of this magnet model, compiled once per process
-    /// (`models/maglev_linearized.toml`, `models/maglev_full.toml`).
-    pub fn model(self) -> &'static Model {
-        self.slot()
-    }
-
-    /// [`Variant::model`] as a shared handle (what a sweep holds).
-    pub fn shared(self) -> std::sync::Arc<Model> {
-        self.slot().clone()
-    }
-
-    fn slot(self) -> &'static std::sync::Arc<Model> {
-        static MODELS: [std::sync::OnceLock<std::sync::Arc<Model>>; 2] =
-            [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
-        let (slot, name) = match self {
-            Variant::Linearized => (&MODELS[0], "maglev_linearized"),
-            Variant::Full => (&MODELS[1], "maglev_full"),
-        };
-        slot.get_or_init(|| {
-            std::sync::Arc::new(bundled(name).expect("bundled maglev models compile"))
-        })
-    }
-}
 
 impl Params {
     /// The values in `model`'s parameter order, matched by name; `i0` is 0 when it is
@@ -82,5 +40,18 @@ impl Params {
                 n => self.values[param_index(n).expect("a maglev parameter")],
             })
             .collect()
+    }
+
+    /// The derived quantity `name` of the maglev model files' `[derived]` group (`W`, `Km`,
+    /// `ieq`, `ki`, `kc`, `Me`, `De`, `Ke`, `w0`, `gam`, ...) at this parameter set.
+    ///
+    /// # Panics
+    /// If the maglev model files declare no derived quantity `name`.
+    pub fn derived(&self, name: &str) -> f64 {
+        let model = Variant::Full.model();
+        model
+            .evaluator(&self.values_for(model))
+            .derived_value(name)
+            .unwrap_or_else(|| panic!("the maglev models derive no quantity '{name}'"))
     }
 }

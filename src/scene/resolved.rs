@@ -4,7 +4,7 @@
 
 use super::Scene;
 use crate::error::{Error, Result};
-use crate::model::{Coeffs, Derived, PARAMS};
+use crate::model::PARAMS;
 
 /// TOML text of the resolved scene; `provenance` adds lines such as the adapter name.
 pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<String> {
@@ -50,21 +50,9 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<S
         toml::Value::try_from(&scene.plot).map_err(|e| ser("plot", &e))?,
     );
     let mut derived = toml::Table::new();
-    match scene.variant {
-        Some(_) => {
-            let d = Derived::new(&scene.params);
-            derived = table_of(&d);
-            derived.insert(
-                "normalised".into(),
-                toml::Value::Table(table_of(&Coeffs::from_derived(&scene.params.values, &d))),
-            );
-        }
-        None => {
-            let ev = scene.model.evaluator(&scene.values);
-            for (d, v) in scene.model.derived().iter().zip(ev.derived()) {
-                derived.insert(d.name.name.clone(), toml::Value::Float(v));
-            }
-        }
+    let ev = scene.model.evaluator(&scene.values);
+    for (d, v) in scene.model.derived().iter().zip(ev.derived()) {
+        derived.insert(d.name.name.clone(), toml::Value::Float(v));
     }
     root.insert("derived".into(), toml::Value::Table(derived));
     let mut prov = toml::Table::new();
@@ -81,11 +69,4 @@ pub fn resolved_toml(scene: &Scene, provenance: &[(String, String)]) -> Result<S
         "# Resolved scene written by maglev-bif: every parameter, defaults included.\n\
          # [derived] and [provenance] are informational and ignored when this file is loaded.\n{body}"
     ))
-}
-
-fn table_of<T: serde::Serialize>(v: &T) -> toml::Table {
-    toml::Value::try_from(v)
-        .ok()
-        .and_then(|v| v.as_table().cloned())
-        .unwrap_or_default()
 }

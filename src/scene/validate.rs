@@ -3,9 +3,7 @@
 
 use super::{Scene, SceneFile};
 use crate::error::{Error, Result};
-use crate::model::{
-    check_model, check_range, param_index, Derived, Model, Params, Variant, PARAMS,
-};
+use crate::model::{check_model, check_range, param_index, Model, Params, Variant, PARAMS};
 use crate::output::MAX_FILE_NAME;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -143,7 +141,7 @@ pub fn params_from_map(map: &BTreeMap<String, f64>) -> Result<Params> {
                 "give either omega (rad/s) or Omega (normalised), not both",
             ));
         }
-        let w0 = Derived::new(&p).w0;
+        let w0 = p.derived("w0");
         check_range("params.omega", omega, 1e-4 * w0, 1e3 * w0)?;
         p.set("Omega", omega / w0, "params.omega")?;
     }

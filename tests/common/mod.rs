@@ -1,10 +1,13 @@
 //! Shared helpers of the integration tests: one GPU context for the whole binary, parameter
-//! sets, and the linear model written out from MODEL.md (an oracle independent of src/model).
+//! sets, the hand-written maglev model ([`maglev_oracle`], the independent check of the
+//! bundled model files) and the linear model written out from MODEL.md.
 
-use maglev_bif::analysis::orbit::{advance_period, cos_table};
+pub mod maglev_oracle;
+
 use maglev_bif::gpu::Context;
-use maglev_bif::model::{Maglev, Params, State, Variant, MU0};
+use maglev_bif::model::{Params, Variant};
 use maglev_bif::sweep::{Axis, Sweep, X0};
+use maglev_oracle::{Maglev, State, MU0};
 use nalgebra::{Matrix4, Vector4};
 use std::sync::OnceLock;
 
@@ -110,16 +113,16 @@ pub fn exact_linear_exponent(p: &Params, n: u32, transient: u32, samples: u32) -
 }
 
 /// States from which `windows` consecutive windows of `periods` periods start, on the
-/// attractor reached from rest after `transient` periods (n steps per period).
+/// attractor reached from rest after `transient` periods (n steps per period), by the
+/// oracle's one-period map.
 pub fn window_starts(m: &Maglev, n: u32, transient: u32, periods: u32, windows: u32) -> Vec<State> {
-    let table = cos_table(n);
     let mut x = State::zeros();
     let mut starts = Vec::new();
     for p in 0..transient + periods * windows {
         if p >= transient && (p - transient) % periods == 0 {
             starts.push(x);
         }
-        x = advance_period(m, &x, &table).unwrap();
+        x = m.advance_period(&x, n).unwrap();
     }
     starts
 }
@@ -130,13 +133,12 @@ pub fn window_starts(m: &Maglev, n: u32, transient: u32, periods: u32, windows: 
 /// divided by T.
 pub fn two_trajectory_exponent(m: &Maglev, s0: State, n: u32, periods: u32) -> f64 {
     const D: f64 = 1e-7;
-    let table = cos_table(n);
     let (mut x, mut z) = (s0, s0);
     z[0] += D;
     let mut sum = 0.0;
     for _ in 0..periods {
-        x = advance_period(m, &x, &table).unwrap();
-        z = advance_period(m, &z, &table).unwrap();
+        x = m.advance_period(&x, n).unwrap();
+        z = m.advance_period(&z, n).unwrap();
         let d = z - x;
         let norm = d.norm();
         sum += (norm / D).ln();
