@@ -7,7 +7,7 @@ pub mod maglev_oracle;
 use maglev_bif::gpu::Context;
 use maglev_bif::model::{Params, Variant};
 use maglev_bif::sweep::{Axis, Sweep, X0};
-use maglev_oracle::{Maglev, State, MU0};
+use maglev_oracle::{Coeffs, Maglev, State};
 use nalgebra::{Matrix4, Vector4};
 use std::sync::OnceLock;
 
@@ -53,23 +53,11 @@ pub fn params(set: &[(&str, f64)]) -> Params {
     p
 }
 
-/// The linear model x' = A x + b cos(Omega tau) built from the SI values with the formulas of
-/// MODEL.md §2.2, §2.5 and §3 written out here (not with the crate's `Coeffs`).
+/// The linear model x' = A x + b cos(Omega tau) (MODEL.md §3 with al = 0), from the
+/// hand-written oracle's normalised coefficients ([`maglev_oracle::Coeffs`]).
 pub fn linear_system(p: &Params) -> (Matrix4<f64>, Vector4<f64>, f64) {
-    let g = |n: &str| p.get(n).unwrap();
-    let (m1, m2, k1, c, c0) = (g("m1"), g("m2"), g("k1"), g("c"), g("c0"));
-    let mu_n2_s = MU0 * g("N") * g("N") * g("S");
-    let w = (m1 + m2) * g("g");
-    let i0 = 2.0 * c0 * (w / mu_n2_s).sqrt();
-    let ki = mu_n2_s * i0 / (2.0 * c0 * c0);
-    let kc = mu_n2_s * i0 * i0 / (2.0 * c0 * c0 * c0);
-    let w0 = (k1 / m1).sqrt();
-    let gam = (m1 + ki * g("ka")) / m1;
-    let mu = m2 / m1;
-    let dl = ki * g("kd") / (m1 * w0);
-    let ze = c / (m1 * w0);
-    let kap = (ki * g("kp") - kc) / k1;
-    let f = g("F0") / (k1 * c0);
+    let c = Coeffs::new(p);
+    let (gam, mu, dl, ze, kap) = (c.gam, c.mu, c.dl, c.ze, c.kap);
     // (3a) solved for u'', (3b) for v'' = -u'' - (ze v' + v)/mu, with al = 0.
     #[rustfmt::skip]
     let a = Matrix4::new(
@@ -78,7 +66,7 @@ pub fn linear_system(p: &Params) -> (Matrix4<f64>, Vector4<f64>, f64) {
         0.0, 0.0, 0.0, 1.0,
         kap / gam, dl / gam, -1.0 / gam - 1.0 / mu, -ze / gam - ze / mu,
     );
-    (a, Vector4::new(0.0, f / gam, 0.0, -f / gam), g("Omega"))
+    (a, Vector4::new(0.0, c.f / gam, 0.0, -c.f / gam), c.omega)
 }
 
 /// The exact one-period map of RK4 on the linear system y' = A y: with `n` steps of h per
