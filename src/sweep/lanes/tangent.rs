@@ -123,7 +123,8 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
                 break;
             }
             let trig = step_trig(table, (g % per) as usize);
-            let t = h.map(|h| g as f64 * h);
+            // `Value::map`, not `array::map`, so that it is inlined into the vector build.
+            let t = Value::map(h, |h| g as f64 * h);
             let end = g + 1;
             let regs = &mut self.regs;
             rk4_stages(
@@ -166,7 +167,7 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
                         sq[l] += y[l] * y[l];
                     }
                 }
-                let norm = sq.map(f64::sqrt);
+                let norm = Value::map(sq, f64::sqrt);
                 for y in &mut z[n..] {
                     for l in 0..W {
                         y[l] /= norm[l];
