@@ -237,7 +237,7 @@ fn histogram_total_is_all_samples_minus_those_of_stopped_instances() {
             // From rest with no transient, sample j is taken after period j: a stop in
             // period p leaves exactly p samples.
             match r.status[i] {
-                Status::Diverged { period } | Status::Contact { period } => {
+                Status::Diverged { period } | Status::Event { period, .. } => {
                     assert_eq!(r.samples_taken[i], period, "{}", e.describe())
                 }
                 Status::Ok => unreachable!(),
@@ -368,7 +368,8 @@ fn full_model_on_gpu_matches_cpu_at_30_kn() {
     }
 }
 
-/// Oracle: MODEL.md §7.6 (at 200 kN the full model reaches the rail): contact on both.
+/// Oracle: MODEL.md §7.6 (at 200 kN the full model reaches the rail): contact on both, the
+/// full model's event named `contact` in models/maglev_full.toml.
 #[test]
 fn full_model_reports_rail_contact_at_200_kn_on_gpu_and_cpu() {
     let s = full_sweep(2e5);
@@ -378,7 +379,7 @@ fn full_model_reports_rail_contact_at_200_kn_on_gpu_and_cpu() {
         assert!(
             r.status
                 .iter()
-                .all(|st| matches!(st, Status::Contact { .. })),
+                .all(|st| matches!(st, Status::Event { code, .. } if s.model.status_name(*code) == "contact")),
             "{}: {:?}",
             e.describe(),
             r.status

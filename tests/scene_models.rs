@@ -448,3 +448,61 @@ y = { param = "kd", range = [0.0, 60.0], steps = 31 }
     }
     assert!(on > 100, "{on}");
 }
+
+/// Oracle: models/lorenz.toml (3 states x, y, z). Every kind that takes initial states
+/// refuses a wrong count and a component out of range with the same error shape (one check,
+/// `Model::check_state`): the field, "N values" against "3 values, one per state of model
+/// lorenz (x, y, z)", or the component's field against its allowed range.
+#[test]
+fn every_kind_checks_initial_states_with_one_message_shape() {
+    let head = "title = \"t\"\noutput = \"o\"\nmodel = \"lorenz\"\n[plot]\n";
+    let kinds = [
+        ("kind = \"time_response\"\n", "plot.x0", "plot.x0[1]", "-1e6..=1e6"),
+        (
+            "kind = \"phase_portrait\"\nsample_interval = 0.5\n",
+            "plot.x0",
+            "plot.x0[1]",
+            "-1000..=1000",
+        ),
+        (
+            "kind = \"bifurcation\"\nx = { param = \"rho\", range = [10.0, 30.0], steps = 4 }\nsample_interval = 0.05\n",
+            "plot.x0[0]",
+            "plot.x0[0][1]",
+            "-1000..=1000",
+        ),
+        (
+            "kind = \"chaos_map\"\nx = { param = \"rho\", range = [10.0, 30.0], steps = 4 }\ny = { param = \"sigma\", range = [5.0, 15.0], steps = 4 }\nsample_interval = 0.05\n",
+            "plot.x0[0]",
+            "plot.x0[0][1]",
+            "-1000..=1000",
+        ),
+    ];
+    for (kind, count_field, component_field, range) in kinds {
+        let text = format!("{head}{kind}");
+        let nested = count_field.ends_with(']');
+        let (short, big) = match nested {
+            true => ("plot.x0=[[1.0, 1.0]]", "plot.x0=[[1.0, 2e7, 1.0]]"),
+            false => ("plot.x0=[1.0, 1.0]", "plot.x0=[1.0, 2e7, 1.0]"),
+        };
+        let e = load(&text, &[short]).unwrap_err();
+        let message = e.to_string();
+        match e {
+            Error::OutOfRange {
+                field,
+                value,
+                allowed,
+            } => {
+                assert_eq!(field, count_field, "{kind}: {message}");
+                assert_eq!(value, "2 values", "{kind}: {message}");
+                assert_eq!(
+                    allowed, "3 values, one per state of model lorenz (x, y, z)",
+                    "{kind}: {message}"
+                );
+            }
+            e => panic!("{kind}: {e}"),
+        }
+        let (f, message) = field_and_message(load(&text, &[big]).unwrap_err());
+        assert_eq!(f, component_field, "{kind}: {message}");
+        assert!(message.contains(range), "{kind}: {message}");
+    }
+}

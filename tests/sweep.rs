@@ -88,7 +88,7 @@ fn invalid_sweeps_name_the_field() {
     };
     assert_eq!(run(&s, &m), "sweep.x0.counts");
     s.x0 = X0::List(vec![vec![f64::NAN, 0.0, 0.0, 0.0]]);
-    assert_eq!(run(&s, &m), "sweep.x0[0]");
+    assert_eq!(run(&s, &m), "sweep.x0[0][0]");
     s.x0 = X0::List(vec![vec![0.0; 4], vec![0.0; 3]]);
     assert_eq!(run(&s, &m), "sweep.x0[1]");
     let mut bad = m;

@@ -35,6 +35,7 @@ mod scene_models;
 mod scenes;
 mod shaders;
 mod stability;
+mod status_names;
 mod structure;
 mod sweep;
 mod user_model;

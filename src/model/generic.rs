@@ -224,6 +224,37 @@ impl Model {
         Ok(())
     }
 
+    /// Checks a state `x` of this model given in `field` (an initial state): one value per
+    /// state, each within [-bound, bound]. The one check of every kind's and sweep's initial
+    /// states; errors name `field` (the count: "N values, one per state of model M (its
+    /// states)") or `field[k]` (the allowed range).
+    pub fn check_state(&self, field: &str, x: &[f64], bound: f64) -> Result<()> {
+        self.check_state_count(field, x.len())?;
+        for (k, v) in x.iter().enumerate() {
+            check_range(&format!("{field}[{k}]"), *v, -bound, bound)?;
+        }
+        Ok(())
+    }
+
+    /// Checks that `field` holds `len` values, one per state; the error of
+    /// [`Model::check_state`].
+    pub fn check_state_count(&self, field: &str, len: usize) -> Result<()> {
+        if len == self.n_states() {
+            return Ok(());
+        }
+        let names: Vec<&str> = self.states().iter().map(|s| s.name.name.as_str()).collect();
+        Err(Error::OutOfRange {
+            field: field.to_string(),
+            value: format!("{len} values"),
+            allowed: format!(
+                "{} values, one per state of model {} ({})",
+                self.n_states(),
+                self.name(),
+                names.join(", ")
+            ),
+        })
+    }
+
     /// An evaluator at parameter point `values` (one per parameter; not range-checked:
     /// see [`Model::check`]). Runs the per-instance prelude once.
     ///

@@ -18,13 +18,11 @@ pub fn encode((r, points): &Columns) -> Vec<u8> {
     w.u32(r.bins);
     r.histogram.iter().for_each(|&c| w.u32(c));
     for i in 0..r.status.len() {
-        let (code, period) = match r.status[i] {
-            Status::Ok => (0, 0),
-            Status::Diverged { period } => (1, period),
-            Status::Contact { period } => (2, period),
-        };
-        w.u32(code);
-        w.u32(period);
+        // The model's status code (0 ok, 1 diverged, 2.. its events: 2 is the maglev rail
+        // contact that shards of older versions wrote as 2, too).
+        let st = r.status[i];
+        w.u32(st.code());
+        w.u32(st.stopped_in().unwrap_or(0));
         w.u32(r.samples_taken[i]);
         w.u32(r.out_of_range[i]);
         let (has, (lo, hi)) = (r.extent[i].is_some(), r.extent[i].unwrap_or((0.0, 0.0)));
@@ -70,12 +68,7 @@ pub fn decode(bytes: &[u8], y_range: (f64, f64)) -> Result<Columns, String> {
     };
     for _ in 0..n {
         let (code, period) = (r.u32()?, r.u32()?);
-        out.status.push(match code {
-            0 => Status::Ok,
-            1 => Status::Diverged { period },
-            2 => Status::Contact { period },
-            c => return Err(format!("unknown status code {c}")),
-        });
+        out.status.push(Status::from_code(code, period));
         out.samples_taken.push(r.u32()?);
         out.out_of_range.push(r.u32()?);
         let (has, lo, hi) = (r.u32()?, r.f64()?, r.f64()?);
@@ -156,4 +149,43 @@ pub fn join(parts: Vec<OrbitResult>) -> OrbitResult {
         out.steps += p.steps;
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Oracle: the model status codes (0 ok, 1 diverged, 2.. events in file order), which
+    /// older shards wrote too (2 was the maglev rail contact, the full model's first event).
+    #[test]
+    fn statuses_round_trip_as_the_models_codes() {
+        let status = vec![
+            Status::Ok,
+            Status::Diverged { period: 4 },
+            Status::Event { code: 2, period: 1 },
+            Status::Event { code: 3, period: 5 },
+        ];
+        let r = OrbitResult {
+            columns: 2,
+            ics: 2,
+            bins: 1,
+            histogram: vec![3, 0],
+            by_direction: None,
+            y_range: (0.0, 1.0),
+            status: status.clone(),
+            samples_taken: vec![6, 4, 1, 5],
+            out_of_range: vec![0; 4],
+            extent: vec![None; 4],
+            tail: vec![vec![]; 4],
+            steps: 9,
+        };
+        let bytes = encode(&(r.clone(), None));
+        // The third instance's status (after the 3 header words, 2 histogram cells and two
+        // instances of 10 words each: 6 u32, 2 f64, no tail) is code 2, period 1.
+        let word = |k: usize| u32::from_le_bytes(bytes[4 * k..4 * k + 4].try_into().unwrap());
+        let third = 3 + 2 + 2 * 10;
+        assert_eq!((word(third), word(third + 1)), (2, 1));
+        let (back, points) = decode(&bytes, (0.0, 1.0)).unwrap();
+        assert_eq!((back, points), (r, None));
+    }
 }

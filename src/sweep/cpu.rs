@@ -7,7 +7,7 @@ use super::lanes::{LaneGroup, LANES};
 use super::{auto_range, bin_index, OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
 use crate::analysis::orbit::{model_strobe, sample_period, trig_table, ModelOrbit};
 use crate::error::Result;
-use crate::model::{Model, STATUS_DIVERGED};
+use crate::model::Model;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -151,14 +151,9 @@ impl<'a> Job<'a> {
         })
     }
 
-    /// The sweep status of a stop (code, global period).
+    /// The sweep status of a stop (the model's status code, global period).
     fn status(stop: Option<(u32, u32)>) -> Option<Status> {
-        // Every event of a model reads as `Contact` (the maglev models' one event), as on
-        // the GPU.
-        stop.map(|(code, period)| match code {
-            STATUS_DIVERGED => Status::Diverged { period },
-            _ => Status::Contact { period },
-        })
+        stop.map(|(code, period)| Status::from_code(code, period))
     }
 
     fn total_steps(&self) -> u64 {
@@ -329,12 +324,8 @@ impl<'a> Job<'a> {
     }
 
     fn stopped_steps(&self, st: Status) -> u64 {
-        match st {
-            Status::Ok => 0,
-            Status::Diverged { period } | Status::Contact { period } => {
-                (period as u64 + 1) * self.n as u64
-            }
-        }
+        st.stopped_in()
+            .map_or(0, |period| (period as u64 + 1) * self.n as u64)
     }
 
     /// Continuation: the upward and the downward sweep, each column starting from the last
@@ -389,12 +380,10 @@ impl<'a> Job<'a> {
         // The same range rule as the independent runs: the pilot samples of the instances
         // still running after them.
         let pilot = self.pilot as usize;
-        let running_after_pilot = |a: &Acc| match a.status {
-            None => true,
-            Some(Status::Diverged { period } | Status::Contact { period }) => {
-                period >= s.transient_periods + self.pilot
-            }
-            Some(Status::Ok) => true,
+        let running_after_pilot = |a: &Acc| {
+            a.status
+                .and_then(Status::stopped_in)
+                .is_none_or(|period| period >= s.transient_periods + self.pilot)
         };
         let pilot_extent = |obs: &Vec<f64>| {
             obs[..pilot.min(obs.len())]

@@ -111,6 +111,10 @@ impl Axis {
     }
 }
 
+/// Largest |component| of an initial state of a sweep or a scene kind that integrates
+/// orbits from given states (time responses allow more).
+pub const X0_BOUND: f64 = 1e3;
+
 /// Initial states of every column, each with one value per model state.
 #[derive(Debug, Clone, PartialEq)]
 pub enum X0 {
@@ -167,27 +171,10 @@ impl X0 {
         }
     }
 
-    /// Checks counts, finiteness and that every state has the `n` components of `model`;
-    /// errors name `<path>`.
+    /// Checks counts and that every state is a state of `model` within [`X0_BOUND`]
+    /// ([`Model::check_state`]); errors name `<path>`, `<path>[i]` (a listed state),
+    /// `<path>[i][k]` (a component), `<path>.lo` ...
     pub fn validate(&self, path: &str, model: &Model) -> Result<()> {
-        let n = model.n_states();
-        let dimension = |field: String, len: usize| {
-            let names: Vec<&str> = model
-                .states()
-                .iter()
-                .map(|s| s.name.name.as_str())
-                .collect();
-            Error::OutOfRange {
-                field,
-                value: format!("{len} values"),
-                allowed: format!(
-                    "{n} values, one per state of model {} ({})",
-                    model.name(),
-                    names.join(", ")
-                ),
-            }
-        };
-        let finite = |s: &[f64]| s.iter().all(|x| x.is_finite());
         match self {
             X0::Rest | X0::Continue => Ok(()),
             X0::List(v) => {
@@ -198,26 +185,15 @@ impl X0 {
                         allowed: format!("1..={MAX_ICS} states"),
                     });
                 }
-                if let Some(i) = v.iter().position(|s| s.len() != n) {
-                    return Err(dimension(format!("{path}[{i}]"), v[i].len()));
+                for (i, s) in v.iter().enumerate() {
+                    model.check_state(&format!("{path}[{i}]"), s, X0_BOUND)?;
                 }
-                match v.iter().position(|s| !finite(s)) {
-                    Some(i) => Err(Error::invalid(
-                        format!("{path}[{i}]"),
-                        "states must be finite",
-                    )),
-                    None => Ok(()),
-                }
+                Ok(())
             }
             X0::Grid { lo, hi, counts } => {
-                for (name, len) in [("lo", lo.len()), ("hi", hi.len()), ("counts", counts.len())] {
-                    if len != n {
-                        return Err(dimension(format!("{path}.{name}"), len));
-                    }
-                }
-                if !finite(lo) || !finite(hi) {
-                    return Err(Error::invalid(path, "grid corners must be finite"));
-                }
+                model.check_state(&format!("{path}.lo"), lo, X0_BOUND)?;
+                model.check_state(&format!("{path}.hi"), hi, X0_BOUND)?;
+                model.check_state_count(&format!("{path}.counts"), counts.len())?;
                 let n: u64 = counts.iter().map(|&c| c as u64).product();
                 if counts.contains(&0) || n > MAX_ICS as u64 {
                     return Err(Error::OutOfRange {

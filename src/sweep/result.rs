@@ -1,6 +1,7 @@
 //! The outcome of an orbit sweep: density histogram, per-instance status, extremes and tails.
 
 use super::Axis;
+use crate::model::{STATUS_DIVERGED, STATUS_RUNNING};
 
 /// How an instance ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -8,17 +9,50 @@ use super::Axis;
 pub enum Status {
     /// It completed every period.
     Ok,
-    /// It diverged (non-finite, or |u| or |v| above the bound) in forcing period `period`
-    /// (counted from 0 at the start, transient included).
+    /// It diverged (non-finite, or a bounded state beyond the model's bound) in forcing
+    /// period `period` (counted from 0 at the start, transient included).
     Diverged {
         /// Forcing period of the event.
         period: u32,
     },
-    /// Full model: the gap closed in forcing period `period`.
-    Contact {
+    /// One of the model's stop conditions (events) ended it in forcing period `period`
+    /// (maglev full: rail contact).
+    Event {
+        /// The model's status code: 2, 3, ... in the order of its events
+        /// ([`Model::status_name`](crate::model::Model::status_name) names it).
+        code: u32,
         /// Forcing period of the event.
         period: u32,
     },
+}
+
+impl Status {
+    /// The status of the model's status code `code` ([`STATUS_RUNNING`]: [`Status::Ok`],
+    /// [`STATUS_DIVERGED`], an event's code) met in period `period`.
+    pub fn from_code(code: u32, period: u32) -> Status {
+        match code {
+            STATUS_RUNNING => Status::Ok,
+            STATUS_DIVERGED => Status::Diverged { period },
+            code => Status::Event { code, period },
+        }
+    }
+
+    /// The model's status code of this status (the inverse of [`Status::from_code`]).
+    pub fn code(self) -> u32 {
+        match self {
+            Status::Ok => STATUS_RUNNING,
+            Status::Diverged { .. } => STATUS_DIVERGED,
+            Status::Event { code, .. } => code,
+        }
+    }
+
+    /// The period in which it stopped; `None` for an instance that completed.
+    pub fn stopped_in(self) -> Option<u32> {
+        match self {
+            Status::Ok => None,
+            Status::Diverged { period } | Status::Event { period, .. } => Some(period),
+        }
+    }
 }
 
 /// Default tolerance for distinct stroboscopic points, relative to the y span of the diagram.
@@ -73,8 +107,9 @@ pub struct ColumnSummary {
     pub ok: usize,
     /// Instances that diverged.
     pub diverged: usize,
-    /// Instances that touched the rail.
-    pub contact: usize,
+    /// Instances stopped by each event of the model, by event (index: status code - 2;
+    /// as long as the largest code met needs).
+    pub events: Vec<usize>,
     /// Samples outside the y range.
     pub out_of_range: u64,
 }
@@ -127,7 +162,7 @@ impl OrbitResult {
             max: None,
             ok: 0,
             diverged: 0,
-            contact: 0,
+            events: vec![],
             out_of_range: 0,
         };
         for i in range {
@@ -141,7 +176,13 @@ impl OrbitResult {
                     }
                 }
                 Status::Diverged { .. } => s.diverged += 1,
-                Status::Contact { .. } => s.contact += 1,
+                Status::Event { code, .. } => {
+                    let k = code as usize - 2;
+                    if s.events.len() <= k {
+                        s.events.resize(k + 1, 0);
+                    }
+                    s.events[k] += 1;
+                }
             }
             s.out_of_range += self.out_of_range[i] as u64;
         }
@@ -161,5 +202,43 @@ mod tests {
         assert_eq!(distinct_points(&[1.0, 1.05, 2.0, 1.0, 2.01], 0.1), 2);
         assert_eq!(distinct_points(&[3.0, 1.0, 2.0], 0.1), 3);
         assert_eq!(distinct_points(&[1.0, f64::NAN, 1.0], 0.1), 1);
+    }
+
+    /// Oracle: the model status codes of `model::generic` (0 running, 1 diverged, 2.. the
+    /// events in file order); a column's events counted by hand.
+    #[test]
+    fn status_codes_round_trip_and_events_are_counted_by_code() {
+        for st in [
+            Status::Ok,
+            Status::Diverged { period: 7 },
+            Status::Event { code: 2, period: 3 },
+            Status::Event { code: 3, period: 0 },
+        ] {
+            assert_eq!(
+                Status::from_code(st.code(), st.stopped_in().unwrap_or(0)),
+                st
+            );
+        }
+        let r = OrbitResult {
+            columns: 1,
+            ics: 4,
+            bins: 1,
+            histogram: vec![0],
+            by_direction: None,
+            y_range: (0.0, 1.0),
+            status: vec![
+                Status::Event { code: 3, period: 1 },
+                Status::Ok,
+                Status::Event { code: 3, period: 2 },
+                Status::Diverged { period: 0 },
+            ],
+            samples_taken: vec![0; 4],
+            out_of_range: vec![0; 4],
+            extent: vec![None; 4],
+            tail: vec![vec![]; 4],
+            steps: 0,
+        };
+        let c = r.column_summary(&Axis::new(0, 0.0, 1.0, 1), 0);
+        assert_eq!((c.ok, c.diverged, c.events), (1, 1, vec![0, 2]));
     }
 }

@@ -5,9 +5,7 @@ use super::plan::{Run, EXTENT, POINTS, STATE, TAIL, TRACK};
 use super::{ADVANCE, BIN_PILOT};
 use crate::error::Result;
 use crate::gpu::kernel::{decode, Batch};
-use crate::gpu::layout::{
-    Header, Track, MODE_SUBTRACT, STATUS_DIVERGED, STATUS_RUNNING, STATUS_SKIP,
-};
+use crate::gpu::layout::{Header, Track, MODE_SUBTRACT, STATUS_RUNNING, STATUS_SKIP};
 use crate::sweep::{auto_range, OrbitResult, Progress, Status};
 
 impl Run<'_> {
@@ -169,15 +167,10 @@ impl Run<'_> {
         let n = s.steps_per_period as u64;
         let stride = self.measure.tail.max(1) as usize;
         let tail_from = s.samples - self.measure.tail;
-        // Every event of a model reads as `Contact` (the maglev models' one event) until
-        // the sweep result carries the model's own status codes.
+        // The kernel writes the model's status codes (running, diverged, its events).
         let status: Vec<Status> = tracks
             .iter()
-            .map(|t| match t.status {
-                STATUS_RUNNING => Status::Ok,
-                STATUS_DIVERGED => Status::Diverged { period: t.period },
-                _ => Status::Contact { period: t.period },
-            })
+            .map(|t| Status::from_code(t.status, t.period))
             .collect();
         let full = n * (s.transient_periods + s.samples) as u64;
         Ok(OrbitResult {

@@ -8,11 +8,12 @@ mod table;
 use super::{Rendered, RunContext};
 use crate::engine::{Backend, Engine, Ran};
 use crate::error::Result;
+use crate::model::STATUS_DIVERGED;
 use crate::output::npy_bytes_u32;
 use crate::scene::plot::bifurcation::Spec;
 use crate::scene::Scene;
 use crate::shard;
-use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Status, Sweep, X0};
+use crate::sweep::{OrbitMeasure, OrbitResult, Progress, Sweep, X0};
 use figure::{figure, stopped};
 use table::{check_points, cpu_points, dataset, points, table};
 
@@ -131,9 +132,17 @@ pub fn present(scene: &Scene, spec: &Spec, r: &OrbitResult, ran: &Ran) -> Result
 }
 
 fn summary(sweep: &Sweep, m: &OrbitMeasure, r: &OrbitResult, ran: &Ran) -> Vec<String> {
-    let count = |f: fn(&Status) -> bool| r.status.iter().filter(|s| f(s)).count();
-    let diverged = count(|s| matches!(s, Status::Diverged { .. }));
-    let contact = count(|s| matches!(s, Status::Contact { .. }));
+    let count = |code: u32| r.status.iter().filter(|s| s.code() == code).count();
+    let diverged = count(STATUS_DIVERGED);
+    // Each event of the model by its status name and words (maglev full: "2 stopped at
+    // contact (touched the rail)").
+    let events: String = (0..sweep.model.events().len() as u32)
+        .map(|k| {
+            let code = k + 2;
+            let (name, says) = (sweep.model.status_name(code), sweep.model.status_says(code));
+            format!(", {} stopped at {name} ({says})", count(code))
+        })
+        .collect();
     let columns = (0..sweep.x.steps).filter(|&c| stopped(r, c) > 0).count();
     let outside: u64 = r.out_of_range.iter().map(|&o| o as u64).sum();
     vec![
@@ -148,7 +157,7 @@ fn summary(sweep: &Sweep, m: &OrbitMeasure, r: &OrbitResult, ran: &Ran) -> Vec<S
             r.steps as f64
         ),
         format!(
-            "{diverged} instances diverged, {contact} touched the rail (in {columns} columns); \
+            "{diverged} instances diverged{events} (in {columns} columns); \
              {outside} samples outside the y range [{:.6}, {:.6}]",
             r.y_range.0, r.y_range.1
         ),

@@ -41,9 +41,15 @@ pub(super) fn table(spec: &Spec, sweep: &Sweep, y: &ExprDef, r: &OrbitResult, ra
         .with("ok", "-", num(&|c| c.ok as f64))
         .long_name("instances bounded to the end")
         .with("diverged", "-", num(&|c| c.diverged as f64))
-        .long_name("instances that diverged")
-        .with("contact", "-", num(&|c| c.contact as f64))
-        .long_name("instances that touched the rail")
+        .long_name("instances that diverged");
+    // One column per event of the model, named by its status name (maglev full: contact).
+    for (k, e) in sweep.model.events().iter().enumerate() {
+        let n = num(&|c| c.events.get(k).copied().unwrap_or(0) as f64);
+        t = t
+            .with(&e.status.name, "-", n)
+            .long_name(&format!("instances that {}", e.says));
+    }
+    t = t
         .with("outside", "-", num(&|c| c.out_of_range as f64))
         .long_name("samples outside the y range (not binned)");
     if r.by_direction.is_some() {

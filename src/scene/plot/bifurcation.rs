@@ -118,13 +118,6 @@ mod defaults {
     }
 }
 
-fn check_state(field: &str, s: &[f64]) -> Result<()> {
-    for (k, v) in s.iter().enumerate() {
-        check_range(&format!("{field}[{k}]"), *v, -1e3, 1e3)?;
-    }
-    Ok(())
-}
-
 impl Spec {
     /// Checks every field against `model` at parameter values `values` (`maglev`: the
     /// maglev parameters and variant, whose every column must also be a valid suspension);
@@ -152,13 +145,8 @@ impl Spec {
             InitialStates::Named(_) => {}
             InitialStates::List(v) => {
                 check_range("plot.x0 (number of states)", v.len() as f64, 1.0, 64.0)?;
-                for (i, s) in v.iter().enumerate() {
-                    check_state(&format!("plot.x0[{i}]"), s)?;
-                }
             }
             InitialStates::Grid(g) => {
-                check_state("plot.x0.lo", &g.lo)?;
-                check_state("plot.x0.hi", &g.hi)?;
                 for (k, c) in g.counts.iter().enumerate() {
                     check_range(&format!("plot.x0.counts[{k}]"), *c as f64, 1.0, 64.0)?;
                 }

@@ -6,6 +6,7 @@ use crate::analysis::lyapunov::LyapunovSpec;
 use crate::analysis::orbit::Strobe;
 use crate::error::{Error, Result};
 use crate::model::{check_model, check_range, Model, Params, Variant};
+use crate::sweep::X0_BOUND;
 use serde::{Deserialize, Serialize};
 
 /// What the figure shows.
@@ -169,18 +170,8 @@ impl Spec {
         super::check_sample_interval(model, self.sample_interval)?;
         let n = self.x0.count();
         check_range("plot.x0 (number of states)", n as f64, 1.0, 16.0)?;
-        let ns = model.n_states();
-        for (i, s) in self.x0.states(ns).iter().enumerate() {
-            if s.len() != ns {
-                return Err(Error::OutOfRange {
-                    field: format!("plot.x0[{i}]"),
-                    value: format!("{} values", s.len()),
-                    allowed: format!("{ns} values, one per state of model {}", model.name()),
-                });
-            }
-            for (k, v) in s.iter().enumerate() {
-                check_range(&format!("plot.x0[{i}][{k}]"), *v, -1e3, 1e3)?;
-            }
+        for (i, s) in self.x0.states(model.n_states()).iter().enumerate() {
+            model.check_state(&format!("plot.x0[{i}]"), s, X0_BOUND)?;
         }
         let t = self.transient_periods as f64;
         check_range("plot.transient_periods", t, 0.0, 1e6)?;

@@ -124,23 +124,12 @@ pub(crate) fn check_sample_interval(model: &Model, sample_interval: Option<f64>)
 }
 
 /// `plot.x0` of a kind that integrates one orbit of `model`: empty (the kind's default) or
-/// one value per state, each within [-bound, bound].
+/// a state of the model ([`Model::check_state`], each value within [-bound, bound]).
 pub(crate) fn check_initial_state(model: &Model, x0: &[f64], bound: f64) -> Result<()> {
-    if !x0.is_empty() && x0.len() != model.n_states() {
-        return Err(Error::invalid(
-            "plot.x0",
-            format!(
-                "model {} has {} states, got {} values",
-                model.name(),
-                model.n_states(),
-                x0.len()
-            ),
-        ));
+    match x0.is_empty() {
+        true => Ok(()),
+        false => model.check_state("plot.x0", x0, bound),
     }
-    for (i, v) in x0.iter().enumerate() {
-        crate::model::check_range(&format!("plot.x0[{i}]"), *v, -bound, bound)?;
-    }
-    Ok(())
 }
 
 /// Kinds that integrate under the sinusoidal force alone reject the shock and bump inputs

@@ -90,7 +90,7 @@ impl Spec {
             0.0,
             1e6,
         )?;
-        super::check_initial_state(model, &self.x0, 1e3)?;
+        super::check_initial_state(model, &self.x0, crate::sweep::X0_BOUND)?;
         let (x, y) = self.axes(model)?;
         if x.name == y.name {
             return Err(Error::invalid(
