@@ -468,6 +468,37 @@ fn maglev_model_files_share_their_common_sections() {
     assert_eq!(lin.n_params(), PARAMS.len() + 1);
 }
 
+/// Oracle: the bundled maglev model file, the declaration of record. The library's maglev
+/// parameter table `PARAMS` (scene `[params]`, `--set`, `params`) lists the same
+/// parameters in the same order, with the same unit, default, range, provenance and doc,
+/// so that the two cannot drift apart.
+#[test]
+fn maglev_parameter_table_equals_the_model_file() {
+    let m = Variant::Linearized.model();
+    assert_eq!(m.params()[PARAMS.len()].name.name, "i0");
+    for (spec, d) in PARAMS.iter().zip(m.params()) {
+        let file = (
+            d.name.name.as_str(),
+            d.unit.as_str(),
+            d.default,
+            d.min,
+            d.max,
+            d.provenance,
+            d.doc.as_str(),
+        );
+        let table = (
+            spec.name,
+            spec.unit,
+            spec.default,
+            spec.min,
+            spec.max,
+            Some(spec.source),
+            spec.doc,
+        );
+        assert_eq!(file, table);
+    }
+}
+
 const GOOD: &str = r#"[model]
 name = "oscillator"
 title = "a linear oscillator"
