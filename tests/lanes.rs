@@ -103,3 +103,85 @@ fn every_bundled_model_has_a_specialised_kernel() {
         );
     }
 }
+
+/// The lanes path at every column of `sweep` (groups of [`LANES`], the last one padded with
+/// frozen lanes) over `measure`'s protocol, from rest, each lane against the scalar
+/// reference `model_strobe` on its own column: samples, last state and stop bit for bit
+/// (stronger than the 1e-12 that issue 12 asks). Returns the columns checked.
+fn sweep_against_reference(
+    sweep: &maglev_bif::sweep::Sweep,
+    steps: u32,
+    periods: (u32, u32),
+) -> usize {
+    let model = &*sweep.model;
+    let table = trig_table(steps, model.is_forced());
+    let obs = model.observable_index("u").unwrap();
+    let x0 = vec![0.0; model.n_states()];
+    let columns: Vec<Vec<f64>> = (0..sweep.x.steps).map(|c| sweep.values(c)).collect();
+    let h: Vec<f64> = columns
+        .iter()
+        .map(|v| sample_period(&model.evaluator(v), 0.0).unwrap() / steps as f64)
+        .collect();
+    for start in (0..columns.len()).step_by(LANES) {
+        let lane = |l: usize| (start + l).min(columns.len() - 1);
+        let mut group = LaneGroup::<LANES>::new(
+            model,
+            std::array::from_fn(|l| columns[lane(l)].as_slice()),
+            std::array::from_fn(|l| h[lane(l)]),
+            std::array::from_fn(|_| x0.as_slice()),
+        );
+        assert!(group.is_compiled());
+        for l in 0..LANES {
+            if start + l >= columns.len() {
+                group.freeze(l);
+            }
+        }
+        let got = group.run(&table, (0, periods.0, periods.1), obs);
+        for (l, orbit) in got.iter().enumerate().take(columns.len() - start) {
+            let mut ev = model.evaluator(&columns[start + l]);
+            let want = model_strobe(
+                &mut ev,
+                &x0,
+                h[start + l],
+                &table,
+                (0, periods.0, periods.1),
+                obs,
+            );
+            assert_eq!(*orbit, want, "column {}", start + l);
+        }
+    }
+    columns.len()
+}
+
+/// Oracle: the scalar reference `model_strobe`, one column at a time. The bench sweep of
+/// `maglev-bif bench` (kp 7 700-13 000 A/m from rest, 200 RK4 steps per period, 34
+/// transient and 16 sampled periods, `bench::BenchSize::sweep`), here 200 of its columns
+/// spread over the whole axis (the last lane group padded), equals the reference bit for bit
+/// on the SIMD lanes path.
+#[test]
+fn simd_lanes_equal_the_scalar_path_on_the_bench_sweep() {
+    let size = maglev_bif::bench::BenchSize {
+        columns: 200,
+        periods: 50,
+    };
+    let (sweep, measure) = size.sweep().unwrap();
+    let s = measure.strobe;
+    let n = sweep_against_reference(&sweep, s.steps_per_period, (s.transient_periods, s.samples));
+    assert_eq!(n, 200);
+}
+
+/// Oracle: as above, on a chaotic column: kp 4 450-4 550 A/m of the linearised model
+/// (chaotic there, MODEL.md §7.3: largest exponent +0.04..+0.09, so a difference of one
+/// ulp would grow to the orbit's size within the run) over the first 50 periods at 200
+/// steps each, all sampled: every sample equals the scalar reference bit for bit.
+#[test]
+fn simd_lanes_equal_the_scalar_path_on_a_chaotic_column_for_50_periods() {
+    let size = maglev_bif::bench::BenchSize {
+        columns: 40,
+        periods: 50,
+    };
+    let (mut sweep, _) = size.sweep().unwrap();
+    let kp = sweep.model.param_index("kp").unwrap();
+    sweep.x = maglev_bif::sweep::Axis::new(kp, 4450.0, 4550.0, 40);
+    assert_eq!(sweep_against_reference(&sweep, 200, (0, 50)), 40);
+}

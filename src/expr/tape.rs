@@ -2,8 +2,7 @@
 //! a flat register file, split into a per-instance prelude (everything that depends only on
 //! the instance inputs, such as parameters) and one body per output group (what depends on
 //! the point inputs, such as state and time). Shared subexpressions are computed once
-//! (the graph is interned); a division by a per-instance value is a multiplication by its
-//! reciprocal, computed in the prelude; nothing allocates while evaluating.
+//! (the graph is interned); nothing allocates while evaluating.
 //!
 //! Evaluation is generic over [`Value`]: `f64` for one point, `[f64; L]` for L points at once
 //! (structure of arrays: each register holds L lanes, and each instruction is a plain loop
@@ -372,69 +371,10 @@ impl Tape {
                 constants.push((reg[n as usize], f64::from_bits(bits)));
             }
         }
-        // A per-point value divided by a per-instance one (`x / gam`) becomes a product with
-        // the divisor's reciprocal, computed once per instance (a constant's at compile
-        // time, where finite): one more rounding, and a multiplication where a division
-        // would cost the step loop about four times as much. Divisors in order of first use.
-        let mut reciprocal: Vec<(u32, u32)> = Vec::new(); // (divisor, its reciprocal)
-        let mut recip_prelude = Vec::new();
-        let mut one = None;
-        for &n in &order {
-            let Node::Div(_, b) = graph.node(n) else {
-                continue;
-            };
-            let rb = reg[b as usize];
-            let finite = graph.constant(b).is_none_or(|x| (1.0 / x).is_finite());
-            if !varies[n as usize]
-                || varies[b as usize]
-                || !finite
-                || reciprocal.iter().any(|d| d.0 == rb)
-            {
-                continue;
-            }
-            let r = next;
-            next += 1;
-            reciprocal.push((rb, r));
-            match graph.constant(b) {
-                Some(x) => constants.push((r, 1.0 / x)),
-                None => {
-                    let one = *one.get_or_insert_with(|| {
-                        match constants.iter().find(|c| c.1.to_bits() == 1f64.to_bits()) {
-                            Some(c) => c.0,
-                            None => {
-                                constants.push((next, 1.0));
-                                next += 1;
-                                next - 1
-                            }
-                        }
-                    });
-                    recip_prelude.push(Instr {
-                        op: Op::Div,
-                        dst: r,
-                        a: one,
-                        b: rb,
-                        c: one,
-                    });
-                }
-            }
-        }
         let instr = |n: Id| -> Option<Instr> {
             let r = |a: Id| reg[a as usize];
             let (op, args) = match graph.node(n) {
                 Node::Const(_) | Node::Input(_) => return None,
-                Node::Div(a, b)
-                    if reciprocal.iter().any(|d| d.0 == reg[b as usize]) && varies[n as usize] =>
-                {
-                    let rb = reg[b as usize];
-                    let inv = reciprocal.iter().find(|d| d.0 == rb).expect("listed").1;
-                    return Some(Instr {
-                        op: Op::Mul,
-                        dst: r(n),
-                        a: r(a),
-                        b: inv,
-                        c: r(a),
-                    });
-                }
                 Node::Neg(a) => (Op::Neg, [a, a, a]),
                 Node::Add(a, b) => (Op::Add, [a, b, a]),
                 Node::Sub(a, b) => (Op::Sub, [a, b, a]),
@@ -462,7 +402,6 @@ impl Tape {
             .iter()
             .filter(|&&n| !varies[n as usize])
             .filter_map(|&n| instr(n))
-            .chain(recip_prelude)
             .collect();
         let position: Vec<usize> = {
             let mut p = vec![usize::MAX; graph.len()];

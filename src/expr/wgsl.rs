@@ -180,6 +180,15 @@ impl<'a> Emitter<'a> {
         Ok(out)
     }
 
+    /// Whether register `r` is a per-instance value read through `read` (a parameter or a
+    /// prelude result), not a constant, a varying input or a computed register.
+    fn invariant(&self, r: u32) -> bool {
+        let t = self.tape;
+        !self.computed.contains(&r)
+            && !t.constants.iter().any(|c| c.0 == r)
+            && (r >= t.inputs || !t.varying[r as usize])
+    }
+
     /// The WGSL type of an instruction's result.
     fn type_of(&self, i: &Instr) -> &'static str {
         if i.op.is_condition() {
@@ -198,8 +207,11 @@ impl<'a> Emitter<'a> {
             Op::Add => format!("{a} + {b}"),
             Op::Sub => format!("{a} - {b}"),
             Op::Mul => format!("{a} * {b}"),
-            // (A division by a per-instance value is already a product with its reciprocal
-            // on the tape, `Tape::compile`.)
+            // f32: x * (1 / q) for a per-instance q, which the compiler hoists out of the
+            // step loop (one more rounding, far below f32's own error; a division costs
+            // ~15 % of the kernel on lavapipe). f64 divides, operation for operation as
+            // the CPU.
+            Op::Div if !soft && self.invariant(i.b) => format!("{a} * (1.0f / {b})"),
             Op::Div => format!("{a} / {b}"),
             Op::Pow if soft => format!("soft_pow({a}, {b})"),
             Op::Pow => format!("pow({a}, {b})"),

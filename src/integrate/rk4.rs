@@ -30,17 +30,20 @@ pub fn rk4_stages<V: Value>(
     let (k4, y) = rest.split_at_mut(n);
     let half = h.map(|h| 0.5 * h);
     let t_half = t.zip(half, |t, d| t + d);
-    let axpy = |y: &mut [V], k: &[V], a: V| {
+    // A function, not a closure, so that it is inlined (and runs with the vector features
+    // of a caller compiled for wider ones).
+    #[inline(always)]
+    fn axpy<V: Value>(y: &mut [V], x: &[V], k: &[V], a: V) {
         for ((o, &xj), &kj) in y.iter_mut().zip(x).zip(k.iter()) {
             *o = xj.zip3(kj, a, |x, k, a| x + k * a);
         }
-    };
+    }
     deriv(0, t, x, k1);
-    axpy(y, k1, half);
+    axpy(y, x, k1, half);
     deriv(1, t_half, y, k2);
-    axpy(y, k2, half);
+    axpy(y, x, k2, half);
     deriv(2, t_half, y, k3);
-    axpy(y, k3, h);
+    axpy(y, x, k3, h);
     deriv(3, t.zip(h, |t, h| t + h), y, k4);
     let w = h.map(|h| h / 6.0);
     for j in 0..n {

@@ -137,10 +137,13 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
                 }
             }
         }
-        let mut codes = diverged.map(|d| match d {
-            true => crate::model::STATUS_DIVERGED,
-            false => STATUS_RUNNING,
-        });
+        // A loop, not `array::map`, so that it is inlined into the vector build.
+        let mut codes = [STATUS_RUNNING; W];
+        for (c, &d) in codes.iter_mut().zip(&diverged) {
+            if d {
+                *c = crate::model::STATUS_DIVERGED;
+            }
+        }
         if m.events().is_empty() {
             return diverged.contains(&true).then_some(codes);
         }
@@ -269,7 +272,8 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
             }
             for k in 0..n {
                 let g = (p as usize * n + k) as f64;
-                let t = h.map(|h| g * h);
+                // `Value::map`, not `array::map`, so that it is inlined into the vector build.
+                let t = Value::map(h, |h| g * h);
                 let trig = step_trig(table, k);
                 let regs = &mut self.regs;
                 rk4_stages(
