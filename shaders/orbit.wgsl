@@ -1,8 +1,8 @@
 // requires: common.wgsl, rk4.wgsl, the model library (model_stop, model_observables,
 // STATUS_*), the ModelState helpers with load_state/store_state, LANES (prelude); provides
-// the entry points `advance` and `bin_pilot`; twin of the CPU sweep (`strobe_samples`:
-// dt = T / N, one sample per period at forcing phase 0) and of the binning in src/sweep/
-// (`bin_index`).
+// the entry points `advance` and `bin_pilot`; twin of the CPU sweep (`model_steps` in
+// src/analysis/orbit.rs: dt = T / N, one sample per period at forcing phase 0) and of the
+// binning in src/sweep/ (`bin_index`).
 //
 // Instance i of the run is column i / ics, initial state i % ics. Each dispatch advances
 // global steps [step_begin, step_end): step g is step k = g % N of period p = g / N, from
@@ -159,7 +159,7 @@ fn store_lane(l: Lane) {
 // overlaps (GPUs hide latency with threads and use one lane). The inner loop holds the RK4
 // steps of one period segment and nothing else; sampling happens between segments (this
 // structure was ~2x faster on lavapipe than sampling inside the step loop).
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn advance(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
@@ -235,7 +235,7 @@ fn advance(
 }
 
 // Bins the pilot samples of every instance still running once the y range is known.
-@compute @workgroup_size(64)
+@compute @workgroup_size(WORKGROUP)
 fn bin_pilot(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
