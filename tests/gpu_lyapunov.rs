@@ -1,8 +1,9 @@
 //! The GPU Lyapunov kernel (lavapipe in CI) against the equilibrium eigenvalues, MODEL.md
-//! §7.3-7.9 and the f64 CPU backend, directly (`gpu::run_lyapunov`) and through the chaos
+//! §7.3-7.9 and the f64 CPU backend, directly (`gpu::run_model_lyapunov` on the bundled
+//! maglev model files) and through the chaos
 //! map's per-cell function (`compute_model_cells`).
 
-use crate::common::maglev_oracle::Maglev;
+use crate::common::maglev_oracle::{Maglev, State};
 use crate::common::{
     assert_windows_match_oracle, exact_linear_exponent, gpu, params, two_trajectory_exponent,
     window_starts, KD_CRIT,
@@ -12,8 +13,8 @@ use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::stability::max_real_eigenvalue;
 use maglev_bif::engine::{compute_model_cells, CellResult, ModelJob};
 use maglev_bif::engine::{Engine, Precision};
-use maglev_bif::gpu::{run_lyapunov, LyapunovRun, TangentInstance, Tuning};
-use maglev_bif::model::{Params, State, Stop, Variant};
+use maglev_bif::gpu::{run_model_lyapunov, ModelCells, ModelTangent, Tuning};
+use maglev_bif::model::{Params, Stop, Variant};
 use maglev_bif::plots::RunContext;
 use maglev_bif::sweep::Progress;
 use maglev_bif::Error;
@@ -33,6 +34,30 @@ fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> Lyapunov
     }
 }
 
+/// Every (cell, initial state) of the bundled model file of `variant` on the GPU: instance i
+/// is cell `i / x0.len()` from `x0[i % x0.len()]` at tau = 0.
+fn gpu_try(
+    precision: Precision,
+    tuning: Tuning,
+    variant: Variant,
+    cells: &[Params],
+    x0: &[State],
+    spec: &LyapunovSpec,
+    progress: &Progress,
+) -> Result<Vec<ModelTangent>, Error> {
+    let model = variant.model();
+    let values: Vec<f64> = cells.iter().flat_map(|p| p.values_for(model)).collect();
+    let x0: Vec<f64> = x0.iter().flat_map(|s| s.iter().copied()).collect();
+    let run = ModelCells {
+        model,
+        cells: &values,
+        x0: &x0,
+        sample_interval: 0.0,
+        spec,
+    };
+    run_model_lyapunov(gpu(), precision, &tuning, &run, progress)
+}
+
 fn gpu_run(
     precision: Precision,
     tuning: Tuning,
@@ -40,14 +65,17 @@ fn gpu_run(
     cells: &[Params],
     x0: &[State],
     spec: &LyapunovSpec,
-) -> Vec<TangentInstance> {
-    let job = LyapunovRun {
+) -> Vec<ModelTangent> {
+    gpu_try(
+        precision,
+        tuning,
         variant,
         cells,
         x0,
         spec,
-    };
-    run_lyapunov(gpu(), precision, &tuning, &job, &Progress::hidden()).unwrap()
+        &Progress::hidden(),
+    )
+    .unwrap()
 }
 
 fn cpu_one(variant: Variant, p: &Params, s0: State, spec: &LyapunovSpec) -> Lyapunov {
@@ -389,7 +417,7 @@ fn stops_and_the_full_model_match_the_cpu() {
                     (Lyapunov::Stopped { stop, t }, Lyapunov::Stopped { stop: s, t: tc }) => {
                         assert_eq!(stop, s);
                         assert!((t - tc).abs() < 1e-9 * tc, "{t} vs {tc}");
-                        assert_eq!((i.lo, i.hi), (State::zeros(), State::zeros()));
+                        assert_eq!((&i.lo[..], &i.hi[..]), (&[0.0; 4][..], &[0.0; 4][..]));
                     }
                     (Lyapunov::Bounded(g), Lyapunov::Bounded(c)) => {
                         let tol = if precision == Precision::F64 {
@@ -427,22 +455,19 @@ fn stops_and_the_full_model_match_the_cpu() {
 #[test]
 fn gpu_limits_name_the_field_and_cancel_interrupts() {
     let cells = [Params::default()];
-    let job = |sp: &LyapunovSpec| {
-        let job = LyapunovRun {
-            variant: Variant::Linearized,
-            cells: &cells,
-            x0: &[State::zeros()],
-            spec: sp,
-        };
-        run_lyapunov(
-            gpu(),
+    let run = |sp: &LyapunovSpec, progress: &Progress| {
+        gpu_try(
             Precision::F32,
-            &Tuning::default(),
-            &job,
-            &Progress::hidden(),
+            Tuning::default(),
+            Variant::Linearized,
+            &cells,
+            &[State::zeros()],
+            sp,
+            progress,
         )
     };
-    let field = |r: Result<Vec<TangentInstance>, Error>| match r {
+    let job = |sp: &LyapunovSpec| run(sp, &Progress::hidden());
+    let field = |r: Result<Vec<ModelTangent>, Error>| match r {
         Err(Error::OutOfRange { field, .. }) => field,
         other => panic!("{other:?}"),
     };
@@ -454,13 +479,7 @@ fn gpu_limits_name_the_field_and_cancel_interrupts() {
         visible: false,
         cancel: Some(Arc::new(AtomicBool::new(true))),
     };
-    let run = LyapunovRun {
-        variant: Variant::Linearized,
-        cells: &cells,
-        x0: &[State::zeros()],
-        spec: &spec(100, 1, 10),
-    };
-    let r = run_lyapunov(gpu(), Precision::F32, &Tuning::default(), &run, &progress);
+    let r = run(&spec(100, 1, 10), &progress);
     assert!(matches!(r, Err(Error::Interrupted)), "{r:?}");
 
     let text = r#"

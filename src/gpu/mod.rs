@@ -12,9 +12,7 @@ pub mod shader;
 
 pub use context::{list_adapters, AdapterSummary, Context, ADAPTER_ENV};
 pub use kernel::{Shape, Tuning, LANES, TUNING_ENV, WORKGROUPS};
-pub use lyapunov::{
-    run_lyapunov, run_model_lyapunov, LyapunovRun, ModelCells, ModelTangent, TangentInstance,
-};
+pub use lyapunov::{run_model_lyapunov, ModelCells, ModelTangent};
 pub use orbit::{
     run_model_orbits, run_orbits, run_orbits_with_points, ModelSweep, MAX_STEPS_PER_DISPATCH,
 };

@@ -21,9 +21,6 @@ pub use wgsl::instance_values;
 
 pub use params::{check_range, param_index, ParamSpec, Params, Provenance, NP, PARAMS};
 
-/// State vector (u, u', v, v') of the normalised model.
-pub type State = nalgebra::SVector<f64, 4>;
-
 impl Params {
     /// The values in `model`'s parameter order, matched by name; `i0` is 0 when it is
     /// derived from the weight balance (the model files' convention).

@@ -15,7 +15,7 @@ use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
 use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
-use crate::model::{Model, Params, State, Variant};
+use crate::model::Model;
 use crate::sweep::{Progress, MAX_INSTANCES};
 use std::sync::Arc;
 
@@ -28,20 +28,6 @@ const LOOP_BUDGET: u64 = 30_000;
 
 /// Levels of the kernel's power-of-two split (`SPLIT_LEVELS`, at most 10).
 const SPLIT_LEVELS: u64 = 10;
-
-/// What one GPU Lyapunov run computes: instance i is cell `i / x0.len()` started from
-/// `x0[i % x0.len()]` at tau = 0, under the sinusoidal force of its cell.
-#[derive(Debug, Clone, Copy)]
-pub struct LyapunovRun<'a> {
-    /// Magnet model.
-    pub variant: Variant,
-    /// Full parameter set of every cell.
-    pub cells: &'a [Params],
-    /// Initial states (normalised), the same for every cell.
-    pub x0: &'a [State],
-    /// Step, transient, window, period search and dead band.
-    pub spec: &'a LyapunovSpec,
-}
 
 /// What one GPU Lyapunov run of a compiled model computes: instance i is cell
 /// `i / ics` started from initial state `i % ics` at model time 0.
@@ -75,25 +61,14 @@ impl ModelCells<'_> {
 /// One instance's outcome on the GPU, for any model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelTangent {
-    /// Exponent, period and class, or the stop (see [`TangentInstance`]).
-    pub lyapunov: Lyapunov,
-    /// Component-wise minimum of the window's stroboscopic samples (zeros when stopped).
-    pub lo: Vec<f64>,
-    /// Component-wise maximum of the same samples (zeros when stopped).
-    pub hi: Vec<f64>,
-}
-
-/// One instance's outcome on the GPU.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TangentInstance {
     /// Exponent, period and class as the CPU's `largest_lyapunov` reports them, or the stop
     /// (its time from the step count: the end of the failing step, or of the period whose
     /// tangent norm was zero or not finite).
     pub lyapunov: Lyapunov,
     /// Component-wise minimum of the window's stroboscopic samples (zeros when stopped).
-    pub lo: State,
+    pub lo: Vec<f64>,
     /// Component-wise maximum of the same samples (zeros when stopped).
-    pub hi: State,
+    pub hi: Vec<f64>,
 }
 
 /// Periods compared per sample: min(max_period, samples / 2), as `detect_period` searches.
@@ -140,43 +115,6 @@ fn pipelines(
         &bindings,
         &["advance"],
     )
-}
-
-/// Runs every instance of a maglev `job` on the GPU in `precision` and classifies it: its
-/// magnet model's file (`Variant::model`), each cell's parameters and the initial states
-/// handed to [`run_model_lyapunov`].
-///
-/// # Errors
-/// As [`run_model_lyapunov`].
-pub fn run_lyapunov(
-    ctx: &Context,
-    precision: Precision,
-    tuning: &Tuning,
-    job: &LyapunovRun,
-    progress: &Progress,
-) -> Result<Vec<TangentInstance>> {
-    let model = job.variant.model();
-    let cells: Vec<f64> = job.cells.iter().flat_map(|p| p.values_for(model)).collect();
-    let x0: Vec<f64> = job.x0.iter().flat_map(|s| s.iter().copied()).collect();
-    if job.x0.is_empty() {
-        return Err(Error::invalid("x0", "give at least one initial state"));
-    }
-    let run = ModelCells {
-        model,
-        cells: &cells,
-        x0: &x0,
-        sample_interval: 0.0,
-        spec: job.spec,
-    };
-    let out = run_model_lyapunov(ctx, precision, tuning, &run, progress)?;
-    Ok(out
-        .into_iter()
-        .map(|t| TangentInstance {
-            lyapunov: t.lyapunov,
-            lo: State::from_column_slice(&t.lo),
-            hi: State::from_column_slice(&t.hi),
-        })
-        .collect())
 }
 
 /// Runs every instance of `job` (any compiled model) on the GPU in `precision` and
