@@ -78,27 +78,29 @@ fn without_a_vulkan_driver_auto_renders_on_the_cpu_and_gpu_fails_clearly() {
 }
 
 /// Oracle: the adapter lavapipe reports (Vulkan, device type Cpu) and BENCHMARKS.md's rule
-/// (the software adapter measured faster than the CPU backend). `auto` takes lavapipe in f32
-/// and f64 and names the measurement; a continuation, which the GPU cannot run, goes to the
+/// (the software adapter where it was measured faster than the CPU backend): `auto` takes
+/// lavapipe in f32 (3.1e8 vs 2.2e8 instance-steps/s) and the CPU in f64 (1.6e8 vs 2.2e8),
+/// naming the measurement either way; a continuation, which the GPU cannot run, goes to the
 /// CPU without an error.
 #[test]
 fn with_lavapipe_auto_takes_the_software_adapter_and_continuation_the_cpu() {
     crate::common::gpu();
     let dir = temp_dir("auto");
     let out = dir.join("out");
-    for precision in ["f32", "f64"] {
+    for (precision, chosen) in [("f32", "gpu llvmpipe"), ("f64", "cpu (f64, rayon)")] {
         let (code, stderr) = render_default(&out, &["--precision", precision], &[]);
         assert_eq!(code, Some(0), "{stderr}");
         let line = stderr
             .lines()
-            .find(|l| l.contains("backend auto: gpu llvmpipe"));
-        let line = line.unwrap_or_else(|| panic!("{stderr}"));
-        assert!(line.contains("(Vulkan, Cpu)"), "{line}");
+            .find(|l| l.contains(&format!("backend auto: {chosen}")));
+        let line = line.unwrap_or_else(|| panic!("{precision}: {stderr}"));
         assert!(
             line.contains("instance-steps/s measured (BENCHMARKS.md)"),
             "{line}"
         );
-        assert!(line.contains(&format!("({precision})")), "{line}");
+        if precision == "f32" {
+            assert!(line.contains("(Vulkan, Cpu) (f32)"), "{line}");
+        }
     }
     let (code, stderr) = render_default(
         &out,

@@ -21,9 +21,9 @@ pub struct Measured {
 
 /// The figures of BENCHMARKS.md's "The automatic backend" (update both together).
 pub const MEASURED: Measured = Measured {
-    software_f32: 5.56e8,
-    software_f64: 2.69e8,
-    cpu: 4.09e7,
+    software_f32: 3.09e8,
+    software_f64: 1.60e8,
+    cpu: 2.17e8,
 };
 
 /// The `auto` rule for an adapter: `Ok(why)` to run on it, `Err(why)` to run on the CPU. A
