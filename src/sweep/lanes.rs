@@ -333,7 +333,8 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
 }
 
 /// A right-hand side on lanes: the derivatives `dy` of states `y` at time `ts` with forcing
-/// `trig`, given the group's register file `regs`.
+/// `trig`, given the group's register file `regs` (also the extended system of the tangent
+/// sweeps, `y = (x, v)` and `dy = (f(x), J(x) v)`: [`tangent`]).
 trait Rhs {
     fn eval<const W: usize>(
         &self,

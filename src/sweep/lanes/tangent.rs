@@ -10,7 +10,7 @@
 
 pub mod compiled;
 
-use super::LaneGroup;
+use super::{LaneGroup, Rhs};
 use crate::analysis::orbit::{step_trig, STAGE_TRIG};
 use crate::analysis::tangent::{Growth, Lost};
 use crate::expr::{Specialised, Value};
@@ -54,11 +54,7 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
     }
 
     /// [`Self::run_tangent`] with right-hand side `rhs`, in the widest build the CPU has.
-    fn tangent_with<R: TangentRhs>(
-        &mut self,
-        rhs: &R,
-        plan: &Plan,
-    ) -> [Option<Result<Growth, Lost>>; W] {
+    fn tangent_with<R: Rhs>(&mut self, rhs: &R, plan: &Plan) -> [Option<Result<Growth, Lost>>; W] {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
@@ -75,7 +71,7 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn tangent_avx512<R: TangentRhs>(
+    fn tangent_avx512<R: Rhs>(
         &mut self,
         rhs: &R,
         plan: &Plan,
@@ -85,20 +81,12 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn tangent_avx2<R: TangentRhs>(
-        &mut self,
-        rhs: &R,
-        plan: &Plan,
-    ) -> [Option<Result<Growth, Lost>>; W] {
+    fn tangent_avx2<R: Rhs>(&mut self, rhs: &R, plan: &Plan) -> [Option<Result<Growth, Lost>>; W] {
         self.tangent_lanes(rhs, plan)
     }
 
     #[inline(always)]
-    fn tangent_lanes<R: TangentRhs>(
-        &mut self,
-        rhs: &R,
-        plan: &Plan,
-    ) -> [Option<Result<Growth, Lost>>; W] {
+    fn tangent_lanes<R: Rhs>(&mut self, rhs: &R, plan: &Plan) -> [Option<Result<Growth, Lost>>; W] {
         let model = self.model;
         let n = model.n_states();
         let table = plan.table;
@@ -220,25 +208,10 @@ struct Plan<'t> {
     keep_samples: bool,
 }
 
-/// A right-hand side with its tangent on lanes: the derivatives `dz` of `z = (x, y)` at time
-/// `ts` with forcing `trig` (`dz[..n] = f(x)`, `dz[n..] = J(x) y`), given the group's
-/// register file `regs`.
-trait TangentRhs {
-    fn eval<const W: usize>(
-        &self,
-        model: &Model,
-        regs: &mut [[f64; W]],
-        ts: [f64; W],
-        z: &[[f64; W]],
-        trig: [f64; 2],
-        dz: &mut [[f64; W]],
-    );
-}
-
 /// The specialised body of `G_RHS_JACOBIAN` on the tape.
 struct Interpreted(Specialised);
 
-impl TangentRhs for Interpreted {
+impl Rhs for Interpreted {
     #[inline(always)]
     fn eval<const W: usize>(
         &self,
@@ -274,7 +247,7 @@ impl TangentRhs for Interpreted {
 /// A compiled tangent kernel.
 struct CompiledRhs<K>(std::marker::PhantomData<K>);
 
-impl<K: TangentKernel> TangentRhs for CompiledRhs<K> {
+impl<K: TangentKernel> Rhs for CompiledRhs<K> {
     #[inline(always)]
     fn eval<const W: usize>(
         &self,
