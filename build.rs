@@ -326,8 +326,8 @@ fn tangent_source(kernels: &[Kernel]) -> String {
         writeln!(
             s,
             "/// `{}`'s right-hand side with its tangent, {what}.\npub struct T{m};\n\n\
-             impl TangentKernel for T{m} {{\n    #[inline(always)]\n    \
-             fn tangent<V: Value>(g: &[V], t: V, y: &[V], trig: [f64; 2], dy: &mut [V]) {{\n        \
+             impl Kernel for T{m} {{\n    #[inline(always)]\n    \
+             fn rhs<V: Value>(g: &[V], t: V, y: &[V], trig: [f64; 2], dy: &mut [V]) {{\n        \
              let (g, y, dy) = (&g[..{}], &y[..{}], &mut dy[..{}]);",
             k.model,
             k.registers,

@@ -369,7 +369,7 @@ impl Rhs for Interpreted {
     }
 }
 
-/// A compiled kernel.
+/// A compiled kernel (of the orbit's right-hand side, or of the tangent's extended system).
 struct CompiledRhs<K>(std::marker::PhantomData<K>);
 
 impl<K: Kernel> Rhs for CompiledRhs<K> {

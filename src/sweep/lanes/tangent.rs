@@ -10,6 +10,8 @@
 
 pub mod compiled;
 
+use super::compiled::{Kernel, Visitor};
+use super::CompiledRhs;
 use super::{LaneGroup, Rhs};
 use crate::analysis::orbit::{step_trig, STAGE_TRIG};
 use crate::analysis::tangent::{Growth, Lost};
@@ -17,7 +19,6 @@ use crate::expr::{Specialised, Value};
 use crate::integrate::rk4_stages;
 use crate::model::compile::G_RHS_JACOBIAN;
 use crate::model::Model;
-use compiled::{TangentKernel, Visitor};
 
 impl<'m, const W: usize> LaneGroup<'m, W> {
     /// Every lane's orbit from its initial state at time 0 with one tangent vector started
@@ -244,24 +245,6 @@ impl Rhs for Interpreted {
     }
 }
 
-/// A compiled tangent kernel.
-struct CompiledRhs<K>(std::marker::PhantomData<K>);
-
-impl<K: TangentKernel> Rhs for CompiledRhs<K> {
-    #[inline(always)]
-    fn eval<const W: usize>(
-        &self,
-        _: &Model,
-        regs: &mut [[f64; W]],
-        ts: [f64; W],
-        z: &[[f64; W]],
-        trig: [f64; 2],
-        dz: &mut [[f64; W]],
-    ) {
-        K::tangent(regs, ts, z, trig, dz);
-    }
-}
-
 /// [`LaneGroup::run_tangent`] with the kernel type that [`compiled::visit`] picks.
 struct RunCompiled<'g, 'm, 't, const W: usize> {
     group: &'g mut LaneGroup<'m, W>,
@@ -270,7 +253,7 @@ struct RunCompiled<'g, 'm, 't, const W: usize> {
 
 impl<const W: usize> Visitor for RunCompiled<'_, '_, '_, W> {
     type Output = [Option<Result<Growth, Lost>>; W];
-    fn visit<K: TangentKernel>(self) -> Self::Output {
+    fn visit<K: Kernel>(self) -> Self::Output {
         let rhs = CompiledRhs::<K>(std::marker::PhantomData);
         self.group.tangent_with(&rhs, &self.plan)
     }

@@ -8,22 +8,10 @@
 //! constants that the kernel reads as literals ([`find`]): the results are then those of
 //! the tape and of `analysis::tangent` bit for bit.
 
+// Each kernel is a [`Kernel`] of the extended system: `dy[..n] = f(g, t, y[..n], trig)` and
+// `dy[n..] = J(t, y[..n]) y[n..]`, chosen at run time by [`visit`] as the orbit kernels are.
 use crate::expr::{Cmp, Group, Instr, Op, Specialised, Unary, Value};
-
-/// A compiled right-hand side with its tangent: `dy[..n] = f(g, t, y[..n], trig)` and
-/// `dy[n..] = J(t, y[..n]) y[n..]`, with `g` the lane group's register file.
-pub trait TangentKernel {
-    /// Writes the derivatives of the state `y[..n]` and of the tangent `y[n..]` at time `t`.
-    fn tangent<V: Value>(g: &[V], t: V, y: &[V], trig: [f64; 2], dy: &mut [V]);
-}
-
-/// What runs with a tangent kernel type chosen at run time ([`visit`]).
-pub trait Visitor {
-    /// The result.
-    type Output;
-    /// Runs with kernel `K`.
-    fn visit<K: TangentKernel>(self) -> Self::Output;
-}
+use crate::sweep::lanes::compiled::{Kernel, Visitor};
 
 /// One compiled tangent kernel's description.
 #[derive(Debug)]
