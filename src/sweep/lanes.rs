@@ -63,7 +63,7 @@ impl<'m, const W: usize> LaneGroup<'m, W> {
         let rhs = tape.specialise(G_RHS, &mut regs);
         let events = tape.specialise(G_EVENTS, &mut regs);
         let observables = tape.specialise(G_OBSERVABLES, &mut regs);
-        let kernel = compiled::find(&rhs, &tape.groups[G_RHS], ns, regs.len());
+        let kernel = compiled::find(&rhs, &tape.groups[G_RHS], ns, &regs);
         let mut x = vec![[0.0; W]; ns];
         for (l, s) in x0.iter().enumerate() {
             assert_eq!(s.len(), ns, "one value per state");
