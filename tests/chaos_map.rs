@@ -4,6 +4,7 @@
 //! The GPU kernel against the CPU: tests/gpu_lyapunov.rs.
 
 use crate::common::gpu;
+use crate::common::scenes::column;
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Lyapunov, LyapunovSpec};
 use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::engine::Backend;
@@ -35,11 +36,6 @@ max_period = 32
 fn scene(text: &str, sets: &[&str]) -> Result<Scene, Error> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     Scene::from_text("test", text, &sets)
-}
-
-fn column<'a>(r: &'a Rendered, name: &str) -> &'a [f64] {
-    let c = r.table.columns.iter().find(|c| c.name == name);
-    &c.unwrap_or_else(|| panic!("no column {name}")).values
 }
 
 fn extra<'a>(r: &'a Rendered, suffix: &str) -> &'a [u8] {

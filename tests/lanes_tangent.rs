@@ -2,6 +2,7 @@
 //! run on) against the scalar tangent method (`largest_lyapunov_samples`: one instance at
 //! a time through the tape evaluator, `analysis::tangent`).
 
+use crate::common::PENDULUM;
 use maglev_bif::analysis::lyapunov::{
     largest_lyapunov_samples, outcome, Class, Lyapunov, LyapunovSpec,
 };
@@ -219,35 +220,3 @@ fn bundled_models_find_their_compiled_tangent_kernel() {
         None
     );
 }
-
-/// theta'' + c theta' + sin(theta) = F cos(Omega t) (as tests/user_model.rs writes it).
-const PENDULUM: &str = r#"
-[model]
-name = "driven_pendulum"
-title = "Forced damped pendulum"
-source = "tests/lanes_tangent.rs"
-
-[states]
-theta = { unit = "rad", doc = "angle from the downward vertical" }
-dtheta = { unit = "rad/s", doc = "angular rate" }
-
-[parameters]
-c = { default = 0.5, min = 0.0, max = 10.0, unit = "-", doc = "damping" }
-F = { default = 0.01, min = 0.0, max = 10.0, unit = "-", doc = "forcing amplitude" }
-Omega = { default = 0.8, min = 0.01, max = 10.0, unit = "-", doc = "forcing frequency" }
-
-[forcing]
-phase = "phi"
-frequency = "Omega"
-
-[rhs]
-theta = "dtheta"
-dtheta = "F * cos(phi) - c * dtheta - sin(theta)"
-
-[observables]
-theta = { value = "theta", unit = "rad", label = "angle" }
-
-[divergence]
-bound = 1e6
-states = ["dtheta"]
-"#;

@@ -1,9 +1,8 @@
 //! Event stops are reported by the model's own status names: a user model with two events
 //! (a particle drifting into one of two walls) on the CPU and the GPU in both precisions.
 
+use crate::common::scenes::{column, render_on, scene_with_model};
 use maglev_bif::engine::{Backend, Precision};
-use maglev_bif::plots::{build, Rendered, RunContext};
-use maglev_bif::scene::Scene;
 
 /// x' = a between walls at x = -1 and x = 1, each an event with its own status name.
 const WALLS: &str = r#"
@@ -52,43 +51,19 @@ y_range = [-1.5, 1.5]
 bins = 8
 "#;
 
-fn render(scene: &Scene, backend: Backend, precision: Precision) -> Rendered {
-    let _ = crate::common::gpu();
-    let ctx = RunContext {
-        backend: Some(backend),
-        precision: Some(precision),
-        ..RunContext::default()
-    };
-    build(scene, &ctx).unwrap_or_else(|e| panic!("{backend:?} {precision:?}: {e}"))
-}
-
-fn column<'a>(r: &'a Rendered, name: &str) -> &'a [f64] {
-    &r.table
-        .columns
-        .iter()
-        .find(|c| c.name == name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-        .values
-}
-
 /// Oracle: x(t) = a t. Columns a = -1 and -0.5 reach the left wall (at t = 1 and 2, before
 /// the end at t = 4), a = 0.5 and 1 the right one, a = 0 stays at 0 to the end: the per-
 /// column counts carry the events' own status names as column names, and the summary
 /// names each event with its words, on every backend.
 #[test]
 fn two_events_are_reported_by_their_status_names_on_cpu_and_gpu() {
-    let dir = std::env::temp_dir().join(format!("maglev-bif-status-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("walls.toml"), WALLS).unwrap();
-    std::fs::write(dir.join("scene.toml"), DIAGRAM).unwrap();
-    let scene = Scene::load(Some(&dir.join("scene.toml")), &[]).unwrap();
+    let scene = scene_with_model("status-names", "walls.toml", WALLS, DIAGRAM);
     for (backend, precision) in [
         (Backend::Cpu, Precision::F64),
         (Backend::Gpu, Precision::F32),
         (Backend::Gpu, Precision::F64),
     ] {
-        let out = render(&scene, backend, precision);
+        let out = render_on(&scene, backend, precision);
         let what = format!("{backend:?} {precision:?}");
         assert_eq!(column(&out, "left"), [1.0, 1.0, 0.0, 0.0, 0.0], "{what}");
         assert_eq!(column(&out, "right"), [0.0, 0.0, 0.0, 1.0, 1.0], "{what}");

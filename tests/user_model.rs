@@ -2,44 +2,9 @@
 //! own next to its scenes) renders a bifurcation diagram on the GPU and the CPU, which agree,
 //! and whose small-forcing branch is the linearised response.
 
+use crate::common::scenes::{column, render_on, scene_with_model};
+use crate::common::PENDULUM;
 use maglev_bif::engine::{Backend, Precision};
-use maglev_bif::plots::{build, Rendered, RunContext};
-use maglev_bif::scene::Scene;
-use std::path::PathBuf;
-
-/// theta'' + c theta' + sin(theta) = F cos(Omega t), written from docs/models.md (sections,
-/// forcing phase, observables, divergence bound).
-const PENDULUM: &str = r#"
-[model]
-name = "driven_pendulum"
-title = "Forced damped pendulum, theta'' + c theta' + sin(theta) = F cos(Omega t)"
-source = "written for tests/user_model.rs from docs/models.md"
-
-[states]
-theta = { unit = "rad", doc = "angle from the downward vertical" }
-dtheta = { unit = "rad/s", doc = "angular rate" }
-
-[parameters]
-c = { default = 0.5, min = 0.0, max = 10.0, unit = "-", doc = "damping" }
-F = { default = 0.01, min = 0.0, max = 10.0, unit = "-", doc = "forcing amplitude" }
-Omega = { default = 0.8, min = 0.01, max = 10.0, unit = "-", doc = "forcing frequency" }
-
-[forcing]
-phase = "phi"
-frequency = "Omega"
-
-[rhs]
-theta = "dtheta"
-dtheta = "F * cos(phi) - c * dtheta - sin(theta)"
-
-[observables]
-theta = { value = "theta", unit = "rad", label = "angle" }
-dtheta = { value = "dtheta", unit = "rad/s", label = "angular rate" }
-
-[divergence]
-bound = 1e6
-states = ["dtheta"]
-"#;
 
 /// A diagram over the forcing amplitude F, from rest.
 const DIAGRAM: &str = r#"title = "Driven pendulum"
@@ -57,39 +22,6 @@ observable = "theta"
 bins = 32
 "#;
 
-/// The model and scene files in a fresh folder; returns the scene's path.
-fn files(name: &str, scene: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "maglev-bif-user-model-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    std::fs::write(dir.join("pendulum.toml"), PENDULUM).expect("model file");
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, scene).expect("scene file");
-    path
-}
-
-fn render(scene: &Scene, backend: Backend, precision: Precision) -> Rendered {
-    let _ = crate::common::gpu();
-    let ctx = RunContext {
-        backend: Some(backend),
-        precision: Some(precision),
-        ..RunContext::default()
-    };
-    build(scene, &ctx).unwrap_or_else(|e| panic!("{backend:?} {precision:?}: {e}"))
-}
-
-fn column<'a>(r: &'a Rendered, name: &str) -> &'a [f64] {
-    &r.table
-        .columns
-        .iter()
-        .find(|c| c.name == name)
-        .unwrap_or_else(|| panic!("no column {name}"))
-        .values
-}
-
 /// Oracle: the linearised pendulum. For small F the orbit settles on theta = A cos(Omega t -
 /// delta), A = F / sqrt((1 - Omega^2)^2 + (c Omega)^2), tan delta = c Omega / (1 - Omega^2),
 /// so the stroboscopic sample (forcing phase 0) is F (1 - Omega^2) / ((1 - Omega^2)^2 +
@@ -99,10 +31,9 @@ fn column<'a>(r: &'a Rendered, name: &str) -> &'a [f64] {
 /// (software sin) to 1e-10.
 #[test]
 fn user_pendulum_diagram_on_gpu_and_cpu_is_the_linear_response_at_small_forcing() {
-    let path = files("diagram", DIAGRAM);
-    let scene = Scene::load(Some(&path), &[]).unwrap();
+    let scene = scene_with_model("user-model-diagram", "pendulum.toml", PENDULUM, DIAGRAM);
     assert_eq!(scene.model.name(), "driven_pendulum");
-    let cpu = render(&scene, Backend::Cpu, Precision::F64);
+    let cpu = render_on(&scene, Backend::Cpu, Precision::F64);
     let (c, omega) = (0.5, 0.8);
     let d = (1.0 - omega * omega) * (1.0 - omega * omega) + (c * omega) * (c * omega);
     let f = column(&cpu, "F");
@@ -119,7 +50,7 @@ fn user_pendulum_diagram_on_gpu_and_cpu_is_the_linear_response_at_small_forcing(
         }
     }
     for (precision, tol) in [(Precision::F32, 1e-4), (Precision::F64, 1e-10)] {
-        let gpu = render(&scene, Backend::Gpu, precision);
+        let gpu = render_on(&scene, Backend::Gpu, precision);
         for name in ["min", "max"] {
             for (g, c) in column(&gpu, name).iter().zip(column(&cpu, name)) {
                 assert!(
@@ -157,9 +88,8 @@ shown_periods = 4
 /// The GPU agrees with the CPU: in f32 to 1e-3, in f64 to 1e-9.
 #[test]
 fn user_pendulum_chaos_map_on_gpu_and_cpu_has_the_linear_exponent_at_small_forcing() {
-    let path = files("map", MAP);
-    let scene = Scene::load(Some(&path), &[]).unwrap();
-    let cpu = render(&scene, Backend::Cpu, Precision::F64);
+    let scene = scene_with_model("user-model-map", "pendulum.toml", PENDULUM, MAP);
+    let cpu = render_on(&scene, Backend::Cpu, Precision::F64);
     let (c, lle, period) = (
         column(&cpu, "c"),
         column(&cpu, "lle_tau"),
@@ -176,7 +106,7 @@ fn user_pendulum_chaos_map_on_gpu_and_cpu_has_the_linear_exponent_at_small_forci
         );
     }
     for (precision, tol) in [(Precision::F32, 1e-3), (Precision::F64, 1e-9)] {
-        let gpu = render(&scene, Backend::Gpu, precision);
+        let gpu = render_on(&scene, Backend::Gpu, precision);
         assert_eq!(column(&gpu, "period"), period, "{precision:?}");
         for (g, c) in column(&gpu, "lle_tau").iter().zip(lle) {
             assert!((g - c).abs() < tol, "{precision:?}: {g} vs {c}");

@@ -1,11 +1,14 @@
 //! Shared helpers of the integration tests: one GPU context for the whole binary, parameter
 //! sets, the hand-written maglev model ([`maglev_oracle`], the independent check of the
-//! bundled model files) and the linear model written out from MODEL.md.
+//! bundled model files), the linear model written out from MODEL.md, a user model written
+//! from docs/models.md ([`PENDULUM`]) and the scene and binary set-up of [`scenes`].
 
 pub mod maglev_oracle;
+pub mod scenes;
 
 use maglev_bif::gpu::Context;
-use maglev_bif::model::{Params, Variant};
+use maglev_bif::integrate::{Dopri5, Outcome, Tolerances};
+use maglev_bif::model::{Model, Params, Variant};
 use maglev_bif::sweep::{Axis, Sweep, X0};
 use maglev_oracle::{Coeffs, Maglev, State};
 use nalgebra::{Matrix4, Vector4};
@@ -83,6 +86,41 @@ pub fn rk4_period_map(a: &Matrix4<f64>, h: f64, n: u32) -> Matrix4<f64> {
     step.pow(n)
 }
 
+/// A user model written from docs/models.md alone (sections, forcing phase, observables,
+/// divergence bound): the forced damped pendulum theta'' + c theta' + sin(theta) = F cos(Omega
+/// t), parameters (c, F, Omega) = (0.5, 0.01, 0.8) by default, states (theta, dtheta).
+pub const PENDULUM: &str = r#"
+[model]
+name = "driven_pendulum"
+title = "Forced damped pendulum, theta'' + c theta' + sin(theta) = F cos(Omega t)"
+source = "written for the tests from docs/models.md"
+
+[states]
+theta = { unit = "rad", doc = "angle from the downward vertical" }
+dtheta = { unit = "rad/s", doc = "angular rate" }
+
+[parameters]
+c = { default = 0.5, min = 0.0, max = 10.0, unit = "-", doc = "damping" }
+F = { default = 0.01, min = 0.0, max = 10.0, unit = "-", doc = "forcing amplitude" }
+Omega = { default = 0.8, min = 0.01, max = 10.0, unit = "-", doc = "forcing frequency" }
+
+[forcing]
+phase = "phi"
+frequency = "Omega"
+
+[rhs]
+theta = "dtheta"
+dtheta = "F * cos(phi) - c * dtheta - sin(theta)"
+
+[observables]
+theta = { value = "theta", unit = "rad", label = "angle" }
+dtheta = { value = "dtheta", unit = "rad/s", label = "angular rate" }
+
+[divergence]
+bound = 1e6
+states = ["dtheta"]
+"#;
+
 /// Published Hopf point kd_crit, A s/m (MODEL.md §7.1).
 pub const KD_CRIT: f64 = -3.150358;
 
@@ -133,6 +171,38 @@ pub fn two_trajectory_exponent(m: &Maglev, s0: State, n: u32, periods: u32) -> f
         z = x + d * (D / norm);
     }
     sum / (periods as f64 * m.c.period())
+}
+
+/// (max - min)/2 of state `state` over one forcing period after `transient` periods from
+/// `x0`, by DOPRI5 at tight tolerances read at 4000 dense-output times (the independent
+/// oracle).
+pub fn dopri5_amplitude(
+    m: &Model,
+    values: &[f64],
+    x0: &[f64],
+    transient: usize,
+    state: usize,
+) -> f64 {
+    let mut ev = m.evaluator(values);
+    let period = 2.0 * std::f64::consts::PI / ev.frequency();
+    let t0 = transient as f64 * period;
+    let times: Vec<f64> = (0..=4000)
+        .map(|k| t0 + period * k as f64 / 4000.0)
+        .collect();
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    let tol = Tolerances {
+        rtol: 1e-11,
+        atol: 1e-12,
+    };
+    let mut x = x0.to_vec();
+    let (out, _) = Dopri5::new(tol)
+        .integrate_flow(&mut ev, 0.0, &mut x, t0 + period, &times, |_, x| {
+            lo = lo.min(x[state]);
+            hi = hi.max(x[state]);
+        })
+        .unwrap();
+    assert_eq!(out, Outcome::Completed);
+    0.5 * (hi - lo)
 }
 
 /// Mean and standard deviation (n - 1) of `x`.
