@@ -1,50 +1,17 @@
 //! `kind = "bifurcation"` through the library and the real binary, and the `devices` and
 //! `bench` subcommands.
 
+use crate::common::scenes::{run_binary, temp_dir, BOUNDARY_DIAGRAM};
 use maglev_bif::plots::{build, RunContext};
 use maglev_bif::render::Layer;
 use maglev_bif::scene::Scene;
-use std::path::PathBuf;
-use std::process::Command;
 
 /// Exit code, stdout and stderr of the binary (Mesa quietened with a private runtime dir).
 fn run(args: &[&str]) -> (Option<i32>, String, String) {
     crate::common::gpu();
-    let out = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args(args)
-        .output()
-        .expect("the binary starts");
-    (
-        out.status.code(),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    let r = run_binary(args);
+    (r.code, r.stdout, r.stderr)
 }
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("maglev-bif-bif-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-/// A small diagram across the divergence boundary near kp = 3750 (MODEL.md §7.3).
-const SCENE: &str = r#"
-title = "small"
-output = "small"
-[image]
-width = 320
-height = 200
-[plot]
-kind = "bifurcation"
-x = { param = "kp", range = [3000.0, 5000.0], steps = 12 }
-x0 = [[0.0, 0.0, 0.0, 0.0], [5.0, 0.0, -5.0, 0.0]]
-transient_periods = 1000
-samples = 20
-steps_per_period = 200
-bins = 40
-tail = 10
-"#;
 
 /// Oracle: MODEL.md §7.3 (kp <= 3750 diverges, slowly near the boundary; 4000-5500 stays
 /// bounded) and the table's own counts: the columns where every instance diverged are
@@ -52,7 +19,8 @@ tail = 10
 #[test]
 fn diagram_marks_diverged_columns_and_draws_only_completed_instances() {
     for backend in ["cpu", "gpu"] {
-        let scene = Scene::from_text("small", SCENE, &[format!("backend={backend}")]).unwrap();
+        let scene =
+            Scene::from_text("small", BOUNDARY_DIAGRAM, &[format!("backend={backend}")]).unwrap();
         let r = build(&scene, &RunContext::default()).unwrap();
         let layers = &r.figure.panels[0].layers;
         let bands: Vec<(f64, f64)> = layers
@@ -104,9 +72,9 @@ fn diagram_marks_diverged_columns_and_draws_only_completed_instances() {
 /// Oracle: the files' own formats (npy header, CSV row counts) and the scene's sizes.
 #[test]
 fn render_writes_npy_histogram_and_points_and_refuses_large_point_dumps() {
-    let dir = temp_dir("render");
+    let dir = temp_dir("bif-render");
     let scene = dir.join("small.toml");
-    std::fs::write(&scene, SCENE).unwrap();
+    std::fs::write(&scene, BOUNDARY_DIAGRAM).unwrap();
     let out = dir.join("out");
     let (code, _, err) = run(&[
         "render",

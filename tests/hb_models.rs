@@ -3,10 +3,10 @@
 //! against adaptive time integration, the classical first-harmonic amplitude equation and
 //! the closed-form monodromy of a linear oscillator.
 
+use crate::common::dopri5_amplitude;
 use maglev_bif::analysis::continuation::{continue_branch, ContinuationOptions};
 use maglev_bif::analysis::floquet::floquet_multipliers;
 use maglev_bif::analysis::harmonic_balance::{solve_at, HbOptions, HbSolution};
-use maglev_bif::integrate::{Dopri5, Outcome, Tolerances};
 use maglev_bif::model::{bundled, Model, Params, Variant};
 use std::f64::consts::PI;
 
@@ -27,32 +27,6 @@ fn hb(harmonics: usize) -> HbOptions {
         time_samples: 8 * harmonics + 8,
         ..HbOptions::default()
     }
-}
-
-/// (max - min)/2 of state `state` over one forcing period after `transient` periods from
-/// `x0`, by DOPRI5 at tight tolerances read at 4000 dense-output times (the independent
-/// oracle).
-fn dopri5_amplitude(m: &Model, values: &[f64], x0: &[f64], transient: usize, state: usize) -> f64 {
-    let mut ev = m.evaluator(values);
-    let period = 2.0 * PI / ev.frequency();
-    let t0 = transient as f64 * period;
-    let times: Vec<f64> = (0..=4000)
-        .map(|k| t0 + period * k as f64 / 4000.0)
-        .collect();
-    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-    let tol = Tolerances {
-        rtol: 1e-11,
-        atol: 1e-12,
-    };
-    let mut x = x0.to_vec();
-    let (out, _) = Dopri5::new(tol)
-        .integrate_flow(&mut ev, 0.0, &mut x, t0 + period, &times, |_, x| {
-            lo = lo.min(x[state]);
-            hi = hi.max(x[state]);
-        })
-        .unwrap();
-    assert_eq!(out, Outcome::Completed);
-    0.5 * (hi - lo)
 }
 
 /// Oracle: DOPRI5 steady states (rtol 1e-11) of the same model, from rest for the lower

@@ -2,6 +2,7 @@
 //! diagram computed, on the GPU its own (recorded by `shaders/orbit.wgsl`), held to the CPU's
 //! f64 states and to the histogram they were binned into.
 
+use crate::common::scenes::BOUNDARY_DIAGRAM;
 use maglev_bif::output::{Table, Values};
 use maglev_bif::plots::{build, Rendered, RunContext};
 use maglev_bif::scene::Scene;
@@ -22,35 +23,22 @@ transient_periods = 1000
 samples = 16
 "#;
 
-/// A diagram across the divergence boundary near kp = 3750 (MODEL.md §7.3) with two
-/// initial states and no transient: some instances stop while they are being binned (the
+/// `BOUNDARY_DIAGRAM` (across the divergence boundary near kp = 3750, two initial states)
+/// with no transient and 100 samples: some instances stop while they are being binned (the
 /// y range is given, so there is no pilot), and their samples must leave the histogram
 /// again; some samples lie outside the y range.
-const STOPPING: &str = r#"
-title = "stopping"
-output = "stopping"
-[image]
-width = 320
-height = 200
-[plot]
-kind = "bifurcation"
-x = { param = "kp", range = [3000.0, 5000.0], steps = 12 }
-x0 = [[0.0, 0.0, 0.0, 0.0], [5.0, 0.0, -5.0, 0.0]]
-transient_periods = 0
-samples = 100
-steps_per_period = 200
-bins = 40
-y_range = [-5.0, 20.0]
-tail = 10
-"#;
+const STOPPING: [&str; 3] = [
+    "plot.transient_periods=0",
+    "plot.samples=100",
+    "plot.y_range=[-5.0, 20.0]",
+];
 
-/// Renders `scene` with `--points` on `backend` (and `precision` on the GPU).
-fn render(scene: &str, backend: &str, precision: &str) -> Rendered {
+/// Renders `scene` with `sets` and `--points` on `backend` (and `precision` on the GPU).
+fn render(scene: &str, sets: &[&str], backend: &str, precision: &str) -> Rendered {
     crate::common::gpu();
-    let set = [
-        format!("backend={backend}"),
-        format!("precision={precision}"),
-    ];
+    let mut set: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    set.push(format!("backend={backend}"));
+    set.push(format!("precision={precision}"));
     let scene = Scene::from_text("points", scene, &set).unwrap();
     let ctx = RunContext {
         points: true,
@@ -92,13 +80,13 @@ fn max_state_difference(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
 /// operations, to 1e-10.
 #[test]
 fn gpu_points_of_periodic_columns_equal_the_cpu_f64_points() {
-    let cpu = render(PERIODIC, "cpu", "f64");
+    let cpu = render(PERIODIC, &[], "cpu", "f64");
     let cpu_rows = rows(&cpu);
     assert_eq!(cpu_rows.len(), 2 * 16, "every sample of both columns");
-    let f32 = rows(&render(PERIODIC, "gpu", "f32"));
+    let f32 = rows(&render(PERIODIC, &[], "gpu", "f32"));
     let d32 = max_state_difference(&f32, &cpu_rows);
     assert!(d32 <= 1e-3, "f32: {d32}");
-    let f64 = rows(&render(PERIODIC, "gpu", "f64"));
+    let f64 = rows(&render(PERIODIC, &[], "gpu", "f64"));
     let d64 = max_state_difference(&f64, &cpu_rows);
     assert!(d64 <= 1e-10, "f64: {d64}");
 }
@@ -128,7 +116,7 @@ fn histogram(r: &Rendered) -> (Vec<u32>, f64, f64) {
 fn gpu_points_are_exactly_the_samples_its_histogram_counted() {
     let (columns, bins, samples) = (12usize, 40u32, 100usize);
     for precision in ["f64", "f32"] {
-        let r = render(STOPPING, "gpu", precision);
+        let r = render(BOUNDARY_DIAGRAM, &STOPPING, "gpu", precision);
         let (hist, lo, hi) = histogram(&r);
         let scale = bins as f64 / (hi - lo);
         let rows = rows(&r);
@@ -168,7 +156,7 @@ fn gpu_points_are_exactly_the_samples_its_histogram_counted() {
 #[test]
 fn points_name_the_backend_that_computed_them() {
     for (backend, precision, want) in [("cpu", "f64", "cpu"), ("gpu", "f32", "(f32)")] {
-        let r = render(PERIODIC, backend, precision);
+        let r = render(PERIODIC, &[], backend, precision);
         let notes = points(&r).notes.join(" ");
         assert!(notes.contains(want), "{notes}");
         let used = r

@@ -3,14 +3,13 @@
 //! errors that name the field and the allowed names before any work; every scene kind renders
 //! a non-maglev model against an independent oracle.
 
-use maglev_bif::integrate::{Dopri5, Outcome, Tolerances};
-use maglev_bif::output::Table;
+use crate::common;
+use crate::common::scenes::{column, run_binary, s, temp_dir};
 use maglev_bif::plots::{build, RunContext};
 use maglev_bif::render::Layer;
 use maglev_bif::scene::{resolved_toml, Scene};
 use maglev_bif::Error;
-use std::path::PathBuf;
-use std::process::Command;
+use std::path::{Path, PathBuf};
 
 /// A small Lorenz diagram over rho.
 const LORENZ: &str = r#"title = "Lorenz"
@@ -45,15 +44,14 @@ fn field_and_message(e: Error) -> (String, String) {
     (field, message)
 }
 
-/// A fresh, empty folder under the system temp dir, unique to this test and process.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "maglev-bif-scene-models-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
+/// Renders `scene` into `out` with the binary, which must refuse it before any work: exit
+/// 2, nothing in `out`. Returns its stderr.
+fn render_refused(scene: &Path, out: &Path) -> String {
+    let run = run_binary(&["render", s(scene), "--out", s(out)]);
+    assert_eq!(run.code, Some(2), "{}", run.stderr);
+    let written = std::fs::read_dir(out).map_or(0, |d| d.count());
+    assert_eq!(written, 0, "files written for a refused scene");
+    run.stderr
 }
 
 /// Oracle: models/lorenz.toml (its parameter names, defaults and ranges, its three states
@@ -135,7 +133,7 @@ fn scene_fields_use_the_models_names_and_errors_list_them() {
 /// absolute path and loads again from anywhere.
 #[test]
 fn a_scene_loads_a_model_file_relative_to_itself() {
-    let dir = temp_dir("relative");
+    let dir = temp_dir("scene-models-relative");
     std::fs::create_dir_all(dir.join("models")).unwrap();
     let model = std::fs::read_to_string(
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models/lorenz.toml"),
@@ -166,37 +164,18 @@ fn a_scene_loads_a_model_file_relative_to_itself() {
 /// exits 2 with the field on stderr and writes nothing.
 #[test]
 fn a_bad_model_scene_exits_2_before_any_work() {
-    let dir = temp_dir("exit2");
+    let dir = temp_dir("scene-models-exit2");
     let scene = dir.join("bad.toml");
     std::fs::write(
         &scene,
         LORENZ.replace("observable = \"z\"", "observable = \"gap\""),
     )
     .unwrap();
-    let out = dir.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args([
-            "render",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .expect("the binary starts");
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    let stderr = render_refused(&scene, &dir.join("out"));
     assert!(
         stderr.contains("plot.observable") && stderr.contains("x, y, z"),
         "{stderr}"
     );
-    let written = std::fs::read_dir(&out).map_or(0, |d| d.count());
-    assert_eq!(written, 0, "files written for a refused scene");
-}
-
-/// The column `name` of `table`.
-fn column<'t>(table: &'t Table, name: &str) -> &'t [f64] {
-    let c = table.columns.iter().find(|c| c.name == name);
-    &c.unwrap_or_else(|| panic!("no column {name}")).values
 }
 
 /// Oracle: the analytic solution of the damped linear oscillator x'' + delta x' + alpha x =
@@ -223,10 +202,10 @@ vary = { param = "delta", values = [0.2, 0.5] }
 "#;
     let scene = load(text, &[]).unwrap();
     let out = build(&scene, &RunContext::default()).unwrap();
-    let t = column(&out.table, "t");
+    let t = column(&out, "t");
     assert!(t.len() > 1000 && (t[t.len() - 1] - 10.0).abs() < 1e-9);
     for delta in [0.2f64, 0.5] {
-        let x = column(&out.table, &format!("x (delta = {delta})"));
+        let x = column(&out, &format!("x (delta = {delta})"));
         let (w0, zeta) = (2.0f64, delta / 4.0);
         let wd = w0 * (1.0 - zeta * zeta).sqrt();
         let exact =
@@ -262,8 +241,8 @@ x0 = [0.1, 0.0]
 "#;
     let scene = load(text, &[]).unwrap();
     let out = build(&scene, &RunContext::default()).unwrap();
-    let x = column(&out.table, "x");
-    let v = column(&out.table, "v");
+    let x = column(&out, "x");
+    let v = column(&out, "v");
     let max = x.iter().copied().fold(f64::MIN, f64::max);
     let min = x.iter().copied().fold(f64::MAX, f64::min);
     assert!((max - 2.00862).abs() < 1e-3, "max x {max}");
@@ -274,32 +253,14 @@ x0 = [0.1, 0.0]
     assert!((vmax - 2.67844).abs() < 1e-3, "max v {vmax}");
 }
 
-/// (max - min)/2 of state `state` over one period 2 pi / omega after 150 periods from rest,
-/// by DOPRI5 at tight tolerances (the independent oracle of tests/hb_models.rs).
+/// (max - min)/2 of state `state` at forcing frequency `omega`, one period after 150
+/// periods from rest, by DOPRI5 at tight tolerances (the independent oracle of
+/// tests/hb_models.rs).
 fn dopri5_amplitude(scene: &Scene, omega: f64, state: usize) -> f64 {
     let m = &scene.model;
     let mut values = scene.values.clone();
     values[m.param_index("omega").unwrap()] = omega;
-    let mut ev = m.evaluator(&values);
-    let period = 2.0 * std::f64::consts::PI / omega;
-    let t0 = 150.0 * period;
-    let times: Vec<f64> = (0..=4000)
-        .map(|k| t0 + period * k as f64 / 4000.0)
-        .collect();
-    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-    let tol = Tolerances {
-        rtol: 1e-11,
-        atol: 1e-12,
-    };
-    let mut x = vec![0.0; m.n_states()];
-    let (out, _) = Dopri5::new(tol)
-        .integrate_flow(&mut ev, 0.0, &mut x, t0 + period, &times, |_, x| {
-            lo = lo.min(x[state]);
-            hi = hi.max(x[state]);
-        })
-        .unwrap();
-    assert_eq!(out, Outcome::Completed);
-    0.5 * (hi - lo)
+    common::dopri5_amplitude(m, &values, &vec![0.0; m.n_states()], 150, state)
 }
 
 /// Oracle: DOPRI5 steady states (rtol 1e-11) of the hardening Duffing oscillator (delta 0.1,
@@ -338,10 +299,7 @@ time_samples = 64
     );
     let titles: Vec<_> = out.figure.panels.iter().map(|p| p.title.clone()).collect();
     assert_eq!(titles, [Some("(a) x".into()), Some("(b) v".into())]);
-    let (om, amp) = (
-        column(&out.table, "omega"),
-        column(&out.table, "x_amplitude"),
-    );
+    let (om, amp) = (column(&out, "omega"), column(&out, "x_amplitude"));
     let n = om.len();
     for (k, want_om) in [(0, 0.5), (n - 1, 2.5)] {
         assert!((om[k] - want_om).abs() < 1e-12, "{}", om[k]);
@@ -353,7 +311,7 @@ time_samples = 64
         );
     }
     assert!(
-        column(&out.table, "stable").contains(&0.0),
+        column(&out, "stable").contains(&0.0),
         "no unstable middle branch"
     );
     assert!(
@@ -367,29 +325,17 @@ time_samples = 64
 /// is no periodic response to balance: refused with the reason, exit 2, before any work.
 #[test]
 fn amplitude_frequency_of_an_unforced_model_exits_2_with_the_reason() {
-    let dir = temp_dir("unbalanced");
+    let dir = temp_dir("scene-models-unbalanced");
     let scene = dir.join("lorenz_af.toml");
     let text = "title = \"t\"\noutput = \"o\"\nmodel = \"lorenz\"\n[plot]\nkind = \"amplitude_frequency\"\n";
     std::fs::write(&scene, text).unwrap();
-    let out = dir.join("out");
-    let run = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args([
-            "render",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .expect("the binary starts");
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    let stderr = render_refused(&scene, &dir.join("out"));
     assert!(
         stderr.contains("model")
             && stderr.contains("amplitude_frequency")
             && stderr.contains("no periodic forcing"),
         "{stderr}"
     );
-    assert_eq!(std::fs::read_dir(&out).map_or(0, |d| d.count()), 0);
 }
 
 /// Oracle: the closed form in models/ems_1dof.toml, derived there from the characteristic
@@ -409,8 +355,8 @@ y = { param = "kd", range = [0.0, 60.0], steps = 31 }
 "#;
     let scene = load(text, &[]).unwrap();
     let out = build(&scene, &RunContext::default()).unwrap();
-    let (kp, kd) = (column(&out.table, "kp"), column(&out.table, "kd"));
-    let stable = column(&out.table, "stable");
+    let (kp, kd) = (column(&out, "kp"), column(&out, "kd"));
+    let stable = column(&out, "stable");
     let v = |n: &str| scene.values[scene.model.param_index(n).unwrap()];
     let (m, g, turns, area, tau) = (v("m"), v("g"), v("N"), v("A"), v("tau"));
     let km = 4.0 * std::f64::consts::PI * 1e-7 * turns * turns * area / 4.0;
