@@ -2,18 +2,11 @@
 //! real binary: `auto` without any Vulkan driver renders on the CPU and says so, `gpu` then
 //! fails clearly; with lavapipe `auto` takes it; tests and `devices` see it on Vulkan.
 
-use std::path::{Path, PathBuf};
+use crate::common::scenes::temp_dir;
+use std::path::Path;
 use std::process::Command;
 
 const BIN: &str = env!("CARGO_BIN_EXE_maglev-bif");
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("maglev-bif-backend-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
 
 /// Runs the binary with `args` and `env`; exit code and stderr.
 fn run(args: &[&str], env: &[(&str, &str)]) -> (Option<i32>, String) {
@@ -55,7 +48,7 @@ fn render_default(out: &Path, extra: &[&str], env: &[(&str, &str)]) -> (Option<i
 /// fails with the no-adapter error and writes nothing.
 #[test]
 fn without_a_vulkan_driver_auto_renders_on_the_cpu_and_gpu_fails_clearly() {
-    let dir = temp_dir("novk");
+    let dir = temp_dir("backend-novk");
     let no_vulkan = [("VK_ICD_FILENAMES", "/nonexistent")];
     let out = dir.join("auto");
     let (code, stderr) = render_default(&out, &[], &no_vulkan);
@@ -85,7 +78,7 @@ fn without_a_vulkan_driver_auto_renders_on_the_cpu_and_gpu_fails_clearly() {
 #[test]
 fn with_lavapipe_auto_takes_the_software_adapter_and_continuation_the_cpu() {
     crate::common::gpu();
-    let dir = temp_dir("auto");
+    let dir = temp_dir("backend-auto");
     let out = dir.join("out");
     for (precision, chosen) in [("f32", "gpu llvmpipe"), ("f64", "cpu (f64, rayon)")] {
         let (code, stderr) = render_default(&out, &["--precision", precision], &[]);

@@ -1,40 +1,9 @@
 //! The real `maglev-bif` binary: outputs of `render`, exit code 2 with one line for bad input.
 
+use crate::common::scenes::{run_binary, s, temp_dir};
 use maglev_bif::model::PARAMS;
 use maglev_bif::scene::Scene;
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-/// Exit status, stdout and stderr of one run of the binary.
-struct Run {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-}
-
-fn run(args: &[&str]) -> Run {
-    let out = Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args(args)
-        .output()
-        .expect("the binary starts");
-    Run {
-        code: out.status.code(),
-        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-    }
-}
-
-/// A fresh, empty folder under the system temp dir, unique to this test and process.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("maglev-bif-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
-}
+use std::path::Path;
 
 /// Width and height of a PNG, decoded with the png crate.
 fn png_size(path: &Path) -> (u32, u32) {
@@ -56,9 +25,9 @@ fn csv_header(path: &Path) -> String {
 /// parameter table `PARAMS`; the re-render of the resolved scene must reproduce the CSV.
 #[test]
 fn render_default_writes_png_csv_and_a_resolved_scene_that_renders_again() {
-    let dir = temp_dir("default");
+    let dir = temp_dir("cli-default");
     let out = dir.join("out");
-    let r = run(&["render", "--quiet", "--out", s(&out)]);
+    let r = run_binary(&["render", "--quiet", "--out", s(&out)]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
     let scene = Scene::load(None, &[]).expect("default scene");
     let stem = &scene.output;
@@ -86,7 +55,7 @@ fn render_default_writes_png_csv_and_a_resolved_scene_that_renders_again() {
         );
     }
     let again = dir.join("again");
-    let r = run(&["render", "--quiet", s(&resolved_path), "--out", s(&again)]);
+    let r = run_binary(&["render", "--quiet", s(&resolved_path), "--out", s(&again)]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
     assert_eq!(
         std::fs::read_to_string(again.join(format!("{stem}.csv"))).unwrap(),
@@ -99,8 +68,8 @@ fn render_default_writes_png_csv_and_a_resolved_scene_that_renders_again() {
 /// Oracle: the size asked for on the command line.
 #[test]
 fn set_overrides_the_image_size() {
-    let dir = temp_dir("size");
-    let r = run(&[
+    let dir = temp_dir("cli-size");
+    let r = run_binary(&[
         "render",
         "--quiet",
         "--out",
@@ -143,7 +112,7 @@ fn assert_rejected(case: &str, scenes: &[String], extra: &[&str], names: &[&str]
     }
     args.extend(extra.iter().map(|a| a.to_string()));
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let r = run(&args);
+    let r = run_binary(&args);
     assert_eq!(r.code, Some(2), "{case}: stderr {:?}", r.stderr);
     let lines: Vec<&str> = r.stderr.lines().collect();
     assert_eq!(lines.len(), 1, "{case}: stderr {:?}", r.stderr);
@@ -236,7 +205,7 @@ fn bad_input_exits_2_with_one_line_naming_the_problem_and_writes_nothing() {
 /// Oracle: the parameter table `PARAMS` of the library.
 #[test]
 fn params_lists_every_parameter_with_unit_and_range() {
-    let r = run(&["params"]);
+    let r = run_binary(&["params"]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
     for p in PARAMS {
         let line = r
@@ -262,7 +231,7 @@ fn params_lists_every_parameter_with_unit_and_range() {
 /// embedded default).
 #[test]
 fn render_help_states_the_defaults() {
-    let r = run(&["render", "--help"]);
+    let r = run_binary(&["render", "--help"]);
     assert_eq!(r.code, Some(0), "stderr: {}", r.stderr);
     assert!(r.stdout.contains("[default: out]"), "{}", r.stdout);
     assert!(r.stdout.contains("embedded default scene"), "{}", r.stdout);

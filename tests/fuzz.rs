@@ -6,6 +6,7 @@
 //! writes nothing. A small `--budget` keeps every accepted case cheap, so the whole test
 //! takes seconds.
 
+use crate::common::scenes::temp_dir;
 use clap::Parser;
 use maglev_bif::cli::{exit_code, run, Cli};
 use std::path::{Path, PathBuf};
@@ -139,9 +140,7 @@ fn args(scene: &Path, out: &Path, sets: &[String]) -> Vec<String> {
 /// binary (seed 9).
 #[test]
 fn fuzzed_scenes_and_sets_never_panic_exit_0_or_2_and_write_nothing_on_2() {
-    let dir = std::env::temp_dir().join(format!("maglev-bif-fuzz-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("fuzz");
     let scene = dir.join("scene.toml");
     let mut rng = Lcg(9);
     let (mut ok, mut refused) = (0, 0);

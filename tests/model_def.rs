@@ -3,6 +3,7 @@
 //! `excitation`, `stop`) and MODEL.md's derived values, and the compiler's error positions.
 
 use crate::common::maglev_oracle::{excitation, Coeffs, Derived, Maglev, State, Stop};
+use crate::common::scenes::temp_dir;
 use crate::common::{maglev_oracle as oracle, Rng};
 use maglev_bif::model::{self, Params, Variant, PARAMS};
 
@@ -793,8 +794,7 @@ fn models_and_model_show_commands() {
             && out.contains("-1000 ..= 10000"),
         "{out}"
     );
-    let dir = std::env::temp_dir().join(format!("maglev-bif-model-show-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("model-show");
     let good = dir.join("pendulum.toml");
     std::fs::write(&good, doc_example()).unwrap();
     let (code, out, _) = cli(&["model", "show", good.to_str().unwrap(), "--wgsl", "f64"]);

@@ -7,21 +7,14 @@
 //! stderr and waits for its cancel flag; the test signals once it has read the marker.
 
 use crate::common::lyapunov_json;
+use crate::common::scenes::{s, temp_dir};
 use maglev_bif::cancel::TEST_PAUSE_ENV;
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
 
 const BIN: &str = env!("CARGO_BIN_EXE_maglev-bif");
-
-/// A fresh, empty folder unique to this test and process.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("maglev-bif-rel-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
 
 /// A small bifurcation scene on the CPU backend (writes .png, .csv, .scene.toml, .npy).
 fn small_bifurcation(output: &str) -> String {
@@ -47,17 +40,22 @@ fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         .unwrap_or_default()
 }
 
-fn render(args: &[&str]) -> std::process::Output {
-    Command::new(BIN)
+/// Runs `maglev-bif render ARGS` (never paused); its exit code and stderr.
+fn render(args: &[&str]) -> (Option<i32>, String) {
+    let out = Command::new(BIN)
         .arg("render")
         .args(args)
         .env_remove(TEST_PAUSE_ENV)
         .output()
-        .expect("the binary starts")
+        .expect("the binary starts");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    (out.status.code(), stderr)
 }
 
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 temp path")
+/// `render ARGS`, which must succeed.
+fn render_ok(args: &[&str]) {
+    let (code, stderr) = render(args);
+    assert_eq!(code, Some(0), "{stderr}");
 }
 
 /// Starts `render --quiet --out out scenes...` paused at `phase` and returns the child once
@@ -99,20 +97,14 @@ fn signal(child: &Child, sig: i32) {
 /// parameter failed because `<stem>.npy` had been replaced by a folder (issue 9 case 1).
 #[test]
 fn a_failed_write_keeps_the_previous_set_byte_for_byte() {
-    let dir = temp_dir("failed-write");
+    let dir = temp_dir("rel-failed-write");
     let (scene, out) = (dir.join("s.toml"), dir.join("dl"));
     std::fs::write(&scene, small_bifurcation("set")).unwrap();
-    let r = render(&["--quiet", "--out", s(&out), s(&scene)]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    render_ok(&["--quiet", "--out", s(&out), s(&scene)]);
     std::fs::remove_file(out.join("set.npy")).unwrap();
     std::fs::create_dir(out.join("set.npy")).unwrap();
     let before = snapshot(&out);
-    let r = render(&[
+    let (code, stderr) = render(&[
         "--quiet",
         "--out",
         s(&out),
@@ -120,8 +112,7 @@ fn a_failed_write_keeps_the_previous_set_byte_for_byte() {
         "params.kd=-0.8",
         s(&scene),
     ]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert_eq!(code, Some(2), "{stderr}");
     assert!(stderr.contains("set.npy"), "{stderr}");
     assert_eq!(snapshot(&out), before);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -132,10 +123,10 @@ fn a_failed_write_keeps_the_previous_set_byte_for_byte() {
 /// and writes no new file, no temp file (issue 9 cases 2 and 3).
 #[test]
 fn a_signal_at_any_phase_writes_nothing_new_and_exits_128_plus_the_signal() {
-    let dir = temp_dir("phases");
+    let dir = temp_dir("rel-phases");
     let (scene, out) = (dir.join("s.toml"), dir.join("out"));
     std::fs::write(&scene, small_bifurcation("phase")).unwrap();
-    let r = render(&[
+    render_ok(&[
         "--quiet",
         "--out",
         s(&out),
@@ -143,12 +134,6 @@ fn a_signal_at_any_phase_writes_nothing_new_and_exits_128_plus_the_signal() {
         "params.kd=-0.8",
         s(&scene),
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
     let before = snapshot(&out);
     let phases = ["scene", "sweep", "drawing", "encoding", "write", "commit"];
     for (i, phase) in phases.iter().enumerate() {
@@ -169,7 +154,7 @@ fn a_signal_at_any_phase_writes_nothing_new_and_exits_128_plus_the_signal() {
 /// drawing stops the run: neither scene writes anything (issue 9 case 2).
 #[test]
 fn an_interrupt_in_the_first_scene_stops_the_second_from_running() {
-    let dir = temp_dir("two-scenes");
+    let dir = temp_dir("rel-two-scenes");
     let out = dir.join("out");
     let (a, b) = (dir.join("a.toml"), dir.join("b.toml"));
     std::fs::write(&a, small_bifurcation("first")).unwrap();
@@ -186,7 +171,7 @@ fn an_interrupt_in_the_first_scene_stops_the_second_from_running() {
 /// temp files remain, and the next run sweeps them (issue 9 case 3).
 #[test]
 fn temp_files_do_not_survive_a_double_signal_and_are_swept_after_sigkill() {
-    let dir = temp_dir("temps");
+    let dir = temp_dir("rel-temps");
     let (scene, out) = (dir.join("s.toml"), dir.join("out"));
     std::fs::write(&scene, small_bifurcation("temps")).unwrap();
     let mut child = start_paused("commit", &out, &[&scene]);
@@ -204,8 +189,7 @@ fn temp_files_do_not_survive_a_double_signal_and_are_swept_after_sigkill() {
         "SIGKILL at the commit leaves exactly the temp files: {:?}",
         left.keys()
     );
-    let r = render(&["--quiet", "--out", s(&out), s(&scene)]);
-    assert_eq!(r.status.code(), Some(0));
+    render_ok(&["--quiet", "--out", s(&out), s(&scene)]);
     let names: Vec<String> = snapshot(&out).into_keys().collect();
     assert_eq!(
         names,
@@ -225,7 +209,7 @@ fn temp_files_do_not_survive_a_double_signal_and_are_swept_after_sigkill() {
 /// a continuation set re-rendered from rest loses its `.up.npy` / `.down.npy` (issue 9 case 4).
 #[test]
 fn duplicate_stems_are_refused_and_a_new_set_replaces_the_old_one_whole() {
-    let dir = temp_dir("stems");
+    let dir = temp_dir("rel-stems");
     let out = dir.join("out");
     let (a, b) = (dir.join("a.toml"), dir.join("b.toml"));
     std::fs::write(&a, small_bifurcation("same")).unwrap();
@@ -234,9 +218,8 @@ fn duplicate_stems_are_refused_and_a_new_set_replaces_the_old_one_whole() {
         small_bifurcation("same").replace("F0 = 1e6", "F0 = 2e6"),
     )
     .unwrap();
-    let r = render(&["--quiet", "--out", s(&out), s(&a), s(&b)]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    let (code, stderr) = render(&["--quiet", "--out", s(&out), s(&a), s(&b)]);
+    assert_eq!(code, Some(2), "{stderr}");
     assert!(
         stderr.contains("output") && stderr.contains("\"same\""),
         "{stderr}"
@@ -245,15 +228,9 @@ fn duplicate_stems_are_refused_and_a_new_set_replaces_the_old_one_whole() {
 
     let continuation = small_bifurcation("cont").replace("[plot]\n", "[plot]\nx0 = \"continue\"\n");
     std::fs::write(&a, continuation).unwrap();
-    let r = render(&["--quiet", "--out", s(&out), s(&a)]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
+    render_ok(&["--quiet", "--out", s(&out), s(&a)]);
     assert!(out.join("cont.up.npy").exists() && out.join("cont.down.npy").exists());
-    let r = render(&[
+    render_ok(&[
         "--quiet",
         "--out",
         s(&out),
@@ -261,12 +238,6 @@ fn duplicate_stems_are_refused_and_a_new_set_replaces_the_old_one_whole() {
         "plot.x0=\"rest\"",
         s(&a),
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
     let names: Vec<String> = snapshot(&out).into_keys().collect();
     assert_eq!(
         names,
@@ -307,7 +278,7 @@ fn run_measured(args: &[&str]) -> (Option<i32>, String, u64) {
 /// their cost and the flag that raises the budget (issue 9 case 5).
 #[test]
 fn oversized_inputs_and_runs_are_refused_before_allocation_or_work() {
-    let dir = temp_dir("budget");
+    let dir = temp_dir("rel-budget");
     let out = dir.join("out");
     let (code, stderr, peak) = run_measured(&["render", "--out", s(&out), "/dev/zero"]);
     assert_eq!(code, Some(2), "{stderr}");
@@ -378,7 +349,7 @@ fn oversized_inputs_and_runs_are_refused_before_allocation_or_work() {
 /// checked while parsing).
 #[test]
 fn scenes_of_huge_lists_under_the_file_limit_are_refused_before_parsing() {
-    let dir = temp_dir("lists");
+    let dir = temp_dir("rel-lists");
     let out = dir.join("out");
     let head = "title = \"t\"\noutput = \"o\"\n";
     let bif = "[plot]\nkind = \"bifurcation\"\n";
@@ -460,7 +431,7 @@ fn a_too_short_lyapunov_window_is_undetermined_not_chaotic() {
 /// and path problems are found before the compute (issue 9 case 7).
 #[test]
 fn errors_name_the_set_the_field_and_the_path_before_any_work() {
-    let dir = temp_dir("messages");
+    let dir = temp_dir("rel-messages");
     let (scene, out) = (dir.join("s.toml"), dir.join("out"));
     std::fs::write(&scene, small_bifurcation("msg")).unwrap();
     let long = format!("output={}", "a".repeat(240));
@@ -508,9 +479,8 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
         let mut a = vec!["--quiet", "--out", s(&out)];
         a.extend(extra);
         a.push(s(&scene));
-        let r = render(&a);
-        let stderr = String::from_utf8_lossy(&r.stderr);
-        assert_eq!(r.status.code(), Some(2), "{extra:?}: {stderr}");
+        let (code, stderr) = render(&a);
+        assert_eq!(code, Some(2), "{extra:?}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{extra:?}: {stderr}");
         assert!(
             stderr.contains(want),
@@ -523,9 +493,8 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
     let text = small_bifurcation("msg")
         .replace("range = [8000.0, 9000.0]", "range = [8000.0, 9000.0, 1.0]");
     std::fs::write(&three, text).unwrap();
-    let r = render(&["--quiet", "--out", s(&out), s(&three)]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    let (code, stderr) = render(&["--quiet", "--out", s(&out), s(&three)]);
+    assert_eq!(code, Some(2), "{stderr}");
     assert!(
         stderr.contains("plot.x.range: 3 numbers given, takes 2"),
         "{stderr}"
@@ -533,9 +502,8 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
     assert!(!out.exists(), "validation errors create nothing");
     let file = dir.join("a-file");
     std::fs::write(&file, "x").unwrap();
-    let r = render(&["--quiet", "--out", s(&file), s(&scene)]);
-    let stderr = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    let (code, stderr) = render(&["--quiet", "--out", s(&file), s(&scene)]);
+    assert_eq!(code, Some(2), "{stderr}");
     assert!(
         stderr.contains("--out") && stderr.contains("is a file, not a folder"),
         "{stderr}"
@@ -547,8 +515,7 @@ fn errors_name_the_set_the_field_and_the_path_before_any_work() {
         let ro = dir.join("ro");
         std::fs::create_dir(&ro).unwrap();
         std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
-        let r = render(&["--quiet", "--out", s(&ro), s(&scene)]);
-        let stderr = String::from_utf8_lossy(&r.stderr);
+        let (_, stderr) = render(&["--quiet", "--out", s(&ro), s(&scene)]);
         assert!(stderr.contains("--out: cannot write into"), "{stderr}");
         std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o755)).unwrap();
     }
@@ -573,7 +540,7 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 /// trajectory at tau = (7 + n + 1) T (issue 9 case 8).
 #[test]
 fn a_diagram_column_and_a_phase_portrait_sample_the_same_states_at_the_same_times() {
-    let dir = temp_dir("strobe");
+    let dir = temp_dir("rel-strobe");
     let out = dir.join("out");
     let (transient, samples, steps) = (7usize, 6usize, 40usize);
     let head = "[params]\nkp = 7640.0\nF0 = 1.1e7\nkd = -0.9\nOmega = 3.4\n\
@@ -598,7 +565,7 @@ fn a_diagram_column_and_a_phase_portrait_sample_the_same_states_at_the_same_time
         ),
     )
     .unwrap();
-    let r = render(&[
+    render_ok(&[
         "--quiet",
         "--points",
         "--out",
@@ -606,12 +573,6 @@ fn a_diagram_column_and_a_phase_portrait_sample_the_same_states_at_the_same_time
         s(&diagram),
         s(&portrait),
     ]);
-    assert_eq!(
-        r.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
-    );
 
     let (head_d, points) = read_csv(&out.join("diagram.points.csv"));
     assert_eq!(head_d, ["kp_A_per_m", "ic", "n", "u", "du", "v", "dv"]);

@@ -1,17 +1,10 @@
 //! Scale-out through the real binary: progress lines in logs, shards and merge, resume
 //! after SIGKILL.
 
+use crate::common::scenes::temp_dir;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
-
-/// A fresh, empty folder under the system temp dir, unique to this test and process.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("maglev-bif-scale-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
 
 /// The default scene (Figure 13) reduced to 40 columns over kp = 5000..13000 (no instance
 /// stops there) x its 4 initial states, 120 + 40 periods of 64 steps: 40 x 4 x 160 x 64 =
@@ -51,7 +44,7 @@ fn duration(s: &str) -> bool {
 /// word; no timing is asserted beyond the run lasting longer than one interval.
 #[test]
 fn a_log_gets_progress_lines_with_percent_rate_and_eta_and_a_summary() {
-    let out = temp_dir("progress");
+    let out = temp_dir("scale-progress");
     let mut args = vec!["render", "--backend", "cpu", "--progress-interval", "0.001"];
     args.extend(["--out", out.to_str().unwrap()]);
     args.extend(SMALL_FIG13);
@@ -246,8 +239,8 @@ fn run_shards(scene: &[String], out: &Path) {
 
 /// `scene` in one process and as 8 merged shards on `backend`: the same files byte for byte.
 fn shards_merge_to_the_single_run(name: &str, scene: &[String], backend: &str) {
-    let single = temp_dir(&format!("{name}-single"));
-    let sharded = temp_dir(&format!("{name}-sharded"));
+    let single = temp_dir(&format!("scale-{name}-single"));
+    let sharded = temp_dir(&format!("scale-{name}-sharded"));
     let mut args: Vec<&str> = vec!["render", "-q", "--backend", backend];
     args.extend(scene.iter().map(String::as_str));
     args.extend(["--out", single.to_str().unwrap()]);
@@ -289,7 +282,7 @@ fn eight_shards_of_a_reduced_chaos_map_merge_to_the_single_run_on_cpu_and_gpu_f3
 /// Oracle: the names of the shards removed, damaged or run with another scene by hand.
 #[test]
 fn merge_names_missing_corrupt_and_foreign_shards_and_exits_2() {
-    let out = temp_dir("merge-errors");
+    let out = temp_dir("scale-merge-errors");
     let mut scene = fig13(&["--backend", "cpu"]);
     run_shards(&scene, &out);
     let dir = out.join("fig13_bifurcation_kp.shards");
@@ -335,8 +328,8 @@ fn merge_names_missing_corrupt_and_foreign_shards_and_exits_2() {
 /// and writes the same files byte for byte.
 #[test]
 fn a_run_killed_at_half_resumes_from_its_chunks_with_identical_data() {
-    let whole = temp_dir("resume-whole");
-    let killed = temp_dir("resume-killed");
+    let whole = temp_dir("scale-resume-whole");
+    let killed = temp_dir("scale-resume-killed");
     // 48 columns x 4 states x 140 periods x 64 steps = 1.7e6 instance-steps: 8 chunks.
     let scene = fig13(&["--backend", "cpu", "--chunk-steps", "2.2e5"]);
     let args = |out: &Path| {
@@ -426,9 +419,9 @@ fn a_map_over_the_storage_binding_runs_in_tiles_on_the_gpu_and_matches_the_cpu()
     ]);
     let stem = "chaos_kp_kd_lyapunov";
     let (tiled, whole, cpu) = (
-        temp_dir("tiles-gpu"),
-        temp_dir("whole-gpu"),
-        temp_dir("tiles-cpu"),
+        temp_dir("scale-tiles-gpu"),
+        temp_dir("scale-whole-gpu"),
+        temp_dir("scale-tiles-cpu"),
     );
     let lowered = [("MAGLEV_BIF_TEST_MAX_STORAGE_BINDING", "2048")];
     let log = render_with(&scene, &tiled, &["--backend", "gpu"], &lowered);
@@ -480,7 +473,10 @@ fn a_map_over_the_storage_binding_runs_in_tiles_on_the_gpu_and_matches_the_cpu()
 #[test]
 fn a_map_in_tiles_equals_the_map_in_one_piece_on_the_cpu() {
     let scene = chaos(&["--backend", "cpu"]);
-    let (tiled, whole) = (temp_dir("tiles-cpu-bits"), temp_dir("whole-cpu-bits"));
+    let (tiled, whole) = (
+        temp_dir("scale-tiles-cpu-bits"),
+        temp_dir("scale-whole-cpu-bits"),
+    );
     let log = render_with(&scene, &tiled, &["--chunk-steps", "1e5"], &[]);
     assert!(
         log.contains("checkpoint: 4 chunks of at most 12 cells"),
@@ -498,7 +494,7 @@ fn a_map_in_tiles_equals_the_map_in_one_piece_on_the_cpu() {
 /// part 3 of 8; `--no-shard` renders the whole scene in the same environment.
 #[test]
 fn a_slurm_array_task_renders_its_shard_without_a_flag_unless_no_shard() {
-    let out = temp_dir("slurm-env");
+    let out = temp_dir("scale-slurm-env");
     let slurm = [
         ("SLURM_ARRAY_TASK_ID", "13"),
         ("SLURM_ARRAY_TASK_MIN", "10"),
@@ -524,7 +520,10 @@ fn a_slurm_array_task_renders_its_shard_without_a_flag_unless_no_shard() {
 /// 8 and writes the same files, the points table included, byte for byte.
 #[test]
 fn points_are_checkpointed_and_a_resumed_run_writes_the_same_points() {
-    let (whole, killed) = (temp_dir("points-whole"), temp_dir("points-killed"));
+    let (whole, killed) = (
+        temp_dir("scale-points-whole"),
+        temp_dir("scale-points-killed"),
+    );
     let scene = fig13(&["--backend", "cpu", "--points"]);
     let args = |out: &Path, extra: &[&str]| {
         let mut a: Vec<String> = vec!["render".into(), "--out".into(), out.display().to_string()];
@@ -570,7 +569,7 @@ fn points_are_checkpointed_and_a_resumed_run_writes_the_same_points() {
 /// checkpoint behind.
 #[test]
 fn a_long_continuation_diagram_says_that_it_cannot_resume() {
-    let out = temp_dir("continuation");
+    let out = temp_dir("scale-continuation");
     let scene: Vec<String> = [
         "scenes/fig13_bifurcation_kp_continuation.toml",
         "--set",
@@ -609,7 +608,10 @@ fn a_diagram_over_the_storage_binding_runs_in_chunks_on_the_gpu_with_identical_d
         "--set",
         "plot.bins=1000",
     ]);
-    let (chunked, whole) = (temp_dir("diagram-chunks"), temp_dir("diagram-whole"));
+    let (chunked, whole) = (
+        temp_dir("scale-diagram-chunks"),
+        temp_dir("scale-diagram-whole"),
+    );
     let lowered = [("MAGLEV_BIF_TEST_MAX_STORAGE_BINDING", "65536")];
     let log = render_with(&scene, &chunked, &[], &lowered);
     let chunks: u32 = log
