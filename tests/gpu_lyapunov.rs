@@ -5,11 +5,10 @@
 
 use crate::common::maglev_oracle::{Maglev, State};
 use crate::common::{
-    assert_windows_match_oracle, exact_linear_exponent, gpu, params, two_trajectory_exponent,
-    window_starts, KD_CRIT,
+    assert_windows_match_oracle, bounded, exact_linear_exponent, gpu, lyapunov_spec, params,
+    two_trajectory_exponent, window_starts, KD_CRIT,
 };
 use maglev_bif::analysis::lyapunov::{largest_lyapunov, Class, Lyapunov, LyapunovSpec};
-use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::stability::max_real_eigenvalue;
 use maglev_bif::engine::{compute_model_cells, CellResult, ModelJob};
 use maglev_bif::engine::{Engine, Precision};
@@ -20,19 +19,6 @@ use maglev_bif::sweep::Progress;
 use maglev_bif::Error;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-
-fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
-    LyapunovSpec {
-        strobe: Strobe {
-            steps_per_period,
-            transient_periods,
-            samples,
-        },
-        max_period: 32,
-        period_tol: 1e-5,
-        dead_band: 1e-3,
-    }
-}
 
 /// Every (cell, initial state) of the bundled model file of `variant` on the GPU: instance i
 /// is cell `i / x0.len()` from `x0[i % x0.len()]` at tau = 0.
@@ -78,16 +64,20 @@ fn gpu_run(
     .unwrap()
 }
 
+/// `gpu_run` with the default tuning, every cell from rest.
+fn gpu_from_rest(
+    precision: Precision,
+    variant: Variant,
+    cells: &[Params],
+    spec: &LyapunovSpec,
+) -> Vec<ModelTangent> {
+    let rest = [State::zeros()];
+    gpu_run(precision, Tuning::default(), variant, cells, &rest, spec)
+}
+
 fn cpu_one(variant: Variant, p: &Params, s0: State, spec: &LyapunovSpec) -> Lyapunov {
     let m = variant.model();
     largest_lyapunov(m, &p.values_for(m), s0.as_slice(), 0.0, spec).unwrap()
-}
-
-fn bounded(l: &Lyapunov) -> (f64, f64, Class) {
-    match l {
-        Lyapunov::Bounded(r) => (r.lle, r.lle_per_s, r.class),
-        other => panic!("expected a bounded orbit, got {other:?}"),
-    }
 }
 
 const PRECISIONS: [Precision; 2] = [Precision::F32, Precision::F64];
@@ -100,7 +90,7 @@ const PRECISIONS: [Precision; 2] = [Precision::F32, Precision::F64];
 /// periods) for 1e-3.
 #[test]
 fn linear_case_exponent_equals_the_largest_eigenvalue_real_part() {
-    let sp = spec(50, 200, 8000);
+    let sp = lyapunov_spec(50, 200, 8000);
     let lin = [
         params(&[("k3", 0.0)]),
         params(&[("k3", 0.0), ("kp", 12000.0)]),
@@ -109,14 +99,7 @@ fn linear_case_exponent_equals_the_largest_eigenvalue_real_part() {
     assert!((max_real_eigenvalue(&lin[0]) + 1.19687).abs() < 1e-5);
     for precision in PRECISIONS {
         for (variant, cells) in [(Variant::Linearized, &lin[..]), (Variant::Full, &full[..])] {
-            let r = gpu_run(
-                precision,
-                Tuning::default(),
-                variant,
-                cells,
-                &[State::zeros()],
-                &sp,
-            );
+            let r = gpu_from_rest(precision, variant, cells, &sp);
             for (p, i) in cells.iter().zip(&r) {
                 let want = max_real_eigenvalue(p);
                 let (lle, per_s, class) = bounded(&i.lyapunov);
@@ -139,7 +122,7 @@ fn linear_case_exponent_equals_the_largest_eigenvalue_real_part() {
 /// allowed: 1e-9 in f64 (measured 1.3e-13), 5e-5 in f32 (measured 9e-6).
 #[test]
 fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
-    let sp = spec(100, 40, 200);
+    let sp = lyapunov_spec(100, 40, 200);
     let cells: Vec<Params> = [KD_CRIT - 0.5, -0.9]
         .iter()
         .map(|&kd| params(&[("F0", 0.0), ("kd", kd)]))
@@ -151,14 +134,7 @@ fn linear_tangent_growth_equals_the_exact_rk4_period_map() {
             5e-5
         };
         for variant in [Variant::Linearized, Variant::Full] {
-            let r = gpu_run(
-                precision,
-                Tuning::default(),
-                variant,
-                &cells,
-                &[State::zeros()],
-                &sp,
-            );
+            let r = gpu_from_rest(precision, variant, &cells, &sp);
             for (p, i) in cells.iter().zip(&r) {
                 let want = exact_linear_exponent(p, 100, 40, 200);
                 let (lle, _, _) = bounded(&i.lyapunov);
@@ -190,7 +166,7 @@ fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
             Variant::Linearized,
             std::slice::from_ref(&p),
             &starts,
-            &spec(200, 0, 300),
+            &lyapunov_spec(200, 0, 300),
         );
         let (mut exponents, mut diff) = (Vec::new(), Vec::new());
         for (s0, i) in starts.iter().zip(&r) {
@@ -212,16 +188,9 @@ fn chaotic_points_are_positive_and_kp_7640_is_period_two() {
         .iter()
         .map(|&kp| params(&[("kp", kp)]))
         .collect();
-    let sp = spec(200, 1000, 1000);
+    let sp = lyapunov_spec(200, 1000, 1000);
     for precision in PRECISIONS {
-        let r = gpu_run(
-            precision,
-            Tuning::default(),
-            Variant::Linearized,
-            &cells,
-            &[State::zeros()],
-            &sp,
-        );
+        let r = gpu_from_rest(precision, Variant::Linearized, &cells, &sp);
         let (lle, per_s, class) = bounded(&r[0].lyapunov);
         assert_eq!(class, Class::Chaotic, "{precision:?} kp 4500");
         assert!(
@@ -296,7 +265,7 @@ fn gpu_engine(precision: Precision) -> Engine {
 #[test]
 fn map_agrees_with_the_cpu_in_sign_and_period() {
     let cells = map_cells();
-    let sp = spec(100, 200, 200);
+    let sp = lyapunov_spec(100, 200, 200);
     let cpu = on(&Engine::Cpu, &cells, &sp);
     let n = cells.len();
     let chaotic = cpu.iter().filter(|c| c.class == Class::Chaotic).count();
@@ -357,7 +326,7 @@ fn batches_chunks_and_lanes_do_not_change_results() {
         .map(|i| params(&[("kp", 3000.0 + 250.0 * i as f64)]))
         .collect();
     let x0 = [State::zeros(), State::new(10.0, 0.0, -10.0, 0.0)];
-    let sp = spec(64, 30, 40);
+    let sp = lyapunov_spec(64, 30, 40);
     let run = |t: Tuning| gpu_run(Precision::F32, t, Variant::Linearized, &cells, &x0, &sp);
     let base = run(Tuning::default());
     assert!(base
@@ -396,7 +365,7 @@ fn batches_chunks_and_lanes_do_not_change_results() {
 /// the model's exact Jacobian on both sides, evaluated by different code) and 1e-4 in f32.
 #[test]
 fn stops_and_the_full_model_match_the_cpu() {
-    let sp = spec(200, 100, 100);
+    let sp = lyapunov_spec(200, 100, 100);
     let lin = [params(&[("kp", 3000.0)])];
     let full: Vec<Params> = [3e4, 1e5, 2e5]
         .iter()
@@ -404,14 +373,7 @@ fn stops_and_the_full_model_match_the_cpu() {
         .collect();
     for precision in PRECISIONS {
         for (variant, cells) in [(Variant::Linearized, &lin[..]), (Variant::Full, &full[..])] {
-            let r = gpu_run(
-                precision,
-                Tuning::default(),
-                variant,
-                cells,
-                &[State::zeros()],
-                &sp,
-            );
+            let r = gpu_from_rest(precision, variant, cells, &sp);
             for (p, i) in cells.iter().zip(&r) {
                 match (i.lyapunov, cpu_one(variant, p, State::zeros(), &sp)) {
                     (Lyapunov::Stopped { stop, t }, Lyapunov::Stopped { stop: s, t: tc }) => {
@@ -471,15 +433,15 @@ fn gpu_limits_name_the_field_and_cancel_interrupts() {
         Err(Error::OutOfRange { field, .. }) => field,
         other => panic!("{other:?}"),
     };
-    assert_eq!(field(job(&spec(4000, 1, 10))), "steps_per_period");
-    let mut sp = spec(100, 1, 10000);
+    assert_eq!(field(job(&lyapunov_spec(4000, 1, 10))), "steps_per_period");
+    let mut sp = lyapunov_spec(100, 1, 10000);
     sp.max_period = 5000;
     assert_eq!(field(job(&sp)), "max_period");
     let progress = Progress {
         visible: false,
         cancel: Some(Arc::new(AtomicBool::new(true))),
     };
-    let r = run(&spec(100, 1, 10), &progress);
+    let r = run(&lyapunov_spec(100, 1, 10), &progress);
     assert!(matches!(r, Err(Error::Interrupted)), "{r:?}");
 
     let text = r#"

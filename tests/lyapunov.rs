@@ -3,27 +3,21 @@
 
 use crate::common::maglev_oracle::{Derived, Maglev, State};
 use crate::common::{
-    assert_windows_match_oracle, exact_linear_exponent, params, two_trajectory_exponent,
-    window_starts, KD_CRIT,
+    assert_windows_match_oracle, bounded, exact_linear_exponent, lyapunov_spec, params,
+    two_trajectory_exponent, window_starts, KD_CRIT,
 };
 use maglev_bif::analysis::lyapunov::{
     largest_lyapunov, largest_lyapunov_every, Class, Lyapunov, LyapunovSpec,
 };
-use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::analysis::spectrum::lyapunov_spectrum;
 use maglev_bif::model::{Model, Params, Stop, Variant};
 use nalgebra::{Complex, Matrix4};
 
+/// `lyapunov_spec` comparing up to 64 periods.
 fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
     LyapunovSpec {
-        strobe: Strobe {
-            steps_per_period,
-            transient_periods,
-            samples,
-        },
         max_period: 64,
-        period_tol: 1e-5,
-        dead_band: 1e-3,
+        ..lyapunov_spec(steps_per_period, transient_periods, samples)
     }
 }
 
@@ -33,12 +27,10 @@ fn model(variant: Variant, p: &Params) -> (&'static Model, Vec<f64>) {
     (m, p.values_for(m))
 }
 
-fn bounded(p: &Params, variant: Variant, s0: State, spec: &LyapunovSpec) -> (f64, f64, Class) {
+/// `bounded` of the CPU exponent of `variant` at `p` from `s0`.
+fn cpu_bounded(p: &Params, variant: Variant, s0: State, spec: &LyapunovSpec) -> (f64, f64, Class) {
     let (m, v) = model(variant, p);
-    match largest_lyapunov(m, &v, s0.as_slice(), 0.0, spec).unwrap() {
-        Lyapunov::Bounded(r) => (r.lle, r.lle_per_s, r.class),
-        other => panic!("expected a bounded orbit, got {other:?}"),
-    }
+    bounded(&largest_lyapunov(m, &v, s0.as_slice(), 0.0, spec).unwrap())
 }
 
 /// Largest real part (1/s) of the eigenvalues of the dimensional equilibrium Jacobian A of
@@ -77,7 +69,7 @@ fn linear_case_exponent_equals_largest_eigenvalue_real_part() {
     let want = max_real_eigenvalue_si(&p);
     assert!((want + 1.19687).abs() < 1e-5, "eigenvalue oracle {want}");
     let sp = spec(100, 500, 16000);
-    let (lle, per_s, class) = bounded(&p, Variant::Linearized, State::zeros(), &sp);
+    let (lle, per_s, class) = cpu_bounded(&p, Variant::Linearized, State::zeros(), &sp);
     assert!(
         (per_s - want).abs() < 1e-3 * want.abs(),
         "{per_s} vs {want}"
@@ -91,7 +83,7 @@ fn linear_case_exponent_equals_largest_eigenvalue_real_part() {
 
     let p = params(&[("F0", 0.0)]);
     let want = max_real_eigenvalue_si(&p);
-    let (_, per_s, _) = bounded(&p, Variant::Full, State::zeros(), &sp);
+    let (_, per_s, _) = cpu_bounded(&p, Variant::Full, State::zeros(), &sp);
     assert!(
         (per_s - want).abs() < 1e-3 * want.abs(),
         "full: {per_s} vs {want}"
@@ -172,7 +164,7 @@ fn chaotic_exponents_match_the_two_trajectory_estimate_window_by_window() {
         let starts = window_starts(&m, 200, 500, 300, 6);
         let (mut tangent, mut diff) = (Vec::new(), Vec::new());
         for s0 in starts {
-            let (lle, _, _) = bounded(&p, Variant::Linearized, s0, &spec(200, 0, 300));
+            let (lle, _, _) = cpu_bounded(&p, Variant::Linearized, s0, &spec(200, 0, 300));
             let two = two_trajectory_exponent(&m, s0, 200, 300);
             tangent.push(lle);
             diff.push(lle - two);
@@ -270,7 +262,7 @@ fn p1_exponents_equal_log_floquet_multipliers_over_the_period() {
     // bounded oscillating term, so the window must be long for 1e-3; the area spanned by
     // two vectors grows exactly like |rho|^2, so pair sums of the spectrum are sharp.
     let sp = spec(400, 1000, 12000);
-    let (lle, _, class) = bounded(&p, Variant::Linearized, State::zeros(), &sp);
+    let (lle, _, class) = cpu_bounded(&p, Variant::Linearized, State::zeros(), &sp);
     assert_eq!(class, Class::Period(1));
     assert!(lle < 0.0);
     assert!(
@@ -301,7 +293,7 @@ fn p1_exponents_equal_log_floquet_multipliers_over_the_period() {
 /// kp = 7640 period 2 (§7.9). Bands, not digits: chaotic exponents converge slowly.
 #[test]
 fn chaotic_points_are_positive_and_kp_7640_is_period_two() {
-    let (lle, per_s, class) = bounded(
+    let (lle, per_s, class) = cpu_bounded(
         &params(&[("kp", 4500.0)]),
         Variant::Linearized,
         State::zeros(),
@@ -310,7 +302,7 @@ fn chaotic_points_are_positive_and_kp_7640_is_period_two() {
     assert_eq!(class, Class::Chaotic);
     assert!((0.04..=0.09).contains(&lle), "kp 4500: {lle}");
     assert!(per_s > 0.0);
-    let (lle, _, class) = bounded(
+    let (lle, _, class) = cpu_bounded(
         &params(&[("kp", 7590.0)]),
         Variant::Linearized,
         State::zeros(),
@@ -318,7 +310,7 @@ fn chaotic_points_are_positive_and_kp_7640_is_period_two() {
     );
     assert_eq!(class, Class::Chaotic);
     assert!((0.005..=0.04).contains(&lle), "kp 7590: {lle}");
-    let (lle, _, class) = bounded(
+    let (lle, _, class) = cpu_bounded(
         &params(&[("kp", 7640.0)]),
         Variant::Linearized,
         State::zeros(),

@@ -6,6 +6,8 @@
 pub mod maglev_oracle;
 pub mod scenes;
 
+use maglev_bif::analysis::lyapunov::{Class, Lyapunov, LyapunovSpec};
+use maglev_bif::analysis::orbit::Strobe;
 use maglev_bif::gpu::Context;
 use maglev_bif::integrate::{Dopri5, Outcome, Tolerances};
 use maglev_bif::model::{Model, Params, Variant};
@@ -120,6 +122,29 @@ dtheta = { value = "dtheta", unit = "rad/s", label = "angular rate" }
 bound = 1e6
 states = ["dtheta"]
 "#;
+
+/// The Lyapunov settings the tests use: `steps_per_period`, `transient_periods` and
+/// `samples` as given, up to 32 periods compared at 1e-5, a dead band of 1e-3.
+pub fn lyapunov_spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
+    LyapunovSpec {
+        strobe: Strobe {
+            steps_per_period,
+            transient_periods,
+            samples,
+        },
+        max_period: 32,
+        period_tol: 1e-5,
+        dead_band: 1e-3,
+    }
+}
+
+/// Exponent per tau, per second and class of a bounded orbit (panics on any other outcome).
+pub fn bounded(l: &Lyapunov) -> (f64, f64, Class) {
+    match l {
+        Lyapunov::Bounded(r) => (r.lle, r.lle_per_s, r.class),
+        other => panic!("expected a bounded orbit, got {other:?}"),
+    }
+}
 
 /// Published Hopf point kd_crit, A s/m (MODEL.md §7.1).
 pub const KD_CRIT: f64 = -3.150358;
