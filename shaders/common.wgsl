@@ -1,6 +1,8 @@
-// requires: real (precision prelude), the model library (ModelInstance, MODEL_INSTANCE,
-// STATUS_RUNNING); provides: Header, Track, Column, the consts-buffer offsets
-// R_*, TABLE_LEN, MODE_*, STATUS_SKIP, WORKGROUP, batch_index;
+// requires: real, LANES (precision prelude), the model library (ModelInstance,
+// MODEL_INSTANCE, STATUS_RUNNING), the kernel's `hd` header (first, instances, ics) and
+// `columns` array, load_column (generated helpers); provides: Header, Track, Column,
+// the consts-buffer offsets R_*, TABLE_LEN, MODE_*, STATUS_SKIP, WORKGROUP, batch_index,
+// lane_column, LaneColumns and load_lane_columns;
 // twin of src/gpu/layout.rs (Header, Track, R_*, COLUMN_LEN, codes).
 //
 // WGSL pitfalls kept here: arrays indexed at run time must be a `var` (or storage);
@@ -67,3 +69,30 @@ fn batch_index(wid: vec3<u32>, nwg: vec3<u32>, lid: u32) -> u32 {
     return (wid.y * nwg.x + wid.x) * WORKGROUP + lid;
 }
 
+// Column (orbit kernel) or cell (Lyapunov kernel) of instance li of the batch, clamped to
+// the batch for lanes past its end.
+fn lane_column(li: u32) -> u32 {
+    return (hd.first + min(li, hd.instances - 1u)) / hd.ics;
+}
+
+// The constants of the LANES lanes of an invocation, whose first instance is `first`;
+// lanes beyond LANES repeat the first lane's.
+struct LaneColumns {
+    c0: Column,
+    c1: Column,
+    c2: Column,
+    c3: Column,
+}
+
+fn load_lane_columns(first: u32) -> LaneColumns {
+    let c0 = load_column(lane_column(first));
+    var r = LaneColumns(c0, c0, c0, c0);
+    if (LANES > 1u) {
+        r.c1 = load_column(lane_column(first + 1u));
+    }
+    if (LANES > 2u) {
+        r.c2 = load_column(lane_column(first + 2u));
+        r.c3 = load_column(lane_column(first + 3u));
+    }
+    return r;
+}

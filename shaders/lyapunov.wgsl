@@ -1,4 +1,4 @@
-// requires: common.wgsl (Column, load_column, R_ONE, STATUS_*, batch_index), rk4.wgsl's
+// requires: common.wgsl (Column, load_lane_columns, R_ONE, STATUS_*, batch_index), rk4.wgsl's
 // conventions, the model library (model_rhs_tangent, model_stop), the ModelState helpers
 // with load_/store_rec and load_/store_ring, LANES (prelude); provides: LyapHeader,
 // TangentTrack and the entry point `advance`.
@@ -160,11 +160,6 @@ struct Lane {
     t: TangentTrack,
 }
 
-// Cell of instance li of the batch (clamped to the batch, for lanes past its end).
-fn lane_cell(li: u32) -> u32 {
-    return (hd.first + min(li, hd.instances - 1u)) / hd.ics;
-}
-
 // Lane li of the batch; not `loaded` (never stored) past the batch's end or when stopped.
 fn load_lane(li: u32) -> Lane {
     var l: Lane;
@@ -297,20 +292,14 @@ fn advance(
     var l1: Lane;
     var l2: Lane;
     var l3: Lane;
-    let c0 = load_column(lane_cell(first));
-    var c1 = c0;
-    var c2 = c0;
-    var c3 = c0;
     if (LANES > 1u) {
         l1 = load_lane(first + 1u);
-        c1 = load_column(lane_cell(first + 1u));
     }
     if (LANES > 2u) {
         l2 = load_lane(first + 2u);
         l3 = load_lane(first + 3u);
-        c2 = load_column(lane_cell(first + 2u));
-        c3 = load_column(lane_cell(first + 3u));
     }
+    let cols = load_lane_columns(first);
     let n = hd.steps_per_period;
     var g = hd.step_begin;
     while (g < hd.step_end && (l0.live || l1.live || l2.live || l3.live)) {
@@ -320,13 +309,13 @@ fn advance(
             let c = cos_table[k];
             let sn = sin_table[k];
             let step = p * n + k + 1u;
-            l0 = step_lane(c0, l0, step, c, sn);
+            l0 = step_lane(cols.c0, l0, step, c, sn);
             if (LANES > 1u) {
-                l1 = step_lane(c1, l1, step, c, sn);
+                l1 = step_lane(cols.c1, l1, step, c, sn);
             }
             if (LANES > 2u) {
-                l2 = step_lane(c2, l2, step, c, sn);
-                l3 = step_lane(c3, l3, step, c, sn);
+                l2 = step_lane(cols.c2, l2, step, c, sn);
+                l3 = step_lane(cols.c3, l3, step, c, sn);
             }
         }
         g = p * n + k_end;

@@ -75,11 +75,6 @@ struct Lane {
     ext: vec2<real>,
 }
 
-// Column of instance li of the batch (clamped to the batch, for lanes past its end).
-fn lane_column(li: u32) -> u32 {
-    return (hd.first + min(li, hd.instances - 1u)) / hd.ics;
-}
-
 // Lane li of the batch; not `loaded` (never stored) past the batch's end or when stopped.
 fn load_lane(li: u32) -> Lane {
     var l: Lane;
@@ -173,20 +168,14 @@ fn advance(
     var l1: Lane;
     var l2: Lane;
     var l3: Lane;
-    let c0 = load_column(lane_column(first));
-    var c1 = c0;
-    var c2 = c0;
-    var c3 = c0;
     if (LANES > 1u) {
         l1 = load_lane(first + 1u);
-        c1 = load_column(lane_column(first + 1u));
     }
     if (LANES > 2u) {
         l2 = load_lane(first + 2u);
         l3 = load_lane(first + 3u);
-        c2 = load_column(lane_column(first + 2u));
-        c3 = load_column(lane_column(first + 3u));
     }
+    let cols = load_lane_columns(first);
     let n = hd.steps_per_period;
     var g = hd.step_begin;
     while (g < hd.step_end && (l0.live || l1.live || l2.live || l3.live)) {
@@ -197,13 +186,13 @@ fn advance(
             let c = cos_table[k];
             let sn = sin_table[k];
             let step = real(p * n + k);
-            l0 = step_lane(c0, l0, step * c0.h, c, sn);
+            l0 = step_lane(cols.c0, l0, step * cols.c0.h, c, sn);
             if (LANES > 1u) {
-                l1 = step_lane(c1, l1, step * c1.h, c, sn);
+                l1 = step_lane(cols.c1, l1, step * cols.c1.h, c, sn);
             }
             if (LANES > 2u) {
-                l2 = step_lane(c2, l2, step * c2.h, c, sn);
-                l3 = step_lane(c3, l3, step * c3.h, c, sn);
+                l2 = step_lane(cols.c2, l2, step * cols.c2.h, c, sn);
+                l3 = step_lane(cols.c3, l3, step * cols.c3.h, c, sn);
             }
         }
         g = p * n + k_end;
@@ -214,13 +203,13 @@ fn advance(
         if (k_end == n && p >= hd.transient_periods) {
             let j = p - hd.transient_periods;
             let end = real((p + 1u) * n);
-            l0 = sample_lane(c0, l0, j, end * c0.h);
+            l0 = sample_lane(cols.c0, l0, j, end * cols.c0.h);
             if (LANES > 1u) {
-                l1 = sample_lane(c1, l1, j, end * c1.h);
+                l1 = sample_lane(cols.c1, l1, j, end * cols.c1.h);
             }
             if (LANES > 2u) {
-                l2 = sample_lane(c2, l2, j, end * c2.h);
-                l3 = sample_lane(c3, l3, j, end * c3.h);
+                l2 = sample_lane(cols.c2, l2, j, end * cols.c2.h);
+                l3 = sample_lane(cols.c3, l3, j, end * cols.c3.h);
             }
         }
     }
