@@ -8,6 +8,8 @@ use crate::analysis::orbit::{step_trig, trig_table};
 use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
+use crate::gpu::shader::cache_key;
+use crate::model::Model;
 use crate::sweep::Progress;
 use std::num::NonZeroU64;
 use std::sync::Arc;
@@ -291,21 +293,74 @@ pub(crate) fn pipelines(
     Ok(p)
 }
 
-/// The error for a record or buffer of `bytes` above the adapter's `limit`; `what` says
-/// which, `remedy` how to shrink the run.
-pub(crate) fn too_big(
+/// The cached pipelines of the model kernel `name` (`orbit`, `lyapunov`: its cache-key
+/// prefix and file stem) of `model`, compiled from its assembly `source`, with the
+/// bindings every model kernel starts with (header uniform, read-only `consts` and
+/// `columns`) and then `rest`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn model_pipelines(
     ctx: &Context,
-    run: &str,
+    name: &str,
+    precision: Precision,
+    model: &Model,
+    shape: Shape,
+    source: String,
+    rest: &[wgpu::BufferBindingType],
+    entry_points: &[&str],
+) -> Result<Arc<Pipelines>> {
+    use wgpu::BufferBindingType::{Storage, Uniform};
+    let mut bindings = vec![
+        Uniform,
+        Storage { read_only: true },
+        Storage { read_only: true },
+    ];
+    bindings.extend_from_slice(rest);
+    pipelines(
+        ctx,
+        &cache_key(name, precision, model, shape)?,
+        &format!("{name}.wgsl (with common, rk4 and model {})", model.name()),
+        move || source,
+        &bindings,
+        entry_points,
+    )
+}
+
+/// Usage of the storage buffers the host writes and reads back.
+pub(crate) const STORAGE_RW: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
+    .union(wgpu::BufferUsages::COPY_DST)
+    .union(wgpu::BufferUsages::COPY_SRC);
+
+/// The error for a record or buffer of `bytes` above the adapter's `limit`; `what` says
+/// which, `run` names the run and `remedy` says how to shrink it.
+fn too_big(
+    ctx: &Context,
+    (run, remedy): (&str, &str),
     what: &str,
     bytes: u64,
     limit: u64,
-    remedy: &str,
 ) -> Error {
     Error::Unsupported(format!(
         "the {run} needs {what} of {bytes} bytes, above adapter '{}''s limit of {limit}; \
          {remedy}",
         ctx.summary.name
     ))
+}
+
+/// Refuses `what` of `bytes` above the adapter's `limit`, worded by `words` (run, remedy).
+///
+/// # Errors
+/// [`Error::Unsupported`] naming the bytes, the adapter and its limit.
+pub(crate) fn check_fits(
+    ctx: &Context,
+    words: (&str, &str),
+    what: &str,
+    bytes: u64,
+    limit: u64,
+) -> Result<()> {
+    match bytes > limit {
+        true => Err(too_big(ctx, words, what, bytes, limit)),
+        false => Ok(()),
+    }
 }
 
 /// The uniform forcing tables for `steps_per_period` (at most `TABLE_LEN`) steps, cosine
@@ -318,20 +373,11 @@ pub(crate) fn forcing_tables(
     precision: Precision,
     steps_per_period: u32,
     forced: bool,
-    (run, remedy): (&str, &str),
+    words: (&str, &str),
 ) -> Result<[wgpu::Buffer; 2]> {
     let bytes = TABLE_LEN as u64 * 4 * real_bytes(precision);
     let uniform_limit = ctx.device.limits().max_uniform_buffer_binding_size;
-    if bytes > uniform_limit {
-        return Err(too_big(
-            ctx,
-            run,
-            "a uniform forcing table",
-            bytes,
-            uniform_limit,
-            remedy,
-        ));
-    }
+    check_fits(ctx, words, "a uniform forcing table", bytes, uniform_limit)?;
     let table = trig_table(steps_per_period, forced);
     // `part` 0: the cosines, 1: the sines.
     let upload = |label: &str, part: usize| -> Result<wgpu::Buffer> {
@@ -402,7 +448,7 @@ impl Batches {
         strides: &[(&str, u64)],
         slots: &[Slot],
         header_bytes: u64,
-        (run, remedy): (&str, &str),
+        words: (&str, &str),
     ) -> Result<Batches> {
         let limits = &ctx.summary;
         let wg = BATCH_QUANTUM;
@@ -422,34 +468,20 @@ impl Batches {
             let what = "a per-instance record";
             return Err(too_big(
                 ctx,
-                run,
+                words,
                 what,
                 widest,
                 limits.max_storage_binding,
-                remedy,
             ));
         }
         for &(_, st) in strides {
-            if st * instances > limits.max_buffer {
-                let bytes = st * instances;
-                return Err(too_big(
-                    ctx,
-                    run,
-                    "a buffer",
-                    bytes,
-                    limits.max_buffer,
-                    remedy,
-                ));
-            }
+            check_fits(ctx, words, "a buffer", st * instances, limits.max_buffer)?;
         }
-        let usage = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_DST
-            | wgpu::BufferUsages::COPY_SRC;
         let buffers = strides
             .iter()
             .map(|&(label, stride)| {
                 Ok(PerInstance {
-                    buffer: ctx.buffer(label, stride * instances, usage)?,
+                    buffer: ctx.buffer(label, stride * instances, STORAGE_RW)?,
                     stride,
                 })
             })

@@ -3,7 +3,7 @@
 //! code computes what the CPU tape computes (tests), and a tool to inspect a model on an
 //! adapter.
 
-use super::kernel::{decode, encode, pipelines};
+use super::kernel::{decode, encode, pipelines, STORAGE_RW};
 use super::shader::float_of;
 use super::Context;
 use crate::backend::Precision;
@@ -87,33 +87,28 @@ pub fn probe_source(m: &Model, float: Float) -> Result<String> {
         np + ns + 2
     );
     let _ = writeln!(w, "    let q = model_instance(p);");
+    // Copies `len` components of `v` to the output record from offset `o`, moving `o` on.
+    let put = |w: &mut String, o: &mut usize, v: &str, len: usize| {
+        for i in 0..len {
+            let _ = writeln!(w, "    output[b + {}u] = {v}[{i}];", *o + i);
+        }
+        *o += len;
+    };
     let mut o = 0;
     if nd > 0 {
         let _ = writeln!(w, "    let d = model_derived(q);");
-        for i in 0..nd {
-            let _ = writeln!(w, "    output[b + {}u] = d[{i}];", o + i);
-        }
     }
-    o += nd;
+    put(w, &mut o, "d", nd);
     let _ = writeln!(
         w,
         "    let r = model_rhs(q, x, t, fc, fs);\n    let j = model_jacobian(q, x, t, fc, fs);"
     );
-    for i in 0..ns {
-        let _ = writeln!(w, "    output[b + {}u] = r[{i}];", o + i);
-    }
-    o += ns;
-    for i in 0..ns * ns {
-        let _ = writeln!(w, "    output[b + {}u] = j[{i}];", o + i);
-    }
-    o += ns * ns;
+    put(w, &mut o, "r", ns);
+    put(w, &mut o, "j", ns * ns);
     if no > 0 {
         let _ = writeln!(w, "    let v = model_observables(q, x, t, fc, fs);");
-        for i in 0..no {
-            let _ = writeln!(w, "    output[b + {}u] = v[{i}];", o + i);
-        }
     }
-    o += no;
+    put(w, &mut o, "v", no);
     let _ = writeln!(
         w,
         "    output[b + {o}u] = {ty}(model_stop(q, x, t, fc, fs));\n}}"
@@ -186,10 +181,8 @@ pub fn probe(
     )?;
     let bytes_in = encode(precision, &input);
     let out_len = (points.len() * out) as u64 * super::kernel::real_bytes(precision);
-    let usage =
-        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC;
-    let ibuf = ctx.buffer("probe input", bytes_in.len() as u64, usage)?;
-    let obuf = ctx.buffer("probe output", out_len, usage)?;
+    let ibuf = ctx.buffer("probe input", bytes_in.len() as u64, STORAGE_RW)?;
+    let obuf = ctx.buffer("probe output", out_len, STORAGE_RW)?;
     ctx.queue.write_buffer(&ibuf, 0, &bytes_in);
     let group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("probe"),

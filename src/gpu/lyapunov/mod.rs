@@ -9,7 +9,7 @@ mod run;
 pub use run::{cell_bytes, check_cells_fit};
 
 use super::kernel::{self, Pipelines, Shape, Tuning};
-use super::shader::{cache_key, lyapunov_source};
+use super::shader::lyapunov_source;
 use super::Context;
 use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
 use crate::backend::Precision;
@@ -96,23 +96,17 @@ fn pipelines(
     shape: Shape,
 ) -> Result<Arc<Pipelines>> {
     use wgpu::BufferBindingType::{Storage, Uniform};
-    let mut bindings = vec![
-        Uniform,
-        Storage { read_only: true },
-        Storage { read_only: true },
-    ];
-    bindings.extend([Storage { read_only: false }; 4]);
-    bindings.extend([Uniform; 2]);
+    let rw = Storage { read_only: false };
     let source = lyapunov_source(precision, model, shape)?;
-    kernel::pipelines(
+    let rest = [rw, rw, rw, rw, Uniform, Uniform];
+    kernel::model_pipelines(
         ctx,
-        &cache_key("lyapunov", precision, model, shape)?,
-        &format!(
-            "lyapunov.wgsl (with common, rk4 and model {})",
-            model.name()
-        ),
-        move || source,
-        &bindings,
+        "lyapunov",
+        precision,
+        model,
+        shape,
+        source,
+        &rest,
         &["advance"],
     )
 }

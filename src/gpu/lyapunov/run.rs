@@ -7,7 +7,7 @@ use crate::analysis::orbit::sample_period;
 use crate::backend::Precision;
 use crate::error::Result;
 use crate::gpu::kernel::{
-    decode, encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Shape, Slot, Tuning,
+    check_fits, decode, encode, forcing_tables, real_bytes, Batches, Pipelines, Shape, Slot, Tuning,
 };
 use crate::gpu::layout::{
     column_len, rec_len, LyapHeader, TangentTrack, R_LEN, R_ONE, STATUS_DIVERGED, STATUS_RUNNING,
@@ -41,14 +41,9 @@ pub fn check_cells_fit(
     model: &Model,
     cells: usize,
 ) -> Result<()> {
-    let (run, remedy) = LIMIT_WORDS;
     let cell_bytes = (cells * column_len(model)) as u64 * real_bytes(precision);
-    let binding_limit = ctx.summary.max_storage_binding;
-    if cell_bytes > binding_limit {
-        let what = "a parameter buffer";
-        return Err(too_big(ctx, run, what, cell_bytes, binding_limit, remedy));
-    }
-    Ok(())
+    let limit = ctx.summary.max_storage_binding;
+    check_fits(ctx, LIMIT_WORDS, "a parameter buffer", cell_bytes, limit)
 }
 
 /// The per-instance buffers of a run of `model` under `spec`: (label, bytes per instance),

@@ -14,7 +14,7 @@ mod run;
 
 use super::kernel::{self, Pipelines, Shape, Tuning};
 use super::layout::column_len;
-use super::shader::{cache_key, orbit_source};
+use super::shader::orbit_source;
 use super::Context;
 use crate::analysis::orbit::sample_period;
 use crate::backend::Precision;
@@ -129,21 +129,12 @@ fn pipelines(
     shape: Shape,
 ) -> Result<Arc<Pipelines>> {
     use wgpu::BufferBindingType::{Storage, Uniform};
-    let mut bindings = vec![
-        Uniform,
-        Storage { read_only: true },
-        Storage { read_only: true },
-    ];
-    bindings.extend([Storage { read_only: false }; 6]);
-    bindings.extend([Uniform, Uniform, Storage { read_only: false }]);
+    let rw = Storage { read_only: false };
     let source = orbit_source(precision, model, shape)?;
-    kernel::pipelines(
-        ctx,
-        &cache_key("orbit", precision, model, shape)?,
-        &format!("orbit.wgsl (with common, rk4 and model {})", model.name()),
-        move || source,
-        &bindings,
-        &["advance", "bin_pilot"],
+    let rest = [rw, rw, rw, rw, rw, rw, Uniform, Uniform, rw];
+    let entries = ["advance", "bin_pilot"];
+    kernel::model_pipelines(
+        ctx, "orbit", precision, model, shape, source, &rest, &entries,
     )
 }
 

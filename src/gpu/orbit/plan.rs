@@ -6,7 +6,8 @@ use super::{ModelSweep, MAX_STEPS_PER_DISPATCH};
 use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::kernel::{
-    encode, forcing_tables, real_bytes, too_big, Batches, Pipelines, Shape, Slot, Tuning,
+    check_fits, encode, forcing_tables, real_bytes, Batches, Pipelines, Shape, Slot, Tuning,
+    STORAGE_RW,
 };
 use crate::gpu::layout::{
     column_len, Header, Track, MODE_RECORD, R_LEN, R_ONE, R_Y_HI, R_Y_LO, R_Y_SCALE,
@@ -123,30 +124,14 @@ impl<'a> Run<'a> {
         let [cos, sin] = forcing_tables(ctx, precision, s.steps_per_period, forced, LIMIT_WORDS)?;
         let limits = &ctx.summary;
         let column_bytes = records.len() as u64 * real;
-        if column_bytes > limits.max_storage_binding {
-            let (run, remedy) = LIMIT_WORDS;
-            let (what, limit) = ("a column buffer", limits.max_storage_binding);
-            return Err(too_big(ctx, run, what, column_bytes, limit, remedy));
-        }
+        let limit = limits.max_storage_binding;
+        check_fits(ctx, LIMIT_WORDS, "a column buffer", column_bytes, limit)?;
         let hist_bytes = measure.bins as u64 * sweep.n_columns() as u64 * 4;
-        if hist_bytes > limits.max_storage_binding {
-            let (run, remedy) = LIMIT_WORDS;
-            return Err(too_big(
-                ctx,
-                run,
-                "a histogram",
-                hist_bytes,
-                limits.max_storage_binding,
-                remedy,
-            ));
-        }
-        let usage = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_DST
-            | wgpu::BufferUsages::COPY_SRC;
+        check_fits(ctx, LIMIT_WORDS, "a histogram", hist_bytes, limit)?;
         let bufs = Buffers {
-            consts: ctx.buffer("consts", R_LEN as u64 * real, usage)?,
-            columns: ctx.buffer("columns", column_bytes, usage)?,
-            hist: ctx.buffer("histogram", hist_bytes, usage)?,
+            consts: ctx.buffer("consts", R_LEN as u64 * real, STORAGE_RW)?,
+            columns: ctx.buffer("columns", column_bytes, STORAGE_RW)?,
+            hist: ctx.buffer("histogram", hist_bytes, STORAGE_RW)?,
         };
         ctx.queue
             .write_buffer(&bufs.columns, 0, &encode(precision, records));
