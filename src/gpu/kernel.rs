@@ -8,8 +8,6 @@ use crate::analysis::orbit::{step_trig, trig_table};
 use crate::backend::Precision;
 use crate::error::{Error, Result};
 use crate::gpu::layout::TABLE_LEN;
-use crate::gpu::shader::cache_key;
-use crate::model::Model;
 use crate::sweep::Progress;
 use std::num::NonZeroU64;
 use std::sync::Arc;
@@ -291,38 +289,6 @@ pub(crate) fn pipelines(
     let p = Arc::new(Pipelines { layout, entries });
     cache.push((key.to_string(), p.clone()));
     Ok(p)
-}
-
-/// The cached pipelines of the model kernel `name` (`orbit`, `lyapunov`: its cache-key
-/// prefix and file stem) of `model`, compiled from its assembly `source`, with the
-/// bindings every model kernel starts with (header uniform, read-only `consts` and
-/// `columns`) and then `rest`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn model_pipelines(
-    ctx: &Context,
-    name: &str,
-    precision: Precision,
-    model: &Model,
-    shape: Shape,
-    source: String,
-    rest: &[wgpu::BufferBindingType],
-    entry_points: &[&str],
-) -> Result<Arc<Pipelines>> {
-    use wgpu::BufferBindingType::{Storage, Uniform};
-    let mut bindings = vec![
-        Uniform,
-        Storage { read_only: true },
-        Storage { read_only: true },
-    ];
-    bindings.extend_from_slice(rest);
-    pipelines(
-        ctx,
-        &cache_key(name, precision, model, shape)?,
-        &format!("{name}.wgsl (with common, rk4 and model {})", model.name()),
-        move || source,
-        &bindings,
-        entry_points,
-    )
 }
 
 /// Usage of the storage buffers the host writes and reads back.

@@ -1,14 +1,17 @@
 //! Assembles WGSL for one compiled model: a generated prelude that fixes the precision
 //! (`alias real`) and the lanes, the model's generated library (`Model::wgsl`), generated
 //! per-component helpers on `ModelState`, then `shaders/common.wgsl`, `shaders/rk4.wgsl` and
-//! the kernel. Nothing model-specific is written by hand.
+//! the kernel, and compiles the assembly into cached pipelines. Nothing model-specific is
+//! written by hand.
 
 use crate::backend::Precision;
 use crate::error::Result;
 use crate::expr::wgsl::Float;
-use crate::gpu::kernel::Shape;
+use crate::gpu::kernel::{self, Pipelines, Shape};
+use crate::gpu::Context;
 use crate::model::{Model, BUNDLED};
 use std::fmt::Write;
+use std::sync::Arc;
 
 /// The float type of the generated code for `precision`.
 pub fn float_of(precision: Precision) -> Float {
@@ -215,4 +218,36 @@ pub fn cache_key(
         model.name(),
         h.finish()
     ))
+}
+
+/// The cached pipelines of the model kernel `name` (`orbit`, `lyapunov`: its cache-key
+/// prefix and file stem) of `model`, compiled from its assembly `source`, with the
+/// bindings every model kernel starts with (header uniform, read-only `consts` and
+/// `columns`) and then `rest`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn model_pipelines(
+    ctx: &Context,
+    name: &str,
+    precision: Precision,
+    model: &Model,
+    shape: Shape,
+    source: String,
+    rest: &[wgpu::BufferBindingType],
+    entry_points: &[&str],
+) -> Result<Arc<Pipelines>> {
+    use wgpu::BufferBindingType::{Storage, Uniform};
+    let mut bindings = vec![
+        Uniform,
+        Storage { read_only: true },
+        Storage { read_only: true },
+    ];
+    bindings.extend_from_slice(rest);
+    kernel::pipelines(
+        ctx,
+        &cache_key(name, precision, model, shape)?,
+        &format!("{name}.wgsl (with common, rk4 and model {})", model.name()),
+        move || source,
+        &bindings,
+        entry_points,
+    )
 }

@@ -8,8 +8,8 @@ mod run;
 
 pub use run::{cell_bytes, check_cells_fit};
 
-use super::kernel::{self, Pipelines, Shape, Tuning};
-use super::shader::lyapunov_source;
+use super::kernel::{Pipelines, Shape, Tuning};
+use super::shader::{self, lyapunov_source};
 use super::Context;
 use crate::analysis::lyapunov::{Lyapunov, LyapunovSpec};
 use crate::backend::Precision;
@@ -99,7 +99,7 @@ fn pipelines(
     let rw = Storage { read_only: false };
     let source = lyapunov_source(precision, model, shape)?;
     let rest = [rw, rw, rw, rw, Uniform, Uniform];
-    kernel::model_pipelines(
+    shader::model_pipelines(
         ctx,
         "lyapunov",
         precision,

@@ -12,9 +12,9 @@ mod plan;
 pub use plan::column_bytes;
 mod run;
 
-use super::kernel::{self, Pipelines, Shape, Tuning};
+use super::kernel::{Pipelines, Shape, Tuning};
 use super::layout::column_len;
-use super::shader::orbit_source;
+use super::shader::{self, orbit_source};
 use super::Context;
 use crate::analysis::orbit::sample_period;
 use crate::backend::Precision;
@@ -133,7 +133,7 @@ fn pipelines(
     let source = orbit_source(precision, model, shape)?;
     let rest = [rw, rw, rw, rw, rw, rw, Uniform, Uniform, rw];
     let entries = ["advance", "bin_pilot"];
-    kernel::model_pipelines(
+    shader::model_pipelines(
         ctx, "orbit", precision, model, shape, source, &rest, &entries,
     )
 }
