@@ -3,7 +3,7 @@
 //! `excitation`, `stop`) and MODEL.md's derived values, and the compiler's error positions.
 
 use crate::common::maglev_oracle::{excitation, Coeffs, Derived, Maglev, State, Stop};
-use crate::common::scenes::temp_dir;
+use crate::common::scenes::{run_binary, s, temp_dir};
 use crate::common::{maglev_oracle as oracle, Rng};
 use maglev_bif::model::{self, Params, Variant, PARAMS};
 
@@ -758,26 +758,15 @@ fn the_docs_example_model_compiles_and_is_the_pendulum() {
     }
 }
 
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_maglev-bif"))
-        .args(args)
-        .output()
-        .expect("run the binary");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 /// Oracle: the bundled list and the files themselves. `models` lists every bundled model
 /// with its state count; `model show` prints equations and parameters of a bundled model
 /// and of a user file, adds the WGSL on request, and a bad file exits 2 with
 /// `file:line:col` and the symbol.
 #[test]
 fn models_and_model_show_commands() {
-    let (code, out, _) = cli(&["models"]);
-    assert_eq!(code, 0);
+    let r = run_binary(&["models"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let out = r.stdout;
     for (name, _) in model::BUNDLED {
         let n = model::bundled(name).unwrap().n_states();
         assert!(
@@ -786,8 +775,9 @@ fn models_and_model_show_commands() {
             "{name}\n{out}"
         );
     }
-    let (code, out, _) = cli(&["model", "show", "lorenz"]);
-    assert_eq!(code, 0);
+    let r = run_binary(&["model", "show", "lorenz"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let out = r.stdout;
     assert!(
         out.contains("x' = sigma * (y - x)")
             && out.contains("rho")
@@ -797,8 +787,9 @@ fn models_and_model_show_commands() {
     let dir = temp_dir("model-show");
     let good = dir.join("pendulum.toml");
     std::fs::write(&good, doc_example()).unwrap();
-    let (code, out, _) = cli(&["model", "show", good.to_str().unwrap(), "--wgsl", "f64"]);
-    assert_eq!(code, 0);
+    let r = run_binary(&["model", "show", s(&good), "--wgsl", "f64"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let out = r.stdout;
     assert!(
         out.contains("fn soft_sin(") && out.contains("fn model_rhs("),
         "{out}"
@@ -809,8 +800,9 @@ fn models_and_model_show_commands() {
         doc_example().replace("- w0^2 * sin(phi)", "- w0^2 * sinh(phi)"),
     )
     .unwrap();
-    let (code, _, err) = cli(&["model", "show", bad.to_str().unwrap()]);
-    assert_eq!(code, 2, "{err}");
+    let r = run_binary(&["model", "show", s(&bad)]);
+    let err = r.stderr;
+    assert_eq!(r.code, Some(2), "{err}");
     assert!(
         err.contains(&format!("{}:22:44: unknown function 'sinh'", bad.display())),
         "{err}"
