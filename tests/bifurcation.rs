@@ -1,7 +1,7 @@
 //! `kind = "bifurcation"` through the library and the real binary, and the `devices` and
 //! `bench` subcommands.
 
-use crate::common::scenes::{run_binary, temp_dir, BOUNDARY_DIAGRAM};
+use crate::common::scenes::{column, run_binary, temp_dir, BOUNDARY_DIAGRAM};
 use maglev_bif::plots::{build, RunContext};
 use maglev_bif::render::Layer;
 use maglev_bif::scene::Scene;
@@ -42,13 +42,9 @@ fn diagram_marks_diverged_columns_and_draws_only_completed_instances() {
                 _ => None,
             })
             .unwrap();
-        let col = |name: &str| -> Vec<f64> {
-            let c = r.table.columns.iter().find(|c| c.name == name).unwrap();
-            c.values.clone()
-        };
-        let x = col("kp");
+        let x = column(&r, "kp");
         let half = 0.5 * (x[1] - x[0]);
-        let empty: Vec<bool> = col("ok").iter().map(|&k| k == 0.0).collect();
+        let empty: Vec<bool> = column(&r, "ok").iter().map(|&k| k == 0.0).collect();
         for (i, &xi) in x.iter().enumerate() {
             let banded = bands.iter().any(|&(a, b)| a < xi && xi < b);
             assert_eq!(banded, empty[i], "{backend}: column {xi}, bands {bands:?}");
@@ -57,12 +53,12 @@ fn diagram_marks_diverged_columns_and_draws_only_completed_instances() {
             bands.iter().any(|&(a, b)| a < 3000.0 && b > 3545.0 + half),
             "{bands:?}"
         );
-        let ok: f64 = col("ok").iter().sum();
-        let outside: f64 = col("outside").iter().sum();
+        let ok: f64 = column(&r, "ok").iter().sum();
+        let outside: f64 = column(&r, "outside").iter().sum();
         let drawn: f64 = raster.values.iter().sum();
         assert_eq!(drawn + outside, ok * 20.0, "{backend}");
         assert!(
-            col("diverged")[0] == 2.0 && col("ok")[11] == 2.0,
+            column(&r, "diverged")[0] == 2.0 && column(&r, "ok")[11] == 2.0,
             "{backend}"
         );
         assert!(raster.values.iter().all(|v| v.is_finite()));

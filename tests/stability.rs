@@ -3,6 +3,7 @@
 //! of MODEL.md §7.1, closed forms and the normalised Jacobian written out in tests/common/mod.rs.
 
 use crate::common::maglev_oracle::Derived;
+use crate::common::scenes::column;
 use crate::common::{linear_system, params};
 use maglev_bif::analysis::stability::{
     analyze, coefficients, hurwitz, kd_crit, max_real_eigenvalue, StabilityReport,
@@ -367,13 +368,12 @@ fn stability_map_cells_and_boundary_match_the_independent_jacobian() {
         .collect();
     let scene = maglev_bif::scene::Scene::load(Some(&path), &sets).unwrap();
     let r = build(&scene, &RunContext::default()).unwrap();
-    let col = |name: &str| {
-        let c = r.table.columns.iter().find(|c| c.name == name);
-        c.unwrap_or_else(|| panic!("no column {name}"))
-            .values
-            .clone()
-    };
-    let (kd, kp, max_re, stable) = (col("kd"), col("kp"), col("max_re"), col("stable"));
+    let (kd, kp, max_re, stable) = (
+        column(&r, "kd"),
+        column(&r, "kp"),
+        column(&r, "max_re"),
+        column(&r, "stable"),
+    );
     assert_eq!(max_re.len(), 120);
     for k in 0..120 {
         let p = scene
