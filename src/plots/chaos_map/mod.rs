@@ -152,7 +152,7 @@ pub fn present(scene: &Scene, spec: &Spec, run: CellRun) -> Result<Rendered> {
     let escaped = column(&|c| c.escaped as f64);
     drop(r);
     let shown_values = shown_categories.unwrap_or_else(|| lle.clone());
-    let (title, raster) = match spec.measure {
+    let (title, colormap, scale, label) = match spec.measure {
         Measure::Lyapunov => {
             let largest = lle
                 .iter()
@@ -166,37 +166,33 @@ pub fn present(scene: &Scene, spec: &Spec, run: CellRun) -> Result<Rendered> {
                 format!(
                     "largest Lyapunov exponent; grey: {stopped} cells diverged or touched the rail"
                 ),
-                Raster {
-                    x: edges(&spec.x),
-                    y: edges(&spec.y),
-                    nx,
-                    ny,
-                    values: shown_values,
-                    colormap: Colormap::Diverging,
-                    scale: Scale::Linear {
-                        lo: -limit,
-                        hi: limit,
-                    },
-                    label: "largest Lyapunov exponent $λ_{max}$ [1/s]".into(),
+                Colormap::Diverging,
+                Scale::Linear {
+                    lo: -limit,
+                    hi: limit,
                 },
+                "largest Lyapunov exponent $λ_{max}$ [1/s]",
             )
         }
         Measure::Period => {
             let (labels, colors) = categories(shown, spec.max_period as usize, scene);
             (
                 "stroboscopic period and class".to_string(),
-                Raster {
-                    x: edges(&spec.x),
-                    y: edges(&spec.y),
-                    nx,
-                    ny,
-                    values: shown_values,
-                    colormap: Colormap::Viridis,
-                    scale: Scale::Categorical { labels, colors },
-                    label: "stroboscopic period / class".into(),
-                },
+                Colormap::Viridis,
+                Scale::Categorical { labels, colors },
+                "stroboscopic period / class",
             )
         }
+    };
+    let raster = Raster {
+        x: edges(&spec.x),
+        y: edges(&spec.y),
+        nx,
+        ny,
+        values: shown_values,
+        colormap,
+        scale,
+        label: label.into(),
     };
     let (ex, ey) = (raster.x, raster.y);
     let figure = Figure {
