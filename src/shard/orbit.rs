@@ -52,20 +52,7 @@ pub fn decode(bytes: &[u8], y_range: (f64, f64)) -> Result<Columns, String> {
     }
     let histogram = (0..cells).map(|_| r.u32()).collect::<Result<Vec<_>, _>>()?;
     let n = columns as usize * ics;
-    let mut out = OrbitResult {
-        columns,
-        ics,
-        bins,
-        histogram,
-        by_direction: None,
-        y_range,
-        status: Vec::with_capacity(n),
-        samples_taken: Vec::with_capacity(n),
-        out_of_range: Vec::with_capacity(n),
-        extent: Vec::with_capacity(n),
-        tail: Vec::with_capacity(n),
-        steps: 0,
-    };
+    let mut out = no_instances(columns, ics, bins, histogram, y_range, n);
     for _ in 0..n {
         let (code, period) = (r.u32()?, r.u32()?);
         out.status.push(Status::from_code(code, period));
@@ -126,20 +113,8 @@ pub fn join(parts: Vec<OrbitResult>) -> OrbitResult {
             histogram.extend_from_slice(&p.histogram[row * w..(row + 1) * w]);
         }
     }
-    let mut out = OrbitResult {
-        columns,
-        ics,
-        bins,
-        histogram,
-        by_direction: None,
-        y_range,
-        status: vec![],
-        samples_taken: vec![],
-        out_of_range: vec![],
-        extent: vec![],
-        tail: vec![],
-        steps: 0,
-    };
+    let n = parts.iter().map(|p| p.status.len()).sum();
+    let mut out = no_instances(columns, ics, bins, histogram, y_range, n);
     for p in parts {
         out.status.extend(p.status);
         out.samples_taken.extend(p.samples_taken);
@@ -149,6 +124,31 @@ pub fn join(parts: Vec<OrbitResult>) -> OrbitResult {
         out.steps += p.steps;
     }
     out
+}
+
+/// A result with `histogram` and no per-instance records yet, with room for `n`.
+fn no_instances(
+    columns: u32,
+    ics: usize,
+    bins: u32,
+    histogram: Vec<u32>,
+    y_range: (f64, f64),
+    n: usize,
+) -> OrbitResult {
+    OrbitResult {
+        columns,
+        ics,
+        bins,
+        histogram,
+        by_direction: None,
+        y_range,
+        status: Vec::with_capacity(n),
+        samples_taken: Vec::with_capacity(n),
+        out_of_range: Vec::with_capacity(n),
+        extent: Vec::with_capacity(n),
+        tail: Vec::with_capacity(n),
+        steps: 0,
+    }
 }
 
 #[cfg(test)]
