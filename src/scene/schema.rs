@@ -34,6 +34,18 @@ const fn f(
     }
 }
 
+/// `plot.transient_periods` of a kind that samples forced and autonomous models alike,
+/// defaulting to `default`.
+const fn transient_periods(default: &'static str) -> Field {
+    f(
+        "plot.transient_periods",
+        "integer",
+        default,
+        "0..=1e6",
+        "sample periods discarded first: forcing periods, or sample_interval of an autonomous model (see stroboscopic samples below)",
+    )
+}
+
 /// What `transient_periods` and the stroboscopic samples mean, the same in every kind (orbit
 /// sweeps on CPU and GPU, chaos maps, `lyapunov`, phase portraits, frequency sweeps).
 pub const STROBOSCOPIC: &str = "with transient_periods = N, forcing \
@@ -431,13 +443,7 @@ const CHAOS_MAP: &[Field] = &[
         "1 to 16 states of one value per model state, each -1e3..=1e3",
         "initial states of every cell (rest: every state 0)",
     ),
-    f(
-        "plot.transient_periods",
-        "integer",
-        "300",
-        "0..=1e6",
-        "sample periods discarded first: forcing periods, or sample_interval of an autonomous model (see stroboscopic samples below)",
-    ),
+    transient_periods("300"),
     f(
         "plot.sample_interval",
         "float",
@@ -541,13 +547,7 @@ const BIFURCATION: &[Field] = &[
         "each 1..=64, product <= 1024",
         "values per component",
     ),
-    f(
-        "plot.transient_periods",
-        "integer",
-        "1000",
-        "0..=1e6",
-        "sample periods discarded first: forcing periods, or sample_interval of an autonomous model (see stroboscopic samples below)",
-    ),
+    transient_periods("1000"),
     f(
         "plot.sample_interval",
         "float",

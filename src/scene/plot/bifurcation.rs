@@ -154,12 +154,7 @@ impl Spec {
                 check_range("plot.x0.counts (product)", n as f64, 1.0, 1024.0)?;
             }
         }
-        check_range(
-            "plot.transient_periods",
-            self.transient_periods as f64,
-            0.0,
-            1e6,
-        )?;
+        super::check_transient_periods(self.transient_periods)?;
         check_range("plot.samples", self.samples as f64, 1.0, 1e5)?;
         let max_n = crate::gpu::layout::TABLE_LEN as f64;
         check_range(

@@ -173,8 +173,7 @@ impl Spec {
         for (i, s) in self.x0.states(model.n_states()).iter().enumerate() {
             model.check_state(&format!("plot.x0[{i}]"), s, X0_BOUND)?;
         }
-        let t = self.transient_periods as f64;
-        check_range("plot.transient_periods", t, 0.0, 1e6)?;
+        super::check_transient_periods(self.transient_periods)?;
         check_range("plot.periods", self.periods as f64, 2.0, 1e6)?;
         let steps = self.steps_per_period as f64;
         check_range("plot.steps_per_period", steps, 16.0, 1e4)?;

@@ -123,6 +123,11 @@ pub(crate) fn check_sample_interval(model: &Model, sample_interval: Option<f64>)
     }
 }
 
+/// `plot.transient_periods` of a kind that samples an orbit: 0..=1e6 periods.
+pub(crate) fn check_transient_periods(periods: u32) -> Result<()> {
+    crate::model::check_range("plot.transient_periods", periods as f64, 0.0, 1e6)
+}
+
 /// `plot.x0` of a kind that integrates one orbit of `model`: empty (the kind's default) or
 /// a state of the model ([`Model::check_state`], each value within [-bound, bound]).
 pub(crate) fn check_initial_state(model: &Model, x0: &[f64], bound: f64) -> Result<()> {

@@ -71,12 +71,7 @@ impl Spec {
             super::reject_pulse_inputs(params, "phase_portrait")?;
         }
         super::check_sample_interval(model, self.sample_interval)?;
-        check_range(
-            "plot.transient_periods",
-            self.transient_periods as f64,
-            0.0,
-            1e6,
-        )?;
+        super::check_transient_periods(self.transient_periods)?;
         check_range("plot.periods", self.periods as f64, 1.0, 1e4)?;
         check_range(
             "plot.steps_per_period",
