@@ -1,8 +1,8 @@
 // requires: real, LANES (precision prelude), the model library (ModelInstance,
-// MODEL_INSTANCE, STATUS_RUNNING), the kernel's `hd` header (first, instances, ics) and
-// `columns` array, load_column (generated helpers); provides: Header, Track, Column,
-// the consts-buffer offsets R_*, TABLE_LEN, MODE_*, STATUS_SKIP, WORKGROUP, batch_index,
-// lane_column, LaneColumns and load_lane_columns;
+// MODEL_INSTANCE, STATUS_RUNNING), load_column (generated helpers) and the kernel's `hd`
+// header (first, instances, ics, steps_per_period, step_end); provides: Header, Track,
+// Column, the consts-buffer offsets R_*, TABLE_LEN, MODE_*, STATUS_SKIP, WORKGROUP,
+// batch_index, lane_column, LaneColumns, load_lane_columns and segment_end;
 // twin of src/gpu/layout.rs (Header, Track, R_*, COLUMN_LEN, codes).
 //
 // WGSL pitfalls kept here: arrays indexed at run time must be a `var` (or storage);
@@ -95,4 +95,11 @@ fn load_lane_columns(first: u32) -> LaneColumns {
         r.c3 = load_column(lane_column(first + 3u));
     }
     return r;
+}
+
+// Where this dispatch stops in period p, as a step index within the period: the period's
+// end (N) or the dispatch's, whichever comes first.
+fn segment_end(p: u32) -> u32 {
+    let n = hd.steps_per_period;
+    return min(hd.step_end, (p + 1u) * n) - p * n;
 }

@@ -180,7 +180,7 @@ fn advance(
     var g = hd.step_begin;
     while (g < hd.step_end && (l0.live || l1.live || l2.live || l3.live)) {
         let p = g / n;
-        let k_end = min(hd.step_end, (p + 1u) * n) - p * n;
+        let k_end = segment_end(p);
         let was = vec4<bool>(l0.live, l1.live, l2.live, l3.live);
         for (var k = g - p * n; k < k_end; k++) {
             let c = cos_table[k];
