@@ -42,17 +42,8 @@ pub fn flow_with_monodromy(
     steps_per_period: u32,
 ) -> Result<(Vec<f64>, DMatrix<f64>)> {
     let model = ev.model();
+    model.check_initial_len("x0", x0)?;
     let n = model.n_states();
-    if x0.len() != n {
-        return Err(Error::invalid(
-            "x0",
-            format!(
-                "model {} has {n} states, got {} values",
-                model.name(),
-                x0.len()
-            ),
-        ));
-    }
     if steps_per_period < MIN_STEPS {
         return Err(Error::OutOfRange {
             field: "steps_per_period".into(),

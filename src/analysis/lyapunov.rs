@@ -8,7 +8,6 @@
 use crate::analysis::orbit::{sample_period, trig_table, Strobe};
 use crate::analysis::period::detect_period;
 use crate::analysis::tangent::{self, Growth, Lost, Schedule};
-use crate::error::Error;
 use crate::model::{check_range, Evaluator, Model, Stop, STATUS_DIVERGED};
 use crate::Result;
 
@@ -210,17 +209,7 @@ pub(crate) fn prepare<'m>(
     spec: &LyapunovSpec,
 ) -> Result<(Evaluator<'m>, f64, Vec<[f64; 2]>)> {
     spec.validate()?;
-    if x0.len() != model.n_states() {
-        return Err(Error::invalid(
-            "initial state",
-            format!(
-                "model {} has {} states, got {} values",
-                model.name(),
-                model.n_states(),
-                x0.len()
-            ),
-        ));
-    }
+    model.check_initial_len("initial state", x0)?;
     let (ev, period) = checked_instance(model, values, sample_interval)?;
     let table = trig_table(spec.strobe.steps_per_period, model.is_forced());
     Ok((ev, period, table))

@@ -6,7 +6,7 @@
 //! forced van der Pol oscillator) do not lose the contracting directions to rounding.
 
 use super::orbit::trig_table;
-use super::spectrum::kaplan_yorke;
+use super::spectrum::{exponents, kaplan_yorke};
 use super::tangent::{self, Schedule};
 use crate::error::{Error, Result};
 use crate::model::{check_range, Evaluator, Model};
@@ -119,17 +119,8 @@ pub fn model_spectrum(
     avg: &Averaging,
 ) -> Result<ModelSpectrum> {
     model.check(values)?;
+    model.check_initial_len("initial state", x0)?;
     let n = model.n_states();
-    if x0.len() != n {
-        return Err(Error::invalid(
-            "initial state",
-            format!(
-                "model {} has {n} states, got {} values",
-                model.name(),
-                x0.len()
-            ),
-        ));
-    }
     let mut ev = model.evaluator(values);
     let (h, transient, kept, renorm) = avg.steps(&ev)?;
     let table = match avg {
@@ -150,11 +141,9 @@ pub fn model_spectrum(
     let run = tangent::run(&mut ev, x0, n, &plan, false)
         .map_err(|lost| lost.error(model, ev.time_scale(), hint))?;
     let span = kept as f64 * h;
-    let mut exponents: Vec<f64> = run.logs.iter().map(|s| s / span).collect();
-    exponents.sort_by(|a, b| b.total_cmp(a));
-    let ts = ev.time_scale();
+    let (exponents, per_s) = exponents(&run.logs, span, ev.time_scale());
     Ok(ModelSpectrum {
-        per_s: exponents.iter().map(|l| l * ts).collect(),
+        per_s,
         kaplan_yorke: kaplan_yorke(&exponents),
         exponents,
         averaged_time: span,

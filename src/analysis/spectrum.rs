@@ -60,17 +60,24 @@ pub fn lyapunov_spectrum(
         lost.error(model, ev.time_scale(), hint)
     })?;
     let span = spec.strobe.samples as f64 * period;
-    let mut exponents: Vec<f64> = run.logs.iter().map(|l| l / span).collect();
-    exponents.sort_by(|a, b| b.total_cmp(a));
+    let (exponents, per_s) = exponents(&run.logs, span, ev.time_scale());
     let period = detect_period(&run.samples, n, spec.period_tol, spec.max_period);
-    let ts = ev.time_scale();
     Ok(Spectrum {
-        per_s: exponents.iter().map(|l| l * ts).collect(),
+        per_s,
         period,
         kaplan_yorke: kaplan_yorke(&exponents),
         class: Class::of(period, exponents[0], spec.dead_band),
         exponents,
     })
+}
+
+/// The exponents from the log-growths `logs` summed over `span` model time, largest first,
+/// in 1/(model time) and in 1/s (times the model's `time_scale`).
+pub(crate) fn exponents(logs: &[f64], span: f64, time_scale: f64) -> (Vec<f64>, Vec<f64>) {
+    let mut exponents: Vec<f64> = logs.iter().map(|l| l / span).collect();
+    exponents.sort_by(|a, b| b.total_cmp(a));
+    let per_s = exponents.iter().map(|l| l * time_scale).collect();
+    (exponents, per_s)
 }
 
 /// Kaplan-Yorke dimension j + (l_1 + .. + l_j) / |l_{j+1}| of exponents sorted largest

@@ -255,6 +255,23 @@ impl Model {
         })
     }
 
+    /// Checks that the initial state `field` of an analysis holds one value per state
+    /// ([`Error::Invalid`] naming both counts; scene fields use [`Model::check_state_count`]).
+    pub fn check_initial_len(&self, field: &str, x0: &[f64]) -> Result<()> {
+        if x0.len() == self.n_states() {
+            return Ok(());
+        }
+        Err(Error::invalid(
+            field,
+            format!(
+                "model {} has {} states, got {} values",
+                self.name(),
+                self.n_states(),
+                x0.len()
+            ),
+        ))
+    }
+
     /// An evaluator at parameter point `values` (one per parameter; not range-checked:
     /// see [`Model::check`]). Runs the per-instance prelude once.
     ///
