@@ -146,18 +146,23 @@ pub fn library(m: &Model, float: Float) -> Result<String, String> {
     {
         let e = Emitter::new(tape, float, &read_q);
         let extra = &tape.groups[G_INSTANCE].outputs;
-        if !m.derived().is_empty() {
-            let outs: Vec<String> = tape.groups[G_DERIVED]
-                .outputs
+        // `fn name(q: ModelInstance) -> ret` returning the instance values `regs` as a `ret`.
+        let of_instance = |w: &mut String, name: &str, ret: &str, regs: &[u32]| {
+            let outs: Vec<String> = regs
                 .iter()
                 .map(|&r| e.number(r))
                 .collect::<Result<_, _>>()?;
             writeln!(
                 w,
-                "\nfn model_derived(q: ModelInstance) -> array<{ty}, MODEL_DERIVED> {{\n    return array<{ty}, MODEL_DERIVED>({});\n}}",
+                "\nfn {name}(q: ModelInstance) -> {ret} {{\n    return {ret}({});\n}}",
                 outs.join(", ")
             )
             .expect("write to a String");
+            Ok::<(), String>(())
+        };
+        if !m.derived().is_empty() {
+            let ret = format!("array<{ty}, MODEL_DERIVED>");
+            of_instance(w, "model_derived", &ret, &tape.groups[G_DERIVED].outputs)?;
         }
         writeln!(
             w,
@@ -165,16 +170,7 @@ pub fn library(m: &Model, float: Float) -> Result<String, String> {
             e.number(extra[0])?
         )
         .expect("write to a String");
-        let guess: Vec<String> = extra[2..]
-            .iter()
-            .map(|&r| e.number(r))
-            .collect::<Result<_, _>>()?;
-        writeln!(
-            w,
-            "\nfn model_equilibrium(q: ModelInstance) -> ModelState {{\n    return ModelState({});\n}}",
-            guess.join(", ")
-        )
-        .expect("write to a String");
+        of_instance(w, "model_equilibrium", "ModelState", &extra[2..])?;
     }
     function(w, "model_rhs", G_RHS, "ModelState".into())?;
     function(
