@@ -2,11 +2,11 @@
 //! run on) against the scalar tangent method (`largest_lyapunov_samples`: one instance at
 //! a time through the tape evaluator, `analysis::tangent`).
 
-use crate::common::PENDULUM;
+use crate::common::{lyapunov_spec, PENDULUM};
 use maglev_bif::analysis::lyapunov::{
     largest_lyapunov_samples, outcome, Class, Lyapunov, LyapunovSpec,
 };
-use maglev_bif::analysis::orbit::{sample_period, trig_table, Strobe};
+use maglev_bif::analysis::orbit::{sample_period, trig_table};
 use maglev_bif::model::compile::G_RHS_JACOBIAN;
 use maglev_bif::model::{bundled, from_toml, Model, Variant};
 use maglev_bif::sweep::lanes::tangent::compiled;
@@ -19,19 +19,6 @@ struct Case<'m> {
     values: Vec<f64>,
     x0: Vec<f64>,
     sample_interval: f64,
-}
-
-fn spec(steps_per_period: u32, transient_periods: u32, samples: u32) -> LyapunovSpec {
-    LyapunovSpec {
-        strobe: Strobe {
-            steps_per_period,
-            transient_periods,
-            samples,
-        },
-        max_period: 32,
-        period_tol: 1e-5,
-        dead_band: 1e-3,
-    }
 }
 
 /// The maglev model `variant` at its defaults with `set` applied, from `x0`.
@@ -132,7 +119,7 @@ fn lanes_tangent_equals_the_scalar_tangent_bit_for_bit() {
     let rest = [0.0; 4];
     let lin = |kp: f64| maglev(Variant::Linearized, &[("kp", kp)], rest);
     let cases = [lin(4500.0), lin(9000.0), lin(3000.0), lin(10500.0)];
-    let classes = assert_lanes_equal_scalar(&cases, &spec(100, 200, 200));
+    let classes = assert_lanes_equal_scalar(&cases, &lyapunov_spec(100, 200, 200));
     assert_eq!(
         classes,
         [
@@ -143,7 +130,7 @@ fn lanes_tangent_equals_the_scalar_tangent_bit_for_bit() {
         ]
     );
     let full = |f0: f64| maglev(Variant::Full, &[("F0", f0)], rest);
-    let classes = assert_lanes_equal_scalar(&[full(3e4), full(2e5)], &spec(200, 100, 100));
+    let classes = assert_lanes_equal_scalar(&[full(3e4), full(2e5)], &lyapunov_spec(200, 100, 100));
     assert!(matches!(classes[0], Class::Period(_)), "{classes:?}");
     assert_eq!(classes[1], Class::Contact);
 }
@@ -159,10 +146,10 @@ fn lanes_tangent_equals_the_scalar_tangent_on_autonomous_and_user_models() {
         autonomous(&lorenz, &[1.0, 1.0, 1.0]),
         autonomous(&lorenz, &[-3.0, 2.0, 20.0]),
     ];
-    let classes = assert_lanes_equal_scalar(&cases, &spec(50, 40, 100));
+    let classes = assert_lanes_equal_scalar(&cases, &lyapunov_spec(50, 40, 100));
     assert_eq!(classes, [Class::Chaotic, Class::Chaotic]);
     let cases = [autonomous(&rossler, &[1.0, 1.0, 0.0])];
-    let classes = assert_lanes_equal_scalar(&cases, &spec(100, 40, 100));
+    let classes = assert_lanes_equal_scalar(&cases, &lyapunov_spec(100, 40, 100));
     assert_eq!(classes, [Class::Chaotic]);
 
     let pendulum = from_toml("pendulum.toml", PENDULUM).unwrap();
@@ -172,7 +159,7 @@ fn lanes_tangent_equals_the_scalar_tangent_on_autonomous_and_user_models() {
         x0: vec![0.2, 0.0],
         sample_interval: 0.0,
     };
-    let classes = assert_lanes_equal_scalar(&[at(1.5), at(0.01)], &spec(100, 100, 200));
+    let classes = assert_lanes_equal_scalar(&[at(1.5), at(0.01)], &lyapunov_spec(100, 100, 200));
     assert_eq!(classes, [Class::Chaotic, Class::Period(1)]);
 }
 
