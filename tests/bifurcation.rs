@@ -222,6 +222,16 @@ fn bench_json_parses_and_has_every_figure() {
     }
     let flops = j["model"]["flops_per_rk4_step"].as_f64().unwrap();
     assert!(flops > 0.0 && j["model"]["flops_per_tangent_rk4_step"].as_f64().unwrap() > flops);
+    // Counted by hand from the linearised equations with the shock and the bump off (the
+    // bench defaults): fs = ze dv + v + al v v v (6), force = f cos(theta) + shock (2),
+    // drive adds the three bump terms (3), ud = (drive - dl du - kap u + fs) / gam (6),
+    // dv' = -ud - fs / mu (3): 20 per right-hand side, 4 x 20 + the RK4 combination of 4
+    // states (13 x 4) per step.
+    assert_eq!(
+        j["model"]["executed_flops_per_rk4_step"],
+        4 * 20 + 13 * 4,
+        "{j}"
+    );
     assert_eq!(j["sweep"]["instances"], 256);
     let rates = j["sweep"]["rates"].as_array().unwrap();
     let kinds: Vec<(&str, &str, Option<u64>)> = rates

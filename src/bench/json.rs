@@ -43,7 +43,8 @@ fn rate(
 
 /// The benchmark as JSON: `adapter` (name, device type), `machine` ([`Machine`]: CPU model,
 /// threads, lanes, clock, assumed FMA units, f64 and f32 peaks), `model` (name, flops per
-/// RK4 step and per tangent step counted from the tape), `sweep` (size, `rates`: one entry
+/// RK4 step and per tangent step counted from the tape, and per RK4 step as the sweep's
+/// instances execute them), `sweep` (size, `rates`: one entry
 /// per backend and precision, `ratios`) and `map` (`null` when skipped; size, cells per
 /// second, `rates`, `ratios`). `gpu_device_type` is the adapter's type ("Cpu" for lavapipe,
 /// whose rates are then also put against the CPU's peak).
@@ -122,6 +123,7 @@ pub fn bench_json(
         "model": {
             "name": model.name(),
             "flops_per_rk4_step": step,
+            "executed_flops_per_rk4_step": sweep.size.executed_flops().ok(),
             "flops_per_tangent_rk4_step": tangent,
         },
         "sweep": {

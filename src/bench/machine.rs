@@ -44,6 +44,18 @@ pub fn rk4_step_flops(model: &Model) -> u64 {
     4 * flops(&tape.groups[G_RHS].body) + rk4_combination(model.n_states() as u64)
 }
 
+/// Flops of one RK4 step of `model`'s state as executed at parameter values `values`: the
+/// right-hand side specialised to them ([`Tape::specialise`]: selections decided by the
+/// parameters keep only their taken arm, as the CPU lanes run it) plus the combination.
+pub fn executed_rk4_step_flops(model: &Model, values: &[f64]) -> u64 {
+    let tape: &Tape = model.tape();
+    let mut regs = tape.register_file::<f64>();
+    regs[..values.len()].copy_from_slice(values);
+    tape.run_prelude(&mut regs);
+    let body = tape.specialise(G_RHS, &mut regs).body;
+    4 * flops(&body) + rk4_combination(model.n_states() as u64)
+}
+
 /// Flops of one RK4 step of the state with one tangent vector (the Lyapunov map): 4
 /// evaluations of the right-hand side with its Jacobian, 4 Jacobian-vector products
 /// (n (2 n - 1) each) and the combination of both vectors.

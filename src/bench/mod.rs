@@ -8,7 +8,7 @@ mod map;
 pub mod tune;
 
 pub use json::bench_json;
-pub use machine::{rk4_step_flops, tangent_step_flops, Machine};
+pub use machine::{executed_rk4_step_flops, rk4_step_flops, tangent_step_flops, Machine};
 pub use map::{run_map_bench, MapBench, MapBenchReport, MapBenchSize};
 
 use crate::analysis::orbit::{sample_period, trig_table, Strobe};
@@ -67,6 +67,14 @@ impl BenchSize {
             tail: 16,
         };
         Ok((sweep, measure))
+    }
+
+    /// Flops per RK4 step as the sweep's instances execute them
+    /// ([`executed_rk4_step_flops`] at the first column; every column decides the model's
+    /// selections alike).
+    pub fn executed_flops(&self) -> Result<u64> {
+        let (sweep, _) = self.sweep()?;
+        Ok(executed_rk4_step_flops(&sweep.model, &sweep.values(0)))
     }
 }
 

@@ -114,11 +114,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     }
     println!("{report}");
     let flops = rk4_step_flops(crate::model::Variant::Linearized.model());
+    let executed = report.size.executed_flops()?;
     println!(
         "machine: {}, {} threads, {} f64 lanes at {:.2} GHz: f64 peak {:.1} GFLOP/s nominal \
          ({} FMA units per core assumed), {:.1} GFLOP/s measured (FMA chains on every thread); \
-         {flops} flops per RK4 step: cpu SIMD at {:.2} % of the nominal f64 peak, {:.1} % of \
-         the measured one",
+         {flops} flops per RK4 step over the model's tape ({executed} executed at these \
+         parameters): cpu SIMD at {:.2} % of the nominal f64 peak ({:.2} % on executed flops), \
+         {:.1} % of the measured one",
         machine.cpu_model,
         machine.threads,
         machine.f64_lanes,
@@ -127,6 +129,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         machine.fma_units,
         machine.measured_peak_f64_gflops,
         machine.percent_of_peak(report.cpu.rate(), flops, true),
+        machine.percent_of_peak(report.cpu.rate(), executed, true),
         machine.percent_of_measured_peak(report.cpu.rate(), flops)
     );
     if let Some(map) = map {
