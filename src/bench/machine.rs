@@ -44,15 +44,11 @@ pub fn rk4_step_flops(model: &Model) -> u64 {
     4 * flops(&tape.groups[G_RHS].body) + rk4_combination(model.n_states() as u64)
 }
 
-/// Flops of one RK4 step of `model`'s state as executed at parameter values `values`: the
-/// right-hand side specialised to them ([`Tape::specialise`]: selections decided by the
+/// Flops of one RK4 step of `model`'s state as executed at parameter values `values` (one
+/// per parameter): the right-hand side specialised to them (selections decided by the
 /// parameters keep only their taken arm, as the CPU lanes run it) plus the combination.
 pub fn executed_rk4_step_flops(model: &Model, values: &[f64]) -> u64 {
-    let tape: &Tape = model.tape();
-    let mut regs = tape.register_file::<f64>();
-    regs[..values.len()].copy_from_slice(values);
-    tape.run_prelude(&mut regs);
-    let body = tape.specialise(G_RHS, &mut regs).body;
+    let body = model.evaluator(values).specialise(G_RHS).body;
     4 * flops(&body) + rk4_combination(model.n_states() as u64)
 }
 

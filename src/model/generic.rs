@@ -443,6 +443,12 @@ impl<'m> Evaluator<'m> {
         }
     }
 
+    /// Tape group `group` specialised to this parameter point ([`Tape::specialise`]): the
+    /// instructions that instances here execute.
+    pub fn specialise(&mut self, group: usize) -> Specialised {
+        self.model.tape.specialise(group, &mut self.regs)
+    }
+
     /// Every observable at (t, x), in declaration order.
     pub fn observe(&mut self, t: f64, x: &[f64], out: &mut [f64]) {
         let trig = self.trig(t);
