@@ -16,7 +16,7 @@ fn random_params(r: &mut Rng, k: usize) -> Params {
         p.values[i] = match spec.name {
             "kd" => r.uniform(-3.0, 3.0),
             "ka" => {
-                if k % 4 == 0 {
+                if k.is_multiple_of(4) {
                     -r.uniform(0.0, 0.5)
                 } else {
                     r.uniform(0.0, 1.0)
@@ -25,7 +25,7 @@ fn random_params(r: &mut Rng, k: usize) -> Params {
             "k3" => r.uniform(-1e8, 5e8),
             "shock_force" => r.uniform(-2e6, 2e6),
             "bump_amplitude" => {
-                if k % 5 == 0 {
+                if k.is_multiple_of(5) {
                     0.0
                 } else {
                     r.uniform(-0.003, 0.003)
@@ -36,7 +36,7 @@ fn random_params(r: &mut Rng, k: usize) -> Params {
             _ => spec.default * scale,
         };
     }
-    if k % 3 == 0 {
+    if k.is_multiple_of(3) {
         p.i0 = Some(r.uniform(15.0, 45.0));
     }
     p

@@ -141,14 +141,14 @@ fn peak_gflops(threads: usize, lanes: u32, fma_units: u32, ghz: f64) -> f64 {
 /// (PERF_NOTES: 12 chains, as the machine's peak was measured there).
 const CHAINS: usize = 12;
 
-/// `iters` rounds of [`CHAINS`] chains of `L`-lane FMAs; the sum, so nothing is dropped.
-#[inline(always)]
-fn fma_chains<const L: usize>(iters: u64) -> f64 {
-    let (a, b) = (
-        std::hint::black_box(0.999_999_9),
-        std::hint::black_box(1e-9),
-    );
-    let mut acc = [[1.0f64; L]; CHAINS];
+/// Multiplier and addend of the chains x = x a + b (the chains stay near 1, finite).
+const CHAIN_A: f64 = 0.999_999_9;
+const CHAIN_B: f64 = 1e-9;
+
+/// `iters` rounds of [`CHAINS`] chains of 2-lane FMAs, where no vector FMA is known.
+fn fma_chains_portable(iters: u64) {
+    let (a, b) = (std::hint::black_box(CHAIN_A), std::hint::black_box(CHAIN_B));
+    let mut acc = [[1.0f64; 2]; CHAINS];
     for _ in 0..iters {
         for c in &mut acc {
             for x in c.iter_mut() {
@@ -156,19 +156,50 @@ fn fma_chains<const L: usize>(iters: u64) -> f64 {
             }
         }
     }
-    acc.iter().flatten().sum()
+    std::hint::black_box(acc);
 }
 
-/// GFLOP/s of [`fma_chains`] on one thread in the widest build the CPU has (an FMA is 2
+/// `$name(iters)`: `iters` rounds of [`CHAINS`] chains of one vector FMA each, written with
+/// the intrinsics of the instruction set (LLVM does not reliably vectorise the plain loop:
+/// it kept the AVX2 build scalar).
+#[cfg(target_arch = "x86_64")]
+macro_rules! fma_chains {
+    ($name:ident, $features:literal, $splat:ident, $fma:ident) => {
+        #[target_feature(enable = $features)]
+        fn $name(iters: u64) {
+            use std::arch::x86_64::{$fma, $splat};
+            let a = $splat(std::hint::black_box(CHAIN_A));
+            let b = $splat(std::hint::black_box(CHAIN_B));
+            let mut acc = [$splat(1.0); CHAINS];
+            for _ in 0..iters {
+                for c in &mut acc {
+                    *c = $fma(*c, a, b);
+                }
+            }
+            std::hint::black_box(acc);
+        }
+    };
+}
+
+#[cfg(target_arch = "x86_64")]
+fma_chains!(
+    fma_chains_avx512,
+    "avx512f",
+    _mm512_set1_pd,
+    _mm512_fmadd_pd
+);
+#[cfg(target_arch = "x86_64")]
+fma_chains!(fma_chains_avx2, "avx2,fma", _mm256_set1_pd, _mm256_fmadd_pd);
+
+/// GFLOP/s of FMA chains on one thread in the widest build the CPU has (an FMA is 2
 /// flops), the best of three runs of about 30 ms.
 fn thread_fma_gflops() -> f64 {
     let iters: u64 = 10_000_000;
-    let run = |f: &dyn Fn() -> (f64, usize)| {
+    let run = |lanes: usize, f: &dyn Fn()| {
         (0..3)
             .map(|_| {
                 let t = std::time::Instant::now();
-                let (sum, lanes) = f();
-                std::hint::black_box(sum);
+                f();
                 let flops = 2.0 * (iters as usize * CHAINS * lanes) as f64;
                 flops / t.elapsed().as_secs_f64().max(1e-9) / 1e9
             })
@@ -176,28 +207,16 @@ fn thread_fma_gflops() -> f64 {
     };
     #[cfg(target_arch = "x86_64")]
     {
-        #[target_feature(enable = "avx512f,fma")]
-        fn avx512(iters: u64) -> f64 {
-            fma_chains::<8>(iters)
+        if is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            return run(8, &|| unsafe { fma_chains_avx512(iters) });
         }
-        #[target_feature(enable = "avx2,fma")]
-        fn avx2(iters: u64) -> f64 {
-            fma_chains::<4>(iters)
-        }
-        let (f512, f2) = (
-            is_x86_feature_detected!("avx512f"),
-            is_x86_feature_detected!("avx2"),
-        );
-        if f512 && is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU has AVX-512F and FMA, checked just above.
-            return run(&|| (unsafe { avx512(iters) }, 8));
-        }
-        if f2 && is_x86_feature_detected!("fma") {
+        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
             // SAFETY: the CPU has AVX2 and FMA, checked just above.
-            return run(&|| (unsafe { avx2(iters) }, 4));
+            return run(4, &|| unsafe { fma_chains_avx2(iters) });
         }
     }
-    run(&|| (fma_chains::<2>(iters), 2))
+    run(2, &|| fma_chains_portable(iters))
 }
 
 /// The f64 FMA throughput that every rayon thread attains at once, in GFLOP/s: the sum

@@ -106,7 +106,7 @@ pub fn compute_model_cells(
     ctx: &RunContext,
 ) -> Result<CellRun> {
     let (ns, np) = (job.model.n_states(), job.model.n_params());
-    if job.x0.is_empty() || job.x0.len() % ns != 0 {
+    if job.x0.is_empty() || !job.x0.len().is_multiple_of(ns) {
         return Err(Error::invalid(
             "x0",
             format!(

@@ -45,7 +45,7 @@ fn integrate(spec: &Spec, quantities: &[Quantity], model: &Model, values: &[f64]
     let mut n = 0usize;
     let outcome = integrate_rk4_flow(&mut ev, 0.0, &mut x, h, steps, |tau, x| {
         let t = tau / ts;
-        if n % keep == 0 && t >= spec.t_start - 0.5 * spec.dt {
+        if n.is_multiple_of(keep) && t >= spec.t_start - 0.5 * spec.dt {
             run.t.push(t);
             observer.observe(tau, x, &mut obs);
             for (q, col) in quantities.iter().zip(&mut run.values) {

@@ -131,7 +131,7 @@ mod tests {
         let cut = fit(&f, text, max);
         assert!(f.text_width(&cut) <= max, "{cut}");
         assert!(
-            cut.ends_with("...") && cut.matches('$').count() % 2 == 0,
+            cut.ends_with("...") && cut.matches('$').count().is_multiple_of(2),
             "{cut}"
         );
     }

@@ -170,7 +170,7 @@ pub fn window_starts(m: &Maglev, n: u32, transient: u32, periods: u32, windows: 
     let mut x = State::zeros();
     let mut starts = Vec::new();
     for p in 0..transient + periods * windows {
-        if p >= transient && (p - transient) % periods == 0 {
+        if p >= transient && (p - transient).is_multiple_of(periods) {
             starts.push(x);
         }
         x = m.advance_period(&x, n).unwrap();

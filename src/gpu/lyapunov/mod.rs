@@ -178,13 +178,16 @@ pub fn run_model_lyapunov(
         });
     }
     let (np, ns) = (job.model.n_params(), job.model.n_states());
-    if job.x0.is_empty() || job.x0.len() % ns != 0 || !job.x0.iter().all(|x| x.is_finite()) {
+    if job.x0.is_empty()
+        || !job.x0.len().is_multiple_of(ns)
+        || !job.x0.iter().all(|x| x.is_finite())
+    {
         return Err(Error::invalid(
             "x0",
             format!("give finite initial states of {ns} values each, at least one"),
         ));
     }
-    if np == 0 || job.cells.len() % np != 0 {
+    if np == 0 || !job.cells.len().is_multiple_of(np) {
         return Err(Error::invalid(
             "cells",
             format!("give {np} parameter values per cell"),

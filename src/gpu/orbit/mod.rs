@@ -223,13 +223,16 @@ pub fn run_model_orbits(
 ) -> Result<(OrbitResult, Vec<Vec<f64>>)> {
     let m = sweep.model;
     let (np, ns) = (m.n_params(), m.n_states());
-    if sweep.columns.is_empty() || np == 0 || sweep.columns.len() % np != 0 {
+    if sweep.columns.is_empty() || np == 0 || !sweep.columns.len().is_multiple_of(np) {
         return Err(Error::invalid(
             "sweep.columns",
             format!("give {np} parameter values per column, at least one column (a model without parameters has nothing to sweep)"),
         ));
     }
-    if sweep.x0.is_empty() || sweep.x0.len() % ns != 0 || !sweep.x0.iter().all(|x| x.is_finite()) {
+    if sweep.x0.is_empty()
+        || !sweep.x0.len().is_multiple_of(ns)
+        || !sweep.x0.iter().all(|x| x.is_finite())
+    {
         return Err(Error::invalid(
             "sweep.x0",
             format!("give finite initial states of {ns} values each, at least one"),
