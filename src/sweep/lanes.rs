@@ -22,8 +22,11 @@ use compiled::{Kernel, Visitor};
 #[cfg(doc)]
 use crate::analysis::orbit::model_strobe;
 
-/// Instances advanced side by side (the default lane count `W` of a [`LaneGroup`]).
-pub const LANES: usize = 32;
+/// Instances advanced side by side (the default lane count `W` of a [`LaneGroup`]): two
+/// AVX-512 or four AVX2 registers per value. On an AVX2 machine 16 beat 32 (whose values
+/// no longer stay near the registers) by 1.1-1.3x on orbit sweeps and 1.3x on the tangent
+/// (BENCHMARKS.md); on AVX-512 16, 32 and 64 measured alike.
+pub const LANES: usize = 16;
 
 /// `W` instances of one model: their registers (parameters and prelude per lane), states,
 /// steps and stop records.
