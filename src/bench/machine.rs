@@ -79,8 +79,8 @@ pub struct Machine {
     /// Peak f32 GFLOP/s (twice the lanes).
     pub peak_f32_gflops: f64,
     /// f64 GFLOP/s that FMA chains attain on all threads at the time of the run
-    /// ([`measured_fma_peak`]; about a quarter of the nominal peak on the shared 2-core
-    /// development machine, PERF_NOTES).
+    /// ([`measured_fma_peak`]; above the nominal peak on both 2-core development machines,
+    /// whose cores run faster than the clock /proc/cpuinfo gives, BENCHMARKS.md).
     pub measured_peak_f64_gflops: f64,
 }
 
